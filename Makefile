@@ -1,0 +1,40 @@
+# The two quick-start commands are `make dry-run` and `make test`; everything else is a helper.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: install test check lint types pytest dry-run bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(STAMP): $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+lint: install
+	$(BIN)/ruff check gcs sitl tests bench
+	$(BIN)/ruff format --check gcs sitl tests bench
+
+types: install
+	$(BIN)/mypy
+
+check: lint types
+
+pytest: install
+	MAVLINK20=1 $(BIN)/python -m pytest
+
+test: check pytest
+
+dry-run: install
+	MAVLINK20=1 $(BIN)/gcs dry-run mission_configs/missions/indoor-px4.yaml --speed 4
+
+bench: install
+	@for b in bench/bench_*.py; do echo "== $$b"; MAVLINK20=1 $(BIN)/python $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache build *.egg-info

@@ -1,0 +1,93 @@
+"""Load a YAML file into a pydantic model, with errors that name the file and the YAML path."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+SUPPORTED_FILEVERSION = 1
+
+M = TypeVar("M", bound=BaseModel)
+
+
+class ConfigError(ValueError):
+    """A configuration file is unreadable or invalid; the message names the file and key."""
+
+
+class FrozenModel(BaseModel):
+    """Base for every config model: immutable, unknown keys rejected."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+def yaml_path(loc: tuple[int | str, ...]) -> str:
+    """Render a pydantic error location as a YAML path: ``vehicles.alpha.link`` or ``path[2]``."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "<top level>"
+
+
+def format_validation_error(source: str, err: ValidationError) -> str:
+    lines = [f"{source}: {err.error_count()} problem(s)"]
+    for e in err.errors():
+        loc = tuple(p for p in e["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+        # Drop the discriminator tag pydantic inserts for tagged unions (e.g. 'cylinder').
+        path = yaml_path(loc)
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key (check the spelling; see docs/operator-guide.md)"
+        elif e["type"] == "missing":
+            msg = "required key is missing"
+        lines.append(f"  {path}: {msg}")
+    return "\n".join(lines)
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    """Read a YAML mapping from ``path``; raises ConfigError naming the file on any problem."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from exc
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a YAML mapping at the top level")
+    return data
+
+
+def check_fileversion(path: Path | str, data: dict[str, Any]) -> None:
+    if "fileversion" not in data:
+        raise ConfigError(f"{path}: fileversion: required key is missing (use 'fileversion: 1')")
+    if data["fileversion"] != SUPPORTED_FILEVERSION:
+        raise ConfigError(
+            f"{path}: fileversion: {data['fileversion']!r} is not supported "
+            f"(this version reads {SUPPORTED_FILEVERSION})"
+        )
+
+
+def validate_model(model: type[M], data: dict[str, Any], source: str, **context: Any) -> M:
+    try:
+        return model.model_validate(data, context={"source": source, **context})
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(source, exc)) from None
+
+
+def load_yaml_model(model: type[M], path: str | Path, **context: Any) -> M:
+    """Load ``path`` as ``model``: read, check ``fileversion``, validate, freeze.
+
+    ``context`` is passed to validators (``base_dir`` is always set to the file's folder so
+    that relative paths inside the file resolve against it).
+    """
+    p = Path(path)
+    data = read_yaml(p)
+    check_fileversion(p, data)
+    return validate_model(model, data, str(p), base_dir=p.parent, **context)

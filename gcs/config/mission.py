@@ -1,0 +1,111 @@
+"""The mission file: which vehicles fly, how to reach them, where, and with which controller.
+
+Vehicles are keyed by name (``alpha``, ``bravo``...); names appear in every message, log and
+error. Defaults live here and nowhere else. Sections owned by other parts of the system are
+composed in: ``sim`` (the simulator, ``sitl.config``).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import Field, ValidationInfo, field_validator, model_validator
+
+from gcs.config.loader import FrozenModel, load_yaml_model
+from gcs.config.world import NE, World
+from sitl.config import SimSection, VehicleSim
+
+_LINK_RE = re.compile(
+    r"^(udpin|udpout|udp|tcp|tcpin):[^:\s]+:\d{1,5}$|^(serial:)?/dev/[\w./-]+(:\d+)?$|^COM\d+(:\d+)?$"
+)
+
+Autopilot = Literal["px4", "ardupilot"]
+SysId = Annotated[int, Field(ge=1, le=254)]
+
+
+class VehicleConfig(FrozenModel):
+    """One quadcopter of the swarm."""
+
+    autopilot: Autopilot = Field(description="firmware the vehicle runs; checked against HEARTBEAT")
+    link: str = Field(
+        description="pymavlink URL: udpin:HOST:PORT, udpout:, tcp:, or a serial device"
+    )
+    sysid: SysId = Field(description="MAVLink system id (unique in the swarm)")
+    start: NE = Field(description="[north, east] where the vehicle stands before takeoff, m")
+    sim: VehicleSim = VehicleSim()
+
+    @field_validator("link")
+    @classmethod
+    def _link_form(cls, v: str) -> str:
+        if not _LINK_RE.match(v):
+            raise ValueError(
+                f"{v!r} is not a link URL (expected udpin:127.0.0.1:14540, udpout:HOST:PORT, "
+                "tcp:HOST:PORT or /dev/ttyACM0:57600)"
+            )
+        return v
+
+
+class FlightConfig(FrozenModel):
+    """How the mission is flown."""
+
+    altitude: Annotated[float, Field(gt=0.2, le=120)] = Field(
+        default=1.5, description="mission altitude above ground, m"
+    )
+    rate_hz: Annotated[float, Field(ge=5, le=400)] = Field(
+        default=50.0, description="control loop and setpoint rate, Hz"
+    )
+
+
+class MissionConfig(FrozenModel):
+    """A mission file (``mission_configs/missions/*.yaml``)."""
+
+    fileversion: Literal[1]
+    name: str = Field(min_length=1)
+    world: World
+    vehicles: dict[str, VehicleConfig] = Field(min_length=1)
+    qtable: str | None = Field(
+        default=None, description="Q-table YAML, relative to the mission file; none = fixed gains"
+    )
+    flight: FlightConfig = FlightConfig()
+    sim: SimSection = SimSection()
+
+    @field_validator("vehicles")
+    @classmethod
+    def _names(cls, v: dict[str, VehicleConfig]) -> dict[str, VehicleConfig]:
+        for name in v:
+            if not re.match(r"^[A-Za-z][\w-]{0,31}$", name):
+                raise ValueError(f"vehicle name {name!r}: use letters, digits, '-' or '_'")
+        return v
+
+    @model_validator(mode="after")
+    def _unique_sysids(self) -> MissionConfig:
+        seen: dict[int, str] = {}
+        for name, veh in self.vehicles.items():
+            if veh.sysid in seen:
+                raise ValueError(
+                    f"vehicles.{name}.sysid: {veh.sysid} is already used by vehicle {seen[veh.sysid]!r}"
+                )
+            seen[veh.sysid] = name
+            if not self.world.arena.contains_ne(veh.start):
+                raise ValueError(f"vehicles.{name}.start: {list(veh.start)} lies outside the arena")
+        return self
+
+    @field_validator("qtable")
+    @classmethod
+    def _qtable_relative(cls, v: str | None, info: ValidationInfo) -> str | None:
+        if v is None:
+            return None
+        base = (info.context or {}).get("base_dir")
+        p = Path(v)
+        if base is not None and not p.is_absolute():
+            p = Path(base) / p
+        if not p.is_file():
+            raise ValueError(f"{v!r}: no such Q-table file ({p})")
+        return str(p)
+
+
+def load_mission(path: str | Path) -> MissionConfig:
+    """Load and validate a mission file; raises ConfigError naming the YAML path."""
+    return load_yaml_model(MissionConfig, path)

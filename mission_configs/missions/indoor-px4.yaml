@@ -1,0 +1,22 @@
+# The paper's indoor experiment (Section 5): three quadcopters, five obstacles, a mocap room.
+# Flown here with PX4 vehicles reached the way PX4 SITL instances are (UDP 14540+i).
+fileversion: 1
+name: indoor-px4
+world:
+  arena: {north: [-4.0, 4.0], east: [-3.0, 3.0], ceiling: 3.0}
+  obstacles:
+    - {kind: cylinder, center: [-1.5, 0.9], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [-0.4, -1.1], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [0.6, 1.0], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [1.6, -0.6], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [2.2, 1.6], radius: 0.2, height: 2.5}
+  path:
+    waypoints: [[-3.0, 0.0], [3.0, 0.0]]
+    speed: 0.3
+vehicles:
+  alpha: {autopilot: px4, link: "udpin:127.0.0.1:14540", sysid: 1, start: [-3.2, -0.6]}
+  bravo: {autopilot: px4, link: "udpin:127.0.0.1:14541", sysid: 2, start: [-3.2, 0.6]}
+  charlie: {autopilot: px4, link: "udpin:127.0.0.1:14542", sysid: 3, start: [-2.4, 0.0]}
+flight:
+  altitude: 1.2
+  rate_hz: 50

@@ -1,0 +1,13 @@
+"""Which loader reads which folder of mission_configs/ (one entry per kind of file)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from gcs.config.mission import load_mission
+
+LOADERS: dict[str, Callable[[Path], Any]] = {
+    "missions": load_mission,
+}

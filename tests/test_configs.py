@@ -1,0 +1,76 @@
+"""Every file shipped under mission_configs/ loads, and bad files fail naming the YAML path."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from gcs.config import ConfigError
+from gcs.config.mission import load_mission
+
+ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
+
+
+def _kind(path: Path) -> str:
+    return path.relative_to(ROOT).parts[0]
+
+
+ALL_FILES = sorted(ROOT.rglob("*.yaml"))
+
+
+def test_there_are_configs() -> None:
+    assert any(_kind(p) == "missions" for p in ALL_FILES)
+
+
+@pytest.mark.parametrize("path", ALL_FILES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_config_loads(path: Path) -> None:
+    from tests.config_loaders import LOADERS
+
+    loader = LOADERS[_kind(path)]
+    loader(path)
+
+
+def _mission_with(tmp_path: Path, mutate) -> Path:  # type: ignore[no-untyped-def]
+    data = yaml.safe_load((ROOT / "missions" / "indoor-px4.yaml").read_text())
+    mutate(data)
+    p = tmp_path / "m.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+@pytest.mark.parametrize(
+    ("mutate", "expected"),
+    [
+        (lambda d: d["vehicles"]["alpha"].update(lnk="x"), "vehicles.alpha.lnk: unknown key"),
+        (lambda d: d["vehicles"]["bravo"].update(sysid="two"), "vehicles.bravo.sysid"),
+        (lambda d: d["vehicles"]["bravo"].update(sysid=1), "already used by vehicle 'alpha'"),
+        (lambda d: d["vehicles"]["charlie"].update(link="udp:nowhere"), "vehicles.charlie.link"),
+        (
+            lambda d: d["vehicles"]["charlie"].pop("autopilot"),
+            "vehicles.charlie.autopilot: required",
+        ),
+        (lambda d: d["world"]["arena"].update(north=[3, -3]), "world.arena"),
+        (lambda d: d["flight"].update(rate_hz=0), "flight.rate_hz"),
+        (lambda d: d.update(vehicles={}), "vehicles"),
+        (lambda d: d["vehicles"]["alpha"].update(start=[40, 0]), "vehicles.alpha.start"),
+        (lambda d: d.pop("fileversion"), "fileversion"),
+        (lambda d: d.update(fileversion=7), "fileversion"),
+    ],
+)
+def test_bad_mission_names_the_problem(tmp_path: Path, mutate, expected: str) -> None:  # type: ignore[no-untyped-def]
+    path = _mission_with(tmp_path, mutate)
+    with pytest.raises(ConfigError) as info:
+        load_mission(path)
+    assert expected in str(info.value)
+    assert str(path) in str(info.value)
+
+
+def test_unreadable_and_non_yaml_files(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_mission(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("fileversion: 1\nvehicles: [unclosed\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_mission(bad)
