@@ -41,7 +41,7 @@ def format_validation_error(source: str, err: ValidationError) -> str:
         # Drop the discriminator tag pydantic inserts for tagged unions (e.g. 'cylinder').
         path = yaml_path(loc)
         msg = e["msg"]
-        if e["type"] == "extra_forbidden":
+        if e["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
             msg = "unknown key (check the spelling; see docs/operator-guide.md)"
         elif e["type"] == "missing":
             msg = "required key is missing"

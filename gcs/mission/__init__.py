@@ -1,0 +1,1 @@
+"""The ground-control loop: controller, safety filter, failsafes and the mission runner."""
