@@ -1,0 +1,119 @@
+"""PoseBuffer / PoseSource rules: newest wins, stale by age, frozen bodies, callbacks; mock."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from gcs.clock import ManualClock, ScaledClock
+from gcs.pose import PoseBuffer, PoseSample, PoseSource
+from gcs.pose.mock import MockPoseSource, ScriptPose, static_script
+
+
+def sample(
+    t: float, pos: tuple[float, float, float] = (1.0, 2.0, -1.0), frame: int = 0
+) -> PoseSample:
+    return PoseSample(np.array(pos), np.array([1.0, 0, 0, 0]), t, t + 0.001, frame)
+
+
+def test_sample_rejects_bad_shapes() -> None:
+    with pytest.raises(ValueError, match="position_ned"):
+        PoseSample(np.zeros(2), None, 0.0, 0.0, 0)
+    with pytest.raises(ValueError, match="quaternion_wxyz"):
+        PoseSample(np.zeros(3), np.zeros(3), 0.0, 0.0, 0)
+
+
+@given(st.lists(st.floats(0, 100, allow_nan=False), min_size=1, max_size=30))
+def test_newest_capture_wins_whatever_the_arrival_order(times: list[float]) -> None:
+    buf = PoseBuffer(["alpha"])
+    for i, t in enumerate(times):
+        buf.publish("alpha", sample(t, (t, 0.0, 0.0), frame=i))
+    latest = buf.latest("alpha")
+    assert latest is not None
+    assert latest.t_capture == max(times)
+
+
+def test_age_grows_until_new_sample_and_unknown_vehicle_is_named() -> None:
+    buf = PoseBuffer(["alpha", "bravo"])
+    assert buf.pose_age("alpha", 5.0) == math.inf
+    assert buf.stale_vehicles(5.0, 0.3) == ["alpha", "bravo"]
+    buf.publish("alpha", sample(1.0))
+    assert buf.is_fresh("alpha", 1.2, 0.3)
+    assert not buf.is_fresh("alpha", 1.5, 0.3)
+    assert buf.stale_vehicles(1.2, 0.3) == ["bravo"]
+    with pytest.raises(KeyError, match="charlie"):
+        buf.latest("charlie")
+
+
+def test_frozen_body_is_stale_even_while_samples_keep_arriving() -> None:
+    buf = PoseBuffer(["alpha"], frozen_after=0.5)
+    for k in range(100):
+        buf.publish("alpha", sample(k * 0.01))  # identical values, new timestamps
+    now = 0.99 + 0.001
+    assert buf.pose_age("alpha", now) > 0.5
+    assert not buf.is_fresh("alpha", now, 0.3)
+    # One changed value and it is fresh again.
+    buf.publish("alpha", sample(1.0, (1.0, 2.0, -1.0001)))
+    assert buf.is_fresh("alpha", 1.002, 0.3)
+
+
+def test_identical_values_within_threshold_are_fresh() -> None:
+    buf = PoseBuffer(["alpha"], frozen_after=0.5)
+    for k in range(20):
+        buf.publish("alpha", sample(k * 0.01))
+    assert buf.is_fresh("alpha", 0.2, 0.3)
+
+
+def test_callbacks_see_accepted_samples_only_and_can_unregister() -> None:
+    buf = PoseBuffer(["alpha"])
+    seen: list[tuple[str, int]] = []
+    unregister = buf.on_pose(lambda v, s: seen.append((v, s.frame_number)))
+    buf.publish("alpha", sample(1.0, frame=1))
+    buf.publish("alpha", sample(0.5, frame=2))  # older: dropped
+    unregister()
+    buf.publish("alpha", sample(2.0, frame=3))
+    assert seen == [("alpha", 1)]
+    assert buf.stats("alpha").dropped_old == 1
+
+
+def test_mock_tick_with_manual_clock_and_dropout() -> None:
+    clock = ManualClock()
+
+    def script(t: float) -> dict[str, ScriptPose]:
+        poses: dict[str, ScriptPose] = {"alpha": (np.array([t, 0.0, -1.0]), None)}
+        if t < 1.0:
+            poses["bravo"] = (np.array([0.0, t, -1.0]), None)
+        return poses
+
+    src = MockPoseSource(["alpha", "bravo"], script, clock, rate_hz=10)
+    assert isinstance(src, PoseSource)
+    for _ in range(20):
+        src.tick()
+        clock.advance(0.1)
+    assert src.stale_vehicles(clock.now(), 0.3) == ["bravo"]
+    latest = src.latest("alpha")
+    assert latest is not None and latest.position_ned[0] == pytest.approx(1.9)
+
+
+def test_mock_runs_at_its_rate_on_a_sped_up_clock() -> None:
+    clock = ScaledClock(20.0)
+    src = MockPoseSource(["alpha"], static_script({"alpha": [0.0, 0.0, -1.0]}), clock, rate_hz=50)
+
+    async def run() -> None:
+        async with src:
+            await clock.sleep(1.0)
+        assert src.is_fresh("alpha", clock.now(), 0.1)
+
+    asyncio.run(run())
+    count = src.stats("alpha").samples
+    assert 35 <= count <= 60
+
+
+def test_static_script_rejects_bad_poses() -> None:
+    with pytest.raises(ValueError, match=r"poses\.alpha"):
+        static_script({"alpha": [0.0, 1.0]})
