@@ -1,0 +1,169 @@
+"""Parameters of the swarm controller: frozen, range-checked, and the only place defaults live.
+
+The defaults suit the paper's real-robot experiment (Section 5): three small quadcopters in a
+room, about a metre apart, flying at walking pace. A larger simulated swarm (Section 4, 32
+agents) uses the same classes with other values, e.g.
+``BoidsParams(d0=2.0, d_com=8.0, neighbours=7)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+def _check(cls: str, name: str, value: float, *, lo: float = 0.0, strict: bool = True) -> None:
+    ok = math.isfinite(value) and (value > lo if strict else value >= lo)
+    if not ok:
+        op = ">" if strict else ">="
+        raise ValueError(f"{cls}.{name} must be finite and {op} {lo}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class BoidsParams:
+    """Cohesion/repulsion geometry (paper Section 2.1, eqs 1-3).
+
+    Attributes:
+        d0: distance at which cohesion and repulsion balance, m (``d0`` in eqs 1-2).
+        d_com: communication distance; no interaction at or beyond it, m (``d_com``).
+        neighbours: size of the topological neighbourhood ``|N_i|`` (eq 3): each agent
+            interacts with this many nearest agents, further limited to those within ``d_com``.
+    """
+
+    d0: float = 1.0
+    d_com: float = 4.0
+    neighbours: int = 6
+
+    def __post_init__(self) -> None:
+        _check("BoidsParams", "d0", self.d0)
+        _check("BoidsParams", "d_com", self.d_com)
+        if not self.d_com > self.d0:
+            raise ValueError(
+                f"BoidsParams.d_com ({self.d_com}) must be greater than d0 ({self.d0})"
+            )
+        if isinstance(self.neighbours, bool) or not isinstance(self.neighbours, int):
+            raise ValueError(f"BoidsParams.neighbours must be an int, got {self.neighbours!r}")
+        if self.neighbours < 1:
+            raise ValueError(f"BoidsParams.neighbours must be >= 1, got {self.neighbours}")
+
+
+@dataclass(frozen=True)
+class ObstacleParams:
+    """Repulsion from obstacle surfaces and arena walls (Khatib-style potential field).
+
+    The paper lists obstacle avoidance as a goal but gives no formula; see ``obstacles.py``.
+
+    Attributes:
+        influence: distance from an obstacle surface within which it repels, m.
+        wall_influence: distance from an arena wall (including floor and ceiling) within
+            which it repels, m.
+        gain: strength ``eta`` of the potential, m^4/s: the repulsive speed at surface
+            distance ``rho`` is ``gain * (1/rho - 1/influence) / rho**2``.
+        min_distance: surface distance below which ``rho`` is clamped, so the push stays
+            finite on or inside a surface, m.
+    """
+
+    influence: float = 1.0
+    wall_influence: float = 0.8
+    gain: float = 0.05
+    min_distance: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name in ("influence", "wall_influence", "min_distance"):
+            _check("ObstacleParams", name, getattr(self, name))
+        _check("ObstacleParams", "gain", self.gain, strict=False)
+        for name in ("influence", "wall_influence"):
+            if not getattr(self, name) > self.min_distance:
+                raise ValueError(
+                    f"ObstacleParams.{name} ({getattr(self, name)}) must be greater than "
+                    f"min_distance ({self.min_distance})"
+                )
+
+
+@dataclass(frozen=True)
+class LeaderParams:
+    """The migrating virtual leader and the direction term (paper Section 2.2, eqs 5-11).
+
+    Attributes:
+        speed: leader speed along its waypoint path, m/s.
+        max_lag: the leader waits (does not advance) while the swarm centroid is farther than
+            this from it, m. This is the "pinning": the leader pulls the swarm forward and is
+            restrained by it.
+        arrive_tolerance: the path is done once the leader is at the last waypoint and the
+            swarm centroid is within this distance of it, m.
+        w1: weight of the direction towards the leader, ``D_vl`` (eq 11), dimensionless.
+        w2: weight of the neighbour repulsion ``R`` (eq 11), m.
+        soft_radius: ``D_vl`` (eq 8) is a unit vector beyond this distance from the leader
+            and shrinks linearly to zero inside it, so it is continuous at the leader, m.
+        repulsion_floor: distances below this are clamped in ``R_n`` (eq 9), keeping it finite
+            for coincident agents, m.
+    """
+
+    speed: float = 0.5
+    max_lag: float = 1.5
+    arrive_tolerance: float = 0.3
+    w1: float = 1.0
+    w2: float = 0.2
+    soft_radius: float = 1.0
+    repulsion_floor: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("speed", "max_lag", "arrive_tolerance", "soft_radius", "repulsion_floor"):
+            _check("LeaderParams", name, getattr(self, name))
+        for name in ("w1", "w2"):
+            _check("LeaderParams", name, getattr(self, name), strict=False)
+
+
+@dataclass(frozen=True)
+class LimitParams:
+    """Vehicle limits applied to every velocity command.
+
+    Attributes:
+        max_speed: largest horizontal (north-east) speed, m/s.
+        max_vertical_speed: largest vertical speed, up or down, m/s.
+        max_accel: largest change of the commanded velocity per second, m/s^2.
+    """
+
+    max_speed: float = 1.0
+    max_vertical_speed: float = 0.5
+    max_accel: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("max_speed", "max_vertical_speed", "max_accel"):
+            _check("LimitParams", name, getattr(self, name))
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Everything ``velocity_command`` needs besides the state and the learned gains.
+
+    Attributes:
+        boids: eqs 1-3 geometry.
+        obstacles: obstacle and wall repulsion.
+        leader: virtual leader and eqs 8-11.
+        limits: speed and acceleration limits.
+        leader_gain: speed per unit of the direction term ``D`` (eq 11), m/s.
+        leader_max_speed: the leader term's speed is saturated at this value, m/s.
+    """
+
+    boids: BoidsParams = field(default_factory=BoidsParams)
+    obstacles: ObstacleParams = field(default_factory=ObstacleParams)
+    leader: LeaderParams = field(default_factory=LeaderParams)
+    limits: LimitParams = field(default_factory=LimitParams)
+    leader_gain: float = 0.5
+    leader_max_speed: float = 0.8
+
+    def __post_init__(self) -> None:
+        _check("ControllerParams", "leader_gain", self.leader_gain, strict=False)
+        _check("ControllerParams", "leader_max_speed", self.leader_max_speed)
+        for name, cls in (
+            ("boids", BoidsParams),
+            ("obstacles", ObstacleParams),
+            ("leader", LeaderParams),
+            ("limits", LimitParams),
+        ):
+            if not isinstance(getattr(self, name), cls):
+                raise ValueError(
+                    f"ControllerParams.{name} must be a {cls.__name__}, "
+                    f"got {type(getattr(self, name)).__name__}"
+                )
