@@ -1,0 +1,237 @@
+"""The flight folder: one directory per flight holding every record of it, and preflight checks.
+
+``flights/<UTC timestamp>-<mission>/`` holds ``mavlink.tlog``, ``controller.log``, ``mission.yaml``
+(the mission used, signing secrets redacted), ``qtable.yaml`` (the table used, if any),
+``events.log`` (one line per failsafe or STATUSTEXT, flushed per line) and, at the end,
+``summary.json`` and ``summary.txt``. ``check_writable`` fails before takeoff, not after.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from gcs.record.controller_log import ControllerLogWriter
+from gcs.record.errors import RecordingError
+from gcs.record.redact import redact_signing
+from gcs.record.tlog import TlogWriter
+
+DEFAULT_ROOT = "flights"
+DEFAULT_MIN_FREE_BYTES = 200 * 1024 * 1024  # an hour of a 32-vehicle flight at 50 Hz, with margin
+
+TLOG_NAME = "mavlink.tlog"
+CONTROLLER_LOG_NAME = "controller.log"
+MISSION_NAME = "mission.yaml"
+QTABLE_NAME = "qtable.yaml"
+EVENTS_NAME = "events.log"
+SUMMARY_JSON = "summary.json"
+SUMMARY_TXT = "summary.txt"
+
+
+def _mib(n: float) -> str:
+    return f"{n / (1024 * 1024):.1f} MiB"
+
+
+def check_writable(root: str | Path, min_free_bytes: int = DEFAULT_MIN_FREE_BYTES) -> int:
+    """Create ``root`` if needed, prove a file can be written there, and check free space.
+
+    Returns the free bytes; raises RecordingError naming the path and the free space.
+    """
+    p = Path(root)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RecordingError(
+            f"{p}: cannot create the flight log folder ({exc.strerror or exc})"
+        ) from exc
+    probe = p / f".write-test-{os.getpid()}-{threading.get_ident()}"
+    try:
+        with open(probe, "wb") as f:
+            f.write(b"x")
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as exc:
+        raise RecordingError(
+            f"{p}: flight log folder is not writable ({exc.strerror or exc})"
+        ) from exc
+    finally:
+        probe.unlink(missing_ok=True)
+    free = shutil.disk_usage(p).free
+    if free < min_free_bytes:
+        raise RecordingError(
+            f"{p}: only {_mib(free)} free, at least {_mib(min_free_bytes)} needed to record the flight"
+        )
+    return free
+
+
+def _safe_name(mission_name: str) -> str:
+    name = re.sub(r"[^A-Za-z0-9_.-]+", "-", mission_name).strip("-.")
+    return name or "mission"
+
+
+class EventLog:
+    """``events.log``: ``<UNIX time> <source> <text>`` lines, each flushed as it is written."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._lock = threading.Lock()
+        try:
+            # Held open for the whole flight, closed by close().
+            self._f = open(path, "a", encoding="utf-8", buffering=1)  # noqa: SIM115
+        except OSError as exc:
+            raise RecordingError(f"{path}: cannot create ({exc.strerror or exc})") from exc
+
+    def write(self, source: str, text: str, t_wall: float | None = None) -> None:
+        t = time.time() if t_wall is None else t_wall
+        line = f"{t:.6f} {source} {' '.join(text.splitlines())}\n"
+        with self._lock:
+            if self._f.closed:
+                return
+            self._f.write(line)
+            self._f.flush()
+
+    def close(self) -> None:
+        with self._lock:
+            if not self._f.closed:
+                self._f.close()
+
+
+class FlightFolder:
+    """The files of one flight. Create with ``FlightFolder.create``; ``close()`` at the end."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.tlog: TlogWriter | None = None
+        self.controller_log: ControllerLogWriter | None = None
+        self.events = EventLog(path / EVENTS_NAME)
+        self._closed = False
+
+    @classmethod
+    def create(
+        cls,
+        root: str | Path = DEFAULT_ROOT,
+        mission_name: str = "mission",
+        *,
+        t_wall: float | None = None,
+        min_free_bytes: int = DEFAULT_MIN_FREE_BYTES,
+    ) -> FlightFolder:
+        """Check ``root`` (writable, enough space) and make ``root/<UTC stamp>-<mission>/``."""
+        check_writable(root, min_free_bytes)
+        t = time.time() if t_wall is None else t_wall
+        stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime(t))
+        base = Path(root) / f"{stamp}-{_safe_name(mission_name)}"
+        path = base
+        for i in range(2, 1000):
+            try:
+                path.mkdir(parents=False, exist_ok=False)
+                break
+            except FileExistsError:
+                path = base.with_name(f"{base.name}-{i}")
+            except OSError as exc:
+                raise RecordingError(f"{path}: cannot create ({exc.strerror or exc})") from exc
+        else:
+            raise RecordingError(f"{base}: too many flight folders with this name")
+        return cls(path)
+
+    @property
+    def tlog_path(self) -> Path:
+        return self.path / TLOG_NAME
+
+    @property
+    def controller_log_path(self) -> Path:
+        return self.path / CONTROLLER_LOG_NAME
+
+    def open_tlog(self) -> TlogWriter:
+        """The tlog writer (``folder.tlog.tap`` goes to ``link.add_tap``)."""
+        if self.tlog is None:
+            self.tlog = TlogWriter(self.tlog_path)
+        return self.tlog
+
+    def open_controller_log(self, vehicle_names: Sequence[str]) -> ControllerLogWriter:
+        if self.controller_log is None:
+            self.controller_log = ControllerLogWriter(self.controller_log_path, vehicle_names)
+        return self.controller_log
+
+    def copy_mission(self, mission_path: str | Path) -> Path:
+        """Copy the mission file as it was read, with signing secrets redacted."""
+        src = Path(mission_path)
+        try:
+            text = src.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise RecordingError(
+                f"{src}: cannot read the mission file ({exc.strerror or exc})"
+            ) from exc
+        dst = self.path / MISSION_NAME
+        _write_text(dst, redact_signing(text))
+        return dst
+
+    def copy_qtable(self, qtable_path: str | Path) -> Path:
+        """Copy the Q-table file byte for byte."""
+        dst = self.path / QTABLE_NAME
+        try:
+            shutil.copyfile(qtable_path, dst)
+        except OSError as exc:
+            raise RecordingError(
+                f"{qtable_path}: cannot copy the Q-table ({exc.strerror or exc})"
+            ) from exc
+        return dst
+
+    def write_summary(self, summary: Mapping[str, Any]) -> None:
+        """``summary.json`` (machine) and ``summary.txt`` (operator), each written atomically."""
+        _write_text(
+            self.path / SUMMARY_JSON,
+            json.dumps(summary, indent=2, sort_keys=True, default=str) + "\n",
+        )
+        _write_text(self.path / SUMMARY_TXT, format_summary(summary))
+
+    def close(self) -> None:
+        """Close every log; idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        for w in (self.tlog, self.controller_log):
+            if w is not None:
+                w.close()
+        self.events.close()
+
+    def __enter__(self) -> FlightFolder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def format_summary(summary: Mapping[str, Any], indent: int = 0) -> str:
+    """Indented ``key: value`` lines for a (nested) summary mapping."""
+    lines: list[str] = []
+    pad = "  " * indent
+    for k, v in summary.items():
+        if isinstance(v, Mapping):
+            lines.append(f"{pad}{k}:")
+            lines.append(format_summary(v, indent + 1).rstrip("\n"))
+        elif isinstance(v, list | tuple) and v and isinstance(v[0], Mapping):
+            lines.append(f"{pad}{k}:")
+            for item in v:
+                lines.append(f"{pad}  - " + ", ".join(f"{ik}={iv}" for ik, iv in item.items()))
+        else:
+            lines.append(f"{pad}{k}: {v}")
+    return "\n".join(lines) + "\n"
+
+
+def _write_text(dst: Path, text: str) -> None:
+    tmp = dst.with_name(dst.name + ".tmp")
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, dst)
+    except OSError as exc:
+        raise RecordingError(f"{dst}: cannot write ({exc.strerror or exc})") from exc

@@ -1,0 +1,186 @@
+"""The telemetry log (``.tlog``): every MAVLink packet in and out, as other tools expect it.
+
+A record is an 8-byte big-endian count of microseconds since the UNIX epoch followed by the raw
+frame; pymavlink, ``mavlogdump.py``, MAVExplorer and QGroundControl read that format. The
+writer refuses SETUP_SIGNING (it carries the signing key) and anything that is not whole frames,
+so the log stays well formed. ``read_tlog`` reads through pymavlink; ``read_tlog_raw`` is the
+tolerant reader that stops cleanly at a record cut short by a crash.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import struct
+import threading
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pymavlink import mavutil
+
+from gcs.record.durable import FLUSH_PERIOD_S, DurableAppender
+from gcs.record.errors import RecordingError
+from gcs.record.mavframe import MARKER_V1, MARKER_V2, parse_header, split_frames
+
+_STAMP = struct.Struct(">Q")
+_SETUP_SIGNING: int = mavutil.mavlink.MAVLINK_MSG_ID_SETUP_SIGNING
+
+
+class TlogWriter:
+    """Thread-safe appender of tlog records; pass ``writer.tap`` to ``link.add_tap``."""
+
+    def __init__(self, path: str | Path, flush_period: float = FLUSH_PERIOD_S) -> None:
+        self._out = DurableAppender(path, flush_period)
+        self.path = self._out.path
+        self._lock = threading.Lock()
+        self.records = 0
+        self.refused_signing = 0
+        self.refused_malformed = 0
+
+    def write(self, raw: bytes | bytearray, t_wall: float | None = None) -> bool:
+        """Append one packet (or whole frames back to back) stamped ``t_wall`` UNIX seconds.
+
+        Returns False, and writes nothing, for SETUP_SIGNING or bytes that are not whole
+        MAVLink frames. Time defaults to the system wall clock.
+        """
+        frames = split_frames(raw)
+        with self._lock:
+            if frames is None:
+                self.refused_malformed += 1
+                return False
+            if any(f.msgid == _SETUP_SIGNING for f in frames):
+                self.refused_signing += 1
+                return False
+            t = time.time() if t_wall is None else t_wall
+            self._out.append(_STAMP.pack(max(0, round(t * 1e6))) + bytes(raw))
+            self.records += 1
+            return True
+
+    def tap(self, direction: str, raw_bytes: bytes, t_wall: float) -> None:
+        """The link-layer tap: ``direction`` is 'in' or 'out'; a tlog does not record it."""
+        # A failing disk must not take the link down; the error is kept and shown by ``error``.
+        with contextlib.suppress(RecordingError):
+            self.write(raw_bytes, t_wall)
+
+    @property
+    def error(self) -> OSError | None:
+        return self._out.error
+
+    def flush(self) -> None:
+        self._out.flush()
+
+    def close(self) -> None:
+        self._out.close()
+
+    def __enter__(self) -> TlogWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+@dataclass
+class RawRecord:
+    """One tlog record: UNIX time, the raw frame, its decoded message (None if undecodable)."""
+
+    t: float
+    raw: bytes
+    msg: Any = None
+
+
+@dataclass
+class TlogScan:
+    """Tally of a tolerant read: how many records, and what was skipped or cut short."""
+
+    records: int = 0
+    bad_crc: int = 0
+    skipped_bytes: int = 0
+    truncated_bytes: int = 0
+    unknown_ids: dict[int, int] = field(default_factory=dict)
+
+
+def read_tlog(path: str | Path) -> Iterator[tuple[float, Any]]:
+    """(UNIX time, message) for every message pymavlink decodes in ``path``.
+
+    Uses pymavlink's streaming log reader: ``mavutil.mavlink_connection`` picks the mmap reader
+    for ``.tlog`` files, which raises on a log whose last record is cut short.
+    """
+    if not Path(path).is_file():
+        raise RecordingError(f"{path}: no such tlog file")
+    conn = mavutil.mavlogfile(str(path), robust_parsing=True)
+    try:
+        while True:
+            msg = conn.recv_match(blocking=False)
+            if msg is None:
+                return
+            if msg.get_type() == "BAD_DATA":
+                continue
+            yield float(msg._timestamp), msg
+    finally:
+        conn.close()
+
+
+def read_tlog_raw(path: str | Path, scan: TlogScan | None = None) -> Iterator[RawRecord]:
+    """Every whole record of ``path``, decoded; stops without error at a truncated last record.
+
+    A record whose checksum fails is skipped by searching forward for the next plausible
+    record (the timestamp within three days of the last good one), as pymavlink does.
+    """
+    data = _read_bytes(path)
+    scan = scan if scan is not None else TlogScan()
+    mav = mavutil.mavlink.MAVLink(None)
+    mav.robust_parsing = True
+    off = 0
+    n = len(data)
+    last_t: float | None = None
+    while off + _STAMP.size < n:
+        (tusec,) = _STAMP.unpack_from(data, off)
+        t = tusec * 1e-6
+        h = parse_header(data, off + _STAMP.size)
+        plausible = last_t is None or abs(t - last_t) <= 3 * 86400
+        if h is None or not plausible:
+            if h is None and _header_cut_short(data, off + _STAMP.size):
+                scan.truncated_bytes = n - off
+                return
+            off += 1
+            scan.skipped_bytes += 1
+            continue
+        end = off + _STAMP.size + h.length
+        if end > n:
+            scan.truncated_bytes = n - off
+            return
+        frame = bytes(data[off + _STAMP.size : end])
+        try:
+            msg = mav.decode(bytearray(frame))
+        except mavutil.mavlink.MAVError:
+            scan.bad_crc += 1
+            off += 1
+            scan.skipped_bytes += 1
+            continue
+        if isinstance(msg, mavutil.mavlink.MAVLink_unknown):
+            scan.unknown_ids[h.msgid] = scan.unknown_ids.get(h.msgid, 0) + 1
+            msg = None
+        else:
+            msg._timestamp = t
+        scan.records += 1
+        last_t = t
+        off = end
+        yield RawRecord(t=t, raw=frame, msg=msg)
+    if off < n:
+        scan.truncated_bytes = n - off
+
+
+def _header_cut_short(data: bytes, off: int) -> bool:
+    """True when the bytes at ``off`` start a MAVLink header that the file ends inside."""
+    if off >= len(data):
+        return True
+    return data[off] in (MARKER_V1, MARKER_V2) and parse_header(data, off) is None
+
+
+def _read_bytes(path: str | Path) -> bytes:
+    try:
+        return Path(path).read_bytes()
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read ({exc.strerror or exc})") from exc
