@@ -1,0 +1,121 @@
+"""OptiTrack Motive through the ``natnet`` client (NatNet over UDP, unicast).
+
+The client is blocking and thread-based: ``connect`` polls for the server-info reply and
+``run_async`` starts two receiver threads. Both are driven from here through
+``run_blocking`` (thread + timeout) and every frame is handed to the event loop with
+``call_soon_threadsafe``. Rigid-body names come from the model definitions (``id -> name``);
+frames carry ids. Motive must stream in **unicast** mode. NatNet quaternions are scalar last.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import socket
+from typing import Any
+
+import numpy as np
+
+from gcs.mocap.backends.base import (
+    BodyFrame,
+    FrameHandler,
+    MocapConnectError,
+    MocapFrame,
+    run_blocking,
+)
+from gcs.mocap.frames import quat_from_xyzw, quat_to_matrix
+
+
+def local_address_towards(host: str, port: int) -> str:
+    """The local interface address used to reach ``host`` (a UDP connect sends nothing)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.connect((host, port))
+        except OSError as exc:
+            raise MocapConnectError(f"optitrack {host}:{port}: no route ({exc})") from None
+        return str(s.getsockname()[0])
+
+
+class NatNetBackend:
+    """One NatNet client streaming rigid bodies."""
+
+    def __init__(self, host: str, port: int) -> None:
+        self.host = host
+        self.port = port
+        self._client: Any = None
+        self._names: dict[int, str] = {}
+        self._loop: asyncio.AbstractEventLoop | None = None
+
+    @property
+    def address(self) -> str:
+        return f"optitrack {self.host}:{self.port}"
+
+    @property
+    def connected(self) -> bool:
+        return self._client is not None and bool(self._client.connected)
+
+    async def connect(self, timeout: float) -> list[str] | None:
+        try:
+            from natnet import NatNetClient
+        except ImportError as exc:  # pragma: no cover - depends on the installation
+            raise MocapConnectError(
+                f"{self.address}: the 'natnet' package is not installed ({exc})"
+            ) from None
+        self._loop = asyncio.get_running_loop()
+        client = NatNetClient(
+            server_ip_address=self.host,
+            local_ip_address=local_address_towards(self.host, self.port),
+            command_port=self.port,
+            data_port=self.port + 1,
+            use_multicast=False,
+        )
+        client.on_data_description_received_event.handlers.append(self._on_descriptions)
+        try:
+            await run_blocking(lambda: client.connect(timeout=timeout), timeout + 1.0, self.address)
+        except TimeoutError:
+            raise MocapConnectError(
+                f"{self.address}: no NatNet server info within {timeout:g} s (is Motive "
+                "streaming in unicast mode to this machine?)"
+            ) from None
+        except OSError as exc:
+            raise MocapConnectError(f"{self.address}: {exc}") from None
+        self._client = client
+        return None  # names arrive with the model definitions
+
+    def _on_descriptions(self, descs: Any) -> None:
+        names = {int(rb.id_num): str(rb.name) for rb in descs.rigid_bodies if rb.name}
+        if self._loop is not None:
+            self._loop.call_soon_threadsafe(self._names.update, names)
+
+    def frame_from_data(self, frame: Any) -> MocapFrame:
+        bodies: list[BodyFrame] = []
+        for rb in frame.rigid_bodies or ():
+            name = self._names.get(int(rb.id_num))
+            if name is None or rb.tracking_valid is False:
+                continue
+            bodies.append(
+                BodyFrame(
+                    name,
+                    np.asarray(rb.pos, dtype=np.float64),
+                    quat_to_matrix(quat_from_xyzw(rb.rot)),
+                )
+            )
+        ts = frame.suffix.timestamp if frame.suffix is not None else None
+        return MocapFrame(int(frame.prefix.frame_number), ts, tuple(bodies))
+
+    async def start(self, on_frame: FrameHandler) -> None:
+        client = self._client
+        loop = self._loop
+        if client is None or loop is None:
+            raise MocapConnectError(f"{self.address}: start() before connect()")
+
+        def on_data(frame: Any) -> None:
+            loop.call_soon_threadsafe(lambda: on_frame(self.frame_from_data(frame)))
+
+        client.on_data_frame_received_event.handlers.append(on_data)
+        client.request_modeldef()
+        client.run_async()
+
+    async def close(self) -> None:
+        client, self._client = self._client, None
+        if client is not None:
+            await run_blocking(client.shutdown, 2.0, self.address)

@@ -1,0 +1,130 @@
+"""A ``PoseSource`` fed by a motion-capture backend: body names -> vehicles, axes -> NED.
+
+Capture times: servers stamp frames on their own clock. ``ServerClockMap`` maps them onto the
+GCS clock with the smallest offset seen so far (``t_received - t_server``), the usual
+one-way estimate: the fastest frame is taken as zero-latency, so reported latency is the
+delay *above* the fastest delivery (queueing, jitter), which is what grows when the link or
+the GCS falls behind. A server restart (timestamps going backwards) resets the map. Frames
+without a server timestamp are stamped on arrival.
+
+``make_pose_source(config, clock)`` is what the mission runner calls: a ``MockPoseSource``
+for ``system: mock``, otherwise a ``MocapPoseSource`` over the configured backend.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gcs.clock import Clock
+from gcs.mocap.backends import MocapBackend, MocapConnectError, MocapFrame, make_backend
+from gcs.mocap.config import MocapConfig
+from gcs.mocap.frames import FrameConverter
+from gcs.pose.mock import MockPoseSource, ScriptPose, static_script
+from gcs.pose.source import BufferedPoseSource, PoseBuffer, PoseSample, PoseSource
+
+
+class ServerClockMap:
+    """Maps server timestamps (s) to local clock seconds via the minimum observed offset."""
+
+    def __init__(self) -> None:
+        self._offset = math.inf
+        self._last_server = -math.inf
+
+    def to_local(self, t_server: float, t_received: float) -> float:
+        if t_server < self._last_server:
+            self._offset = math.inf  # server restarted its clock
+        self._last_server = t_server
+        self._offset = min(self._offset, t_received - t_server)
+        return t_server + self._offset
+
+
+class MocapPoseSource(BufferedPoseSource):
+    """Poses of the configured vehicles from a mocap server, in NED."""
+
+    def __init__(
+        self, config: MocapConfig, clock: Clock, backend: MocapBackend | None = None
+    ) -> None:
+        super().__init__(PoseBuffer(config.bodies.keys(), frozen_after=config.frozen_after_s))
+        self.config = config
+        self._clock = clock
+        self.backend = backend if backend is not None else make_backend(config)
+        self._conv = FrameConverter(config.up_axis, config.forward_axis)
+        self._vehicle_of_body = config.vehicle_of_body
+        self._clock_map = ServerClockMap()
+        self.frames_received = 0
+        self.server_bodies: list[str] | None = None
+        self._started = False
+
+    @property
+    def connected(self) -> bool:
+        return self._started and self.backend.connected
+
+    async def start(self) -> None:
+        if self._started:
+            return
+        names = await self.backend.connect(self.config.connect_timeout_s)
+        self.server_bodies = names
+        if names is not None:
+            missing = [
+                f"{body!r} (vehicle {veh})"
+                for veh, body in self.config.bodies.items()
+                if body not in names
+            ]
+            if missing:
+                await self.backend.close()
+                raise MocapConnectError(
+                    f"{self.backend.address}: rigid bodies {', '.join(missing)} are not defined "
+                    f"on the server (it has: {', '.join(names) or 'none'}); check mocap.bodies"
+                )
+        await self.backend.start(self.handle_frame)
+        self._started = True
+
+    async def stop(self) -> None:
+        self._started = False
+        await self.backend.close()
+
+    def handle_frame(self, frame: MocapFrame) -> None:
+        """Convert and publish one frame (called by the backend in the event loop)."""
+        t_rx = self._clock.now()
+        self.frames_received += 1
+        if frame.timestamp_s is None:
+            t_cap = t_rx
+        else:
+            t_cap = self._clock_map.to_local(frame.timestamp_s, t_rx)
+        for body in frame.bodies:
+            vehicle = self._vehicle_of_body.get(body.name)
+            if vehicle is None:
+                continue  # a rigid body that is not one of ours
+            pos = self._conv.position_to_ned(body.position_m)
+            quat = None if body.rotation is None else self._conv.rotation_to_ned(body.rotation)
+            if not np.all(np.isfinite(pos)):
+                continue
+            self.buffer.publish(vehicle, PoseSample(pos, quat, t_cap, t_rx, frame.frame_number))
+
+
+def mock_source(config: MocapConfig, clock: Clock) -> MockPoseSource:
+    """The ``system: mock`` source: the configured fixed poses, at ``stream_hz`` (100 Hz)."""
+    poses: dict[str, ScriptPose] = {}
+    for vehicle, body in config.bodies.items():
+        mp = config.mock[body]
+        half = math.radians(mp.yaw_deg) / 2
+        poses[vehicle] = (
+            np.array(mp.position, dtype=np.float64),
+            np.array([math.cos(half), 0.0, 0.0, math.sin(half)]),
+        )
+    return MockPoseSource(
+        config.bodies.keys(),
+        static_script(poses),
+        clock,
+        rate_hz=config.stream_hz or 100.0,
+        frozen_after=None,
+    )
+
+
+def make_pose_source(config: MocapConfig, clock: Clock) -> PoseSource:
+    """The pose source for a ``mocap:`` section (not started)."""
+    if config.system == "mock":
+        return mock_source(config, clock)
+    return MocapPoseSource(config, clock)
