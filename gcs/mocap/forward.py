@@ -56,6 +56,7 @@ def covariance_21(position_std: float, attitude_std: float) -> list[float]:
 class _VehicleState:
     last_sent: float = -math.inf
     last_frame: int = -1
+    last_fresh: float = -math.inf
     was_stale: bool = True
     ever_sent: bool = False
     reset_counter: int = 0
@@ -161,6 +162,9 @@ class PoseForwarder:
         if not self._source.is_fresh(vehicle, now, self._stale_after):
             st.was_stale = True
             return
+        if now - st.last_fresh > self._stale_after:
+            st.was_stale = True  # a silent gap: no sample at all for longer than the limit
+        st.last_fresh = now
         if now - st.last_sent < self._min_interval or sample.frame_number == st.last_frame:
             return
         if st.was_stale and st.ever_sent:
