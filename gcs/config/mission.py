@@ -15,6 +15,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from gcs.config.loader import FrozenModel, load_yaml_model
 from gcs.config.world import NE, World
+from gcs.mocap.config import MocapConfig
 from sitl.config import SimSection, VehicleSim
 
 _LINK_RE = re.compile(
@@ -70,6 +71,7 @@ class MissionConfig(FrozenModel):
     )
     flight: FlightConfig = FlightConfig()
     sim: SimSection = SimSection()
+    mocap: MocapConfig | None = None
 
     @field_validator("vehicles")
     @classmethod
