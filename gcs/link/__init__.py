@@ -1,0 +1,69 @@
+"""MAVLink 2 link layer: connections, per-vehicle telemetry, commands, parameters, autopilots.
+
+Entry points: ``LinkManager`` (one ``Link`` per distinct URL, ``Vehicle`` handles by name),
+``Link`` (one socket or serial port), ``VehicleState`` (telemetry), ``send_command`` (the request
+primitive), ``Px4Strategy`` / ``ArduPilotStrategy`` (everything autopilot-specific).
+"""
+
+from gcs.link.autopilot import (
+    STRATEGIES,
+    ArduPilotStrategy,
+    AutopilotStrategy,
+    Px4Strategy,
+    strategy_for,
+    velocity_setpoint,
+)
+from gcs.link.commands import CommandPolicy, request_message, send_command, set_message_interval
+from gcs.link.connection import GCS_COMPID, GCS_SYSID, Link
+from gcs.link.errors import (
+    CommandDenied,
+    CommandTimeout,
+    LinkError,
+    LinkOpenError,
+    ModeChangeFailed,
+    ParamError,
+    PreconditionFailed,
+    SigningKeyError,
+    VehicleNotFound,
+    WrongAutopilot,
+)
+from gcs.link.manager import LinkManager
+from gcs.link.params import ParamPolicy, param_list, param_read, param_set
+from gcs.link.signing import SigningConfig, SigningKey
+from gcs.link.vehicle import Vehicle
+from gcs.link.vehicle_state import VehicleState
+
+__all__ = [
+    "GCS_COMPID",
+    "GCS_SYSID",
+    "STRATEGIES",
+    "ArduPilotStrategy",
+    "AutopilotStrategy",
+    "CommandDenied",
+    "CommandPolicy",
+    "CommandTimeout",
+    "Link",
+    "LinkError",
+    "LinkManager",
+    "LinkOpenError",
+    "ModeChangeFailed",
+    "ParamError",
+    "ParamPolicy",
+    "PreconditionFailed",
+    "Px4Strategy",
+    "SigningConfig",
+    "SigningKey",
+    "SigningKeyError",
+    "Vehicle",
+    "VehicleNotFound",
+    "VehicleState",
+    "WrongAutopilot",
+    "param_list",
+    "param_read",
+    "param_set",
+    "request_message",
+    "send_command",
+    "set_message_interval",
+    "strategy_for",
+    "velocity_setpoint",
+]

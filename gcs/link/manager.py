@@ -1,0 +1,127 @@
+"""``LinkManager``: opens each distinct link URL of a mission once and hands out ``Vehicle``s.
+
+Vehicles sharing a URL share one ``Link`` (routed by system id); vehicles on their own URL get
+their own. Taps and signing added here apply to every link, present and future.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING
+
+from gcs.clock import Clock
+from gcs.link.connection import HEARTBEAT_HZ, Link, Tap, normalize_url
+from gcs.link.errors import VehicleNotFound
+from gcs.link.vehicle import Vehicle
+
+if TYPE_CHECKING:
+    from gcs.config.mission import MissionConfig
+    from gcs.link.signing import SigningKey
+
+
+class LinkManager:
+    """The mission's links and vehicles."""
+
+    def __init__(self, clock: Clock, *, heartbeat_hz: float = HEARTBEAT_HZ) -> None:
+        self.clock = clock
+        self.heartbeat_hz = heartbeat_hz
+        self.links: dict[str, Link] = {}
+        self.vehicles: dict[str, Vehicle] = {}
+        self._taps: list[Tap] = []
+        self._signing: tuple[SigningKey, int, bool] | None = None
+
+    @classmethod
+    def from_mission(
+        cls, mission: MissionConfig, clock: Clock, *, heartbeat_hz: float = HEARTBEAT_HZ
+    ) -> LinkManager:
+        mgr = cls(clock, heartbeat_hz=heartbeat_hz)
+        for name, v in mission.vehicles.items():
+            mgr.add_vehicle(name, v.link, v.sysid, v.autopilot)
+        return mgr
+
+    def add_vehicle(self, name: str, url: str, sysid: int, autopilot: str | None = None) -> Vehicle:
+        if name in self.vehicles:
+            raise ValueError(f"vehicle {name!r} is already added")
+        key = normalize_url(url)
+        link = self.links.get(key)
+        if link is None:
+            link = Link(key, clock=self.clock, heartbeat_hz=self.heartbeat_hz)
+            for tap in self._taps:
+                link.add_tap(tap)
+            self.links[key] = link
+        veh = Vehicle(name, link, sysid, autopilot)
+        self.vehicles[name] = veh
+        return veh
+
+    def vehicle(self, name: str) -> Vehicle:
+        try:
+            return self.vehicles[name]
+        except KeyError:
+            known = ", ".join(self.vehicles) or "none"
+            raise VehicleNotFound(name, f"not in this mission (vehicles: {known})") from None
+
+    def add_tap(self, tap: Tap) -> Callable[[], None]:
+        """``tap(direction, raw, t_wall)`` on every link (see ``Link.add_tap``)."""
+        self._taps.append(tap)
+        removers = [link.add_tap(tap) for link in self.links.values()]
+
+        def remove() -> None:
+            if tap in self._taps:
+                self._taps.remove(tap)
+            for r in removers:
+                r()
+
+        return remove
+
+    def enable_signing(
+        self, key: SigningKey, first_link_id: int = 0, accept_unsigned: bool = False
+    ) -> None:
+        """Sign on every link; link ids ``first_link_id``, +1 per link in URL order."""
+        self._signing = (key, first_link_id, accept_unsigned)
+        self._apply_signing()
+
+    def _apply_signing(self) -> None:
+        if self._signing is None:
+            return
+        key, first, accept = self._signing
+        for i, link in enumerate(self.links.values()):
+            if link.is_open:
+                link.enable_signing(key, (first + i) % 256, accept)
+
+    async def open(self) -> None:
+        """Open every link (all of them or none: a failure closes those already open)."""
+        try:
+            for link in self.links.values():
+                await link.open()
+        except BaseException:
+            await self.close()
+            raise
+        self._apply_signing()
+
+    async def close(self) -> None:
+        await asyncio.gather(*(link.close() for link in self.links.values()))
+
+    async def __aenter__(self) -> LinkManager:
+        await self.open()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.close()
+
+    async def wait_connected(self, timeout: float, names: Iterable[str] | None = None) -> None:
+        """Wait for a heartbeat from every vehicle (or ``names``); one error naming all missing."""
+        vehicles = (
+            [self.vehicle(n) for n in names] if names is not None else list(self.vehicles.values())
+        )
+        results = await asyncio.gather(
+            *(v.wait_heartbeat(timeout) for v in vehicles), return_exceptions=True
+        )
+        errors = [r for r in results if isinstance(r, BaseException)]
+        if len(errors) == 1:
+            raise errors[0]
+        if errors:
+            raise VehicleNotFound(
+                ", ".join(v.name for v, r in zip(vehicles, results, strict=True) if r is not None),
+                "; ".join(str(e) for e in errors),
+            )
