@@ -4,8 +4,8 @@ Which rules apply depends on how the mission flies. The mission file states some
 directly and the rest is inferred, in this order (an explicit argument always wins):
 
 - pose source: ``mocap`` when the mission has a ``mocap`` section, else ``gps``;
-- site: ``indoor`` when the pose source is mocap or the simulator runs in indoor mode,
-  else ``outdoor``;
+- site: ``indoor`` when the pose source is mocap or any vehicle's simulator runs in indoor
+  mode (``vehicles.NAME.sim.indoor``), else ``outdoor``;
 - RC: no safety pilot's transmitter unless told (``gcs check --rc``);
 - signing: on when the mission has a ``signing`` section.
 
@@ -63,7 +63,7 @@ def mission_context(
     src: Literal["mocap", "gps"] = pose_source or (
         "mocap" if _has_section(mission, "mocap") else "gps"
     )
-    sim_indoor = bool(getattr(mission.sim, "indoor", False))
+    sim_indoor = any(bool(getattr(v.sim, "indoor", False)) for v in mission.vehicles.values())
     where: Literal["indoor", "outdoor"] = site or (
         "indoor" if src == "mocap" or sim_indoor else "outdoor"
     )

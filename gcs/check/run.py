@@ -1,0 +1,459 @@
+"""Talk to the vehicles for the audit: identify each, read its parameters, and apply ``--fix``.
+
+``run_check`` connects through ``gcs.link`` (a ``LinkManager`` of the mission's links, the
+caller's or its own), waits for every vehicle's HEARTBEAT, asks for AUTOPILOT_VERSION, notes
+from the raw packets whether the vehicle speaks MAVLink 2 and signs, reads the parameters the
+rules name (by name, with the link layer's retries), and judges it all with ``gcs.check.audit``.
+A vehicle heard on its link under another system id than the mission's is still identified
+(under the id it uses) so the report can say which id it has.
+
+``apply_fix`` writes the recommended values after showing the diff and asking, never to an
+armed vehicle (the armed flag of a fresh HEARTBEAT is checked right before each write), and
+reads each value back to confirm it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+from pymavlink import mavutil
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+from rich.table import Table
+
+from gcs.check.audit import (
+    MissionContext,
+    VehicleInfo,
+    Verdict,
+    evaluate,
+    identity_checks,
+    swarm_checks,
+)
+from gcs.check.context import mission_context
+from gcs.check.report import CheckReport, VehicleReport
+from gcs.check.rules import RULES, Rule, rules_for
+from gcs.clock import Clock
+from gcs.config.mission import MissionConfig
+from gcs.link import (
+    CommandDenied,
+    CommandPolicy,
+    CommandTimeout,
+    LinkError,
+    LinkManager,
+    ParamError,
+    ParamPolicy,
+    Vehicle,
+    VehicleState,
+    param_read,
+    param_set,
+    request_message,
+)
+from gcs.link.connection import Link
+from gcs.link.waiting import wait_until
+
+_mav = mavutil.mavlink
+
+
+@dataclass(frozen=True)
+class CheckPolicy:
+    """Timeouts (clock seconds) of the audit's exchanges."""
+
+    heartbeat_timeout: float = 5.0
+    params: ParamPolicy = field(default_factory=lambda: ParamPolicy(timeout=1.0, attempts=3))
+    version: CommandPolicy = field(default_factory=lambda: CommandPolicy(timeout=1.0, attempts=2))
+    armed_fresh_s: float = 3.0
+    """A write needs a HEARTBEAT at most this old, to know the vehicle is disarmed."""
+
+
+DEFAULT_CHECK_POLICY = CheckPolicy()
+
+ParamProgress = Callable[[str, int, int], None]
+"""``progress(vehicle, done, total)`` while parameters are read."""
+
+
+# -- what the raw packets say about the protocol ------------------------------------------------
+
+
+@dataclass
+class _Wire:
+    """Per (link, system id): the MAVLink version and signing of the packets heard."""
+
+    seen: dict[tuple[str, int], tuple[int, bool]] = field(default_factory=dict)
+
+    def tap_for(self, url: str) -> Callable[[str, bytes, float], None]:
+        def tap(direction: str, raw: bytes, _t: float) -> None:
+            if direction != "in" or len(raw) < 6:
+                return
+            if raw[0] == _mav.PROTOCOL_MARKER_V2:
+                self.seen[(url, raw[5])] = (2, bool(raw[2] & _mav.MAVLINK_IFLAG_SIGNED))
+            elif raw[0] == _mav.PROTOCOL_MARKER_V1:
+                self.seen[(url, raw[3])] = (1, False)
+
+        return tap
+
+
+# -- one vehicle ------------------------------------------------------------------------------
+
+
+@dataclass
+class _Probe:
+    """A vehicle under audit: its handle, the state answering for it, and what was found."""
+
+    vehicle: Vehicle
+    state: VehicleState | None = None
+    error: str | None = None
+    params: dict[str, float] = field(default_factory=dict)
+
+
+async def _find(probe: _Probe, claimed: set[tuple[str, int]], policy: CheckPolicy) -> None:
+    """Wait for the vehicle's heartbeat; adopt the one other system id heard on its link."""
+    v = probe.vehicle
+    link, clock = v.link, v.link.clock
+    if link.error is not None or not link.is_open:
+        probe.error = f"link {link.url}: {link.error or 'not open'}"
+        return
+    if await wait_until(clock, lambda: v.state.heartbeat is not None, policy.heartbeat_timeout):
+        probe.state = v.state
+        return
+    strangers = [s for s in link.unknown_systems if (link.url, s) not in claimed]
+    if len(strangers) == 1:
+        sysid = strangers[0]
+        claimed.add((link.url, sysid))
+        state = link.vehicles.get(sysid) or link.attach(sysid, v.name)
+        if await wait_until(clock, lambda: state.heartbeat is not None, policy.heartbeat_timeout):
+            probe.state = state
+            return
+    heard = sorted(link.unknown_systems)
+    extra = f"; heard system id(s) {heard} there instead" if heard else ""
+    probe.error = (
+        f"no HEARTBEAT from system id {v.sysid} on {link.url} within "
+        f"{policy.heartbeat_timeout:g} s{extra}"
+    )
+
+
+async def _read_version(link: Link, state: VehicleState, policy: CheckPolicy) -> int | None:
+    if state.version is None:
+        with contextlib.suppress(CommandDenied, CommandTimeout, ParamError):
+            await request_message(
+                link, state, _mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, policy=policy.version
+            )
+    return None if state.version is None else state.version.flight_sw_version
+
+
+async def _read_params(
+    link: Link,
+    state: VehicleState,
+    rules: Sequence[Rule],
+    name: str,
+    policy: CheckPolicy,
+    progress: ParamProgress | None,
+) -> dict[str, float]:
+    """Read each rule's parameter (an alias only when the first name is unknown)."""
+    groups: list[tuple[str, ...]] = []
+    for r in rules:
+        if r.names not in groups:
+            groups.append(r.names)
+    out: dict[str, float] = {}
+    for i, names in enumerate(groups):
+        for n in names:
+            try:
+                pv = await param_read(link, state, n, policy=policy.params)
+            except ParamError:
+                continue
+            out[n] = float(pv.value)
+            break
+        if progress is not None:
+            progress(name, i + 1, len(groups))
+    return out
+
+
+def _info(probe: _Probe, wire: _Wire, version: int | None) -> VehicleInfo:
+    v = probe.vehicle
+    s = probe.state
+    if s is None or s.heartbeat is None:
+        return VehicleInfo(name=v.name, link=v.link.url, reachable=False, error=probe.error)
+    mav_version, signed = wire.seen.get((v.link.url, s.sysid), (None, None))
+    return VehicleInfo(
+        name=v.name,
+        link=v.link.url,
+        reachable=True,
+        sysid=s.sysid,
+        autopilot=s.heartbeat.autopilot,
+        vehicle_type=s.heartbeat.type,
+        flight_sw_version=version,
+        mavlink_version=mav_version,
+        signed=signed,
+        armed=s.armed,
+    )
+
+
+# -- the session: links held open between a check and a fix ----------------------------------
+
+
+class CheckSession:
+    """Links to the mission's vehicles for one or more checks and fixes.
+
+    With ``manager`` (the mission runner's, already open) the session borrows it; otherwise it
+    opens its own from the mission (signing enabled when the mission has a ``signing`` section)
+    and closes it on exit.
+    """
+
+    def __init__(
+        self,
+        mission: MissionConfig,
+        clock: Clock,
+        *,
+        manager: LinkManager | None = None,
+        context: MissionContext | None = None,
+        rules: Sequence[Rule] = RULES,
+        policy: CheckPolicy = DEFAULT_CHECK_POLICY,
+    ) -> None:
+        self.mission = mission
+        self.clock = clock
+        self.context = context or mission_context(mission)
+        self.rules = tuple(rules)
+        self.policy = policy
+        self._own = manager is None
+        self.manager = manager or LinkManager.from_mission(mission, clock)
+        self._wire = _Wire()
+        self._states: dict[str, VehicleState] = {}
+
+    async def __aenter__(self) -> CheckSession:
+        if self._own:
+            await self.manager.open()
+            signing = getattr(self.mission, "signing", None)
+            if signing is not None:
+                self.manager.enable_signing(
+                    signing.load_key(), signing.link_id, signing.accept_unsigned
+                )
+        for url, link in self.manager.links.items():
+            link.add_tap(self._wire.tap_for(url))
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        if self._own:
+            await self.manager.close()
+
+    async def check(self, progress: ParamProgress | None = None) -> CheckReport:
+        """Identify every vehicle, read its parameters, and judge it."""
+        probes = {
+            n: _Probe(v) for n, v in self.manager.vehicles.items() if n in self.context.vehicles
+        }
+        claimed = {(v.link.url, v.sysid) for v in self.manager.vehicles.values()}
+        # ``claimed`` is updated before any await, so two vehicles never adopt one stranger
+        await asyncio.gather(*(_find(p, claimed, self.policy) for p in probes.values()))
+
+        async def audit(p: _Probe) -> tuple[VehicleInfo, dict[str, float]]:
+            if p.state is None:
+                return _info(p, self._wire, None), {}
+            link = p.vehicle.link
+            version = await _read_version(link, p.state, self.policy)
+            plan = self.context.vehicles[p.vehicle.name]
+            rules = rules_for(plan.autopilot, self.rules)
+            params = await _read_params(link, p.state, rules, p.vehicle.name, self.policy, progress)
+            return _info(p, self._wire, version), params
+
+        results = await asyncio.gather(*(audit(p) for p in probes.values()))
+        infos = {name: r[0] for name, r in zip(probes, results, strict=True)}
+        self._states = {n: p.state for n, p in probes.items() if p.state is not None}
+        swarm = swarm_checks(infos, self.context)
+        vehicles: dict[str, VehicleReport] = {}
+        for name, (info, params) in zip(probes, results, strict=True):
+            rows: list[Verdict] = identity_checks(info, self.context)
+            rows += [v for v in swarm if v.vehicle == name]
+            if info.reachable:
+                rows += evaluate(self.rules, params, info, self.context)
+            vehicles[name] = VehicleReport(name, info, params, tuple(rows))
+        return CheckReport(self.context, vehicles)
+
+    def state_of(self, vehicle: str) -> tuple[Link, VehicleState] | None:
+        """The link and state that answered for ``vehicle`` in the last check."""
+        s = self._states.get(vehicle)
+        if s is None:
+            return None
+        return self.manager.vehicles[vehicle].link, s
+
+
+async def run_check(
+    mission: MissionConfig,
+    clock: Clock,
+    *,
+    manager: LinkManager | None = None,
+    context: MissionContext | None = None,
+    policy: CheckPolicy = DEFAULT_CHECK_POLICY,
+    progress: ParamProgress | None = None,
+) -> CheckReport:
+    """Audit every vehicle of ``mission`` once (the preflight entry point)."""
+    async with CheckSession(mission, clock, manager=manager, context=context, policy=policy) as s:
+        return await s.check(progress)
+
+
+# -- fixing --------------------------------------------------------------------------------------
+
+FixStatus = Literal["written", "refused", "failed", "skipped"]
+
+
+@dataclass(frozen=True)
+class FixOutcome:
+    vehicle: str
+    parameter: str
+    old: float | None
+    new: float
+    status: FixStatus
+    message: str
+
+
+@dataclass(frozen=True)
+class FixResult:
+    outcomes: tuple[FixOutcome, ...]
+    reboot: tuple[str, ...] = ()  # vehicles that need a reboot for a written value to apply
+
+    @property
+    def written(self) -> list[FixOutcome]:
+        return [o for o in self.outcomes if o.status == "written"]
+
+    @property
+    def ok(self) -> bool:
+        return all(o.status == "written" for o in self.outcomes)
+
+
+def planned_fixes(report: CheckReport) -> list[Verdict]:
+    """The rows ``--fix`` would write: parameters not ok that have a fix."""
+    return [
+        v
+        for r in report.vehicles.values()
+        if r.info.reachable
+        for v in r.verdicts
+        if v.verdict != "ok" and v.fix is not None and isinstance(v.value, float)
+    ]
+
+
+def diff_table(fixes: Sequence[Verdict]) -> Table:
+    t = Table(title="gcs check --fix: parameters to write")
+    for col in ("vehicle", "parameter", "now", "write", "verdict", "note"):
+        t.add_column(col)
+    for v in fixes:
+        note = "reboot to apply" if v.reboot else ""
+        t.add_row(v.vehicle, v.parameter, f"{v.value:g}", f"{v.fix:g}", v.verdict, note)
+    return t
+
+
+def _fresh_disarmed(state: VehicleState, clock: Clock, policy: CheckPolicy) -> str | None:
+    """None when the vehicle is known disarmed right now, else why not to write."""
+    hb = state.heartbeat
+    if hb is None or clock.now() - hb.received > policy.armed_fresh_s:
+        return f"vehicle {state.name!r}: no fresh HEARTBEAT, cannot tell it is disarmed"
+    if hb.armed:
+        return f"vehicle {state.name!r} is armed: refusing to write parameters (disarm it first)"
+    return None
+
+
+async def apply_fix(
+    report: CheckReport,
+    session: CheckSession,
+    *,
+    yes: bool = False,
+    confirm: Callable[[str], bool] | None = None,
+    console: Console | None = None,
+) -> FixResult:
+    """Write every planned fix of ``report`` after showing the diff and asking (unless ``yes``).
+
+    Never writes to an armed vehicle; each write is confirmed by the vehicle's PARAM_VALUE and
+    then read back. A vehicle that turns out armed keeps its remaining values unwritten.
+    """
+    con = console or Console()
+    fixes = planned_fixes(report)
+    if not fixes:
+        con.print("gcs check --fix: nothing to write")
+        return FixResult(())
+    con.print(diff_table(fixes))
+    if not yes:
+        ask = confirm or (lambda q: con.input(q + " [y/N] ").strip().lower() in ("y", "yes"))
+        if not ask(f"write {len(fixes)} parameter(s)?"):
+            con.print("gcs check --fix: nothing written")
+            return FixResult(
+                tuple(
+                    FixOutcome(
+                        v.vehicle,
+                        v.parameter,
+                        _f(v.value),
+                        float(v.fix or 0),
+                        "skipped",
+                        "declined",
+                    )
+                    for v in fixes
+                )
+            )
+    outcomes: list[FixOutcome] = []
+    reboot: list[str] = []
+    by_vehicle: dict[str, list[Verdict]] = {}
+    for v in fixes:
+        by_vehicle.setdefault(v.vehicle, []).append(v)
+    for name, rows in by_vehicle.items():
+        found = session.state_of(name)
+        stop: str | None = None if found else f"vehicle {name!r}: not connected"
+        for v in rows:
+            new = float(v.fix or 0.0)
+            if found is not None and stop is None:
+                link, state = found
+                stop = _fresh_disarmed(state, session.clock, session.policy)
+            if stop is not None:
+                outcomes.append(FixOutcome(name, v.parameter, _f(v.value), new, "refused", stop))
+                continue
+            assert found is not None
+            link, state = found
+            try:
+                await param_set(link, state, v.parameter, new, policy=session.policy.params)
+                back = await param_read(link, state, v.parameter, policy=session.policy.params)
+            except (ParamError, LinkError) as e:
+                outcomes.append(FixOutcome(name, v.parameter, _f(v.value), new, "failed", str(e)))
+                continue
+            if abs(float(back.value) - new) > 1e-5 * max(1.0, abs(new)):
+                msg = f"vehicle {name!r}: {v.parameter} reads back {back.value}, wrote {new:g}"
+                outcomes.append(FixOutcome(name, v.parameter, _f(v.value), new, "failed", msg))
+                continue
+            outcomes.append(
+                FixOutcome(name, v.parameter, _f(v.value), new, "written", "written and read back")
+            )
+            if v.reboot and name not in reboot:
+                reboot.append(name)
+    result = FixResult(tuple(outcomes), tuple(reboot))
+    for o in outcomes:
+        if o.status != "written":
+            con.print(f"[red]{o.vehicle}: {o.parameter} not written: {o.message}[/red]")
+    con.print(f"gcs check --fix: {len(result.written)} of {len(outcomes)} written and read back")
+    for name in reboot:
+        con.print(f"[yellow]{name}: reboot the vehicle for the new values to take effect[/yellow]")
+    return result
+
+
+def _f(v: float | str | None) -> float | None:
+    return v if isinstance(v, float) else None
+
+
+# -- the progress bar ----------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def param_progress(
+    console: Console, vehicles: Mapping[str, object]
+) -> Iterator[ParamProgress | None]:
+    """A rich progress bar per vehicle when ``console`` is a terminal, else no callback."""
+    if not console.is_terminal:
+        yield None
+        return
+    bar = Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), console=console
+    )
+    tasks = {n: bar.add_task(f"{n}: parameters", total=None) for n in vehicles}
+
+    def update(name: str, done: int, total: int) -> None:
+        if name in tasks:
+            bar.update(tasks[name], completed=done, total=total)
+
+    with bar:
+        yield update

@@ -1,0 +1,114 @@
+"""``gcs check MISSION.yaml [--fix] [--yes] [--json REPORT.json]``: audit the autopilots.
+
+Prints one table per vehicle (parameter, value, needed, verdict, why). Exit status: 0 when no
+row failed (warnings allowed), 1 when any row failed, 2 when the check itself could not run
+(unreadable mission, a link that cannot be opened). With ``--fix`` the failing and warning
+parameters are written after confirmation and the audit runs again; the status is that of the
+second audit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+from pathlib import Path
+from typing import Literal, cast
+
+from rich.console import Console
+from rich.table import Table
+
+from gcs.check.context import mission_context
+from gcs.check.report import EXIT_ERROR, CheckReport, exit_status
+from gcs.check.run import CheckPolicy, CheckSession, apply_fix, param_progress
+from gcs.clock import RealClock
+from gcs.config import ConfigError
+from gcs.config.mission import load_mission
+from gcs.link import LinkError
+
+_STYLE = {"ok": "green", "warn": "yellow", "fail": "bold red"}
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser(
+        "check",
+        help="audit every vehicle's autopilot parameters and identity before flying",
+        description="Exit status: 0 no fail, 1 any fail, 2 the check could not run.",
+    )
+    p.add_argument("mission", help="mission YAML")
+    p.add_argument("--fix", action="store_true", help="write the recommended values (asks first)")
+    p.add_argument("--yes", action="store_true", help="with --fix: do not ask")
+    p.add_argument("--json", metavar="REPORT.json", help="also write the report as JSON")
+    p.add_argument(
+        "--pose-source", choices=("mocap", "gps"), help="override what the mission implies"
+    )
+    p.add_argument(
+        "--site", choices=("indoor", "outdoor"), help="override what the mission implies"
+    )
+    p.add_argument("--rc", action="store_true", help="a safety pilot's RC transmitter is bound")
+    p.add_argument(
+        "--timeout", type=float, default=5.0, help="seconds to wait for each vehicle's HEARTBEAT"
+    )
+    p.set_defaults(func=run)
+
+
+def _value(v: float | str | None) -> str:
+    if v is None:
+        return "—"
+    return f"{v:g}" if isinstance(v, float) else v
+
+
+def vehicle_table(report: CheckReport, name: str) -> Table:
+    r = report.vehicles[name]
+    title = f"{name} ({r.info.link}): {r.outcome}"
+    t = Table(title=title, title_justify="left", show_lines=False)
+    for col in ("parameter", "value", "needed", "verdict", "why"):
+        t.add_column(col, overflow="fold")
+    for v in r.verdicts:
+        style = _STYLE[v.verdict]
+        t.add_row(v.parameter, _value(v.value), v.needed, f"[{style}]{v.verdict}[/{style}]", v.why)
+    return t
+
+
+def print_report(report: CheckReport, console: Console) -> None:
+    console.print(f"mission {report.context.mission}: {report.context.describe()}")
+    for name in report.vehicles:
+        console.print(vehicle_table(report, name))
+    fails = len(report.failures())
+    warns = sum(1 for v in report.verdicts if v.verdict == "warn")
+    verdict = "FAIL" if fails else "PASS"
+    console.print(f"gcs check: {verdict} ({fails} fail, {warns} warn)")
+
+
+async def _main(args: argparse.Namespace, console: Console) -> int:
+    mission = load_mission(args.mission)
+    ctx = mission_context(
+        mission,
+        pose_source=cast(Literal["mocap", "gps"] | None, args.pose_source),
+        site=cast(Literal["indoor", "outdoor"] | None, args.site),
+        rc=args.rc,
+    )
+    policy = CheckPolicy(heartbeat_timeout=args.timeout)
+    async with CheckSession(mission, RealClock(), context=ctx, policy=policy) as session:
+        with param_progress(console, ctx.vehicles) as progress:
+            report = await session.check(progress)
+        print_report(report, console)
+        if args.fix:
+            await apply_fix(report, session, yes=args.yes, console=console)
+            console.print("gcs check: checking again after --fix")
+            with param_progress(console, ctx.vehicles) as progress:
+                report = await session.check(progress)
+            print_report(report, console)
+    if args.json:
+        Path(args.json).write_text(json.dumps(report.to_json(), indent=2), encoding="utf-8")
+        console.print(f"report written to {args.json}")
+    return exit_status(report)
+
+
+def run(args: argparse.Namespace) -> int:
+    console = Console()
+    try:
+        return asyncio.run(_main(args, console))
+    except (ConfigError, LinkError, OSError) as e:
+        console.print(f"[bold red]gcs check: {e}[/bold red]")
+        return EXIT_ERROR
