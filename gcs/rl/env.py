@@ -1,0 +1,196 @@
+"""The swarm-through-scenario simulator used for training, ``gcs simulate`` and ``gcs evaluate``.
+
+One control step (period ``dt``): every agent gets ``gcs.swarm.velocity_command`` with the current
+gains, positions integrate ``p += dt * u`` (eq 4 with a velocity setpoint held for one period),
+then the virtual leader migrates along the path, waiting while the swarm lags (``leader_step``).
+The vehicles are ideal velocity followers: the command's speed and acceleration limits are the
+only dynamics.
+
+One decision (period ``decision_period``): the leader's situation is classified (S1..S5), an action
+(or fixed gains) is applied for ``steps_per_decision`` control steps, and the reward of the state
+in which the action was chosen is computed from the positions at the end of the period; any
+contact during the period is a failure (-1). A session ends when the leader has finished its path
+and the swarm has arrived, or at the scenario's time limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gcs.config.scenario import ScenarioConfig
+from gcs.rl.actions import N_ACTIONS
+from gcs.rl.actions import gains as action_gains
+from gcs.rl.metrics import CollisionCounter, CoverageGrid, RunMetrics, contacts
+from gcs.rl.rewards import reward
+from gcs.rl.states import N_STATES, StateFeatures, features, state_from_features
+from gcs.swarm import (
+    LeaderState,
+    ObstacleSet,
+    centroid,
+    leader_start,
+    leader_step,
+    velocity_command,
+)
+
+
+def leader_heading(leader: LeaderState, waypoints: np.ndarray) -> np.ndarray:
+    """Unit ``(3,)`` direction the leader is heading in (the last segment's once it is done)."""
+    wps = np.asarray(waypoints, dtype=float)
+    seg = min(leader.segment, len(wps))
+    targets = [wps[i] - leader.position for i in range(seg, len(wps))]
+    if len(wps) > 1:
+        targets.append(wps[-1] - wps[-2])
+    for d in targets:
+        n = float(np.linalg.norm(d[:2]))
+        if n > 1e-9:
+            return np.asarray(d / n)
+    return np.array([1.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One entry of the state/action timeline."""
+
+    t: float
+    state: int
+    action: int  # -1 when the gains were fixed rather than chosen
+    k_coh: float
+    k_rep: float
+    reward: float
+    features: StateFeatures
+
+
+@dataclass
+class Trace:
+    """What a recorded run keeps for figures: ``(T, N, 3)`` positions and ``(T, 3)`` leader."""
+
+    times: list[float] = field(default_factory=list)
+    positions: list[np.ndarray] = field(default_factory=list)
+    leader: list[np.ndarray] = field(default_factory=list)
+
+
+class SwarmEnv:
+    """The scenario as an ``Environment`` for ``gcs.rl.qlearning.train`` (and for plain runs)."""
+
+    n_states = N_STATES
+    n_actions = N_ACTIONS
+
+    def __init__(self, scenario: ScenarioConfig, record: bool = False, coverage: bool = False):
+        self.scenario = scenario
+        self.params = scenario.controller_params()
+        self.obstacles = ObstacleSet.from_world(scenario.world)
+        self.geometry = scenario.geometry()
+        self.waypoints = scenario.waypoints_ned()
+        self.state_params = scenario.state_params()
+        self.reward_params = scenario.reward_params()
+        self.dt = scenario.dt
+        self.k_steps = scenario.steps_per_decision
+        self.radius = scenario.agents.radius
+        self.record = record
+        self.with_coverage = coverage
+        self._started = False
+
+    # -- session -------------------------------------------------------------------------------
+    def reset(self, rng: np.random.Generator) -> int:
+        self.positions = self.scenario.spawn_positions(rng)
+        self.velocity = np.zeros_like(self.positions)
+        self.leader = leader_start(self.waypoints, centroid(self.positions))
+        self.t = 0.0
+        self.steps = 0
+        self.over = False
+        self.time_to_complete: float | None = None
+        self.total_reward = 0.0
+        self.timeline: list[Decision] = []
+        self.counter = CollisionCounter(len(self.positions))
+        self.counter.update(contacts(self.positions, self.geometry, self.radius))
+        self.coverage = (
+            CoverageGrid(self.geometry, self.scenario.coverage_radius)
+            if self.with_coverage
+            else None
+        )
+        self.trace = Trace()
+        self._observe()
+        self.classify()
+        self._started = True
+        return self.state
+
+    def classify(self) -> int:
+        """Classify the leader's situation now (what a live controller does each decision)."""
+        h = leader_heading(self.leader, self.waypoints)
+        self.features = features(self.leader.position, h, self.geometry, self.state_params)
+        self.state = state_from_features(self.features, self.state_params)
+        return self.state
+
+    def _observe(self) -> None:
+        if self.coverage is not None:
+            self.coverage.mark(self.positions)
+        if self.record:
+            self.trace.times.append(self.t)
+            self.trace.positions.append(self.positions.copy())
+            self.trace.leader.append(np.array(self.leader.position))
+
+    # -- steps ---------------------------------------------------------------------------------
+    def step(self, action: int) -> tuple[float, int, bool]:
+        """Apply action ``action`` (0..10) of the current state for one decision period."""
+        kc, kr = action_gains(self.state, action, self.scenario.base_gain)
+        return self.step_gains(kc, kr, action)
+
+    def step_gains(self, k_coh: float, k_rep: float, action: int = -1) -> tuple[float, int, bool]:
+        """Fly one decision period with fixed gains; return ``(reward, next_state, over)``."""
+        if not self._started:
+            raise RuntimeError("reset() must be called before step()")
+        if self.over:
+            raise RuntimeError("the session is over; call reset()")
+        state, t0, failed = self.state, self.t, False
+        for _ in range(self.k_steps):
+            self.velocity = velocity_command(
+                self.positions,
+                self.velocity,
+                self.leader.position,
+                self.obstacles,
+                k_coh,
+                k_rep,
+                self.params,
+                self.dt,
+            )
+            self.positions = self.positions + self.dt * self.velocity
+            self.leader = leader_step(
+                self.leader, self.waypoints, centroid(self.positions), self.dt, self.params.leader
+            )
+            self.t += self.dt
+            self.steps += 1
+            c = contacts(self.positions, self.geometry, self.radius)
+            self.counter.update(c)
+            failed = failed or c.any
+            self._observe()
+            if self.leader.done:
+                self.time_to_complete = self.t
+                break
+        r = reward(
+            state,
+            self.positions,
+            self.geometry.wall_clearance(self.positions),
+            self.params.boids.d0,
+            self.reward_params,
+            failed,
+        )
+        self.total_reward += r
+        self.timeline.append(Decision(t0, state, action, k_coh, k_rep, r, self.features))
+        self.over = self.leader.done or self.t >= self.scenario.duration - 1e-9
+        self.classify()
+        return r, self.state, self.over
+
+    def metrics(self) -> RunMetrics:
+        return RunMetrics(
+            coverage=self.coverage.efficiency() if self.coverage is not None else float("nan"),
+            collisions_obstacle=self.counter.counts["obstacle"],
+            collisions_wall=self.counter.counts["wall"],
+            collisions_agent=self.counter.counts["agent"],
+            min_distance=self.counter.min_distance,
+            time_to_complete=self.time_to_complete,
+            sim_time=self.t,
+            total_reward=self.total_reward,
+            decisions=len(self.timeline),
+        )

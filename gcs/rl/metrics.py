@@ -1,0 +1,152 @@
+"""Run metrics: coverage efficiency, collisions, minimum inter-agent distance, time to complete.
+
+Definitions (also in docs/rl-boids.md):
+
+- Coverage efficiency: the fraction of the arena's free flight-plane area (inside the walls,
+  outside every obstacle) that came within ``coverage_radius`` of at least one agent at some
+  control step of the run. The area is rasterised on a square grid of ``resolution`` metres;
+  a cell counts as covered when its centre is within the radius.
+- Collisions: an agent *collides* when its body (a disc of ``agents.radius``) touches an obstacle,
+  a wall or another agent's body. Each collision is counted once when it starts (an agent that
+  stays in contact over several steps is one collision). Counted separately for obstacles, walls
+  and agent pairs.
+- Minimum inter-agent distance: the smallest centre-to-centre distance over all pairs and steps.
+- Time to complete: simulated time at which the leader has finished its path and the swarm's
+  centroid has arrived at the last waypoint; ``None`` if the time limit came first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcs.rl.geometry import Geometry
+
+
+class CoverageGrid:
+    """Marks the free cells of the arena that agents have come near."""
+
+    def __init__(self, geometry: Geometry, radius: float, resolution: float | None = None) -> None:
+        if not radius > 0:
+            raise ValueError(f"radius: must be > 0, got {radius!r}")
+        res = resolution if resolution is not None else radius / 2.0
+        if not res > 0:
+            raise ValueError(f"resolution: must be > 0, got {res!r}")
+        self.resolution = float(res)
+        self.lo = geometry.lo
+        shape = np.maximum(np.ceil((geometry.hi - geometry.lo) / res).astype(int), 1)
+        self.shape = (int(shape[0]), int(shape[1]))
+        i, j = np.meshgrid(np.arange(self.shape[0]), np.arange(self.shape[1]), indexing="ij")
+        centres = self.lo + (np.column_stack([i.ravel(), j.ravel()]) + 0.5) * res
+        free = geometry.obstacle_clearance(centres) > 0
+        self.free = free.reshape(self.shape)
+        self.covered = np.zeros(self.shape, dtype=bool)
+        r_cells = int(np.ceil(radius / res))
+        di, dj = np.meshgrid(np.arange(-r_cells, r_cells + 1), np.arange(-r_cells, r_cells + 1))
+        offsets = np.column_stack([di.ravel(), dj.ravel()])
+        # A cell is covered when its centre is within the radius of the agent; the agent sits
+        # anywhere inside its own cell, so the stencil is exact only to half a cell.
+        self._offsets = offsets[np.hypot(*offsets.T) * res <= radius]
+
+    def mark(self, positions: np.ndarray) -> None:
+        p = np.asarray(positions, dtype=float)[:, :2]
+        cells = np.floor((p - self.lo) / self.resolution).astype(int)
+        idx = (cells[:, None, :] + self._offsets[None, :, :]).reshape(-1, 2)
+        ok = (idx[:, 0] >= 0) & (idx[:, 0] < self.shape[0])
+        ok &= (idx[:, 1] >= 0) & (idx[:, 1] < self.shape[1])
+        idx = idx[ok]
+        self.covered[idx[:, 0], idx[:, 1]] = True
+
+    def efficiency(self) -> float:
+        n_free = int(self.free.sum())
+        return float((self.covered & self.free).sum() / n_free) if n_free else 0.0
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """Which agents touch what at one instant (boolean ``(N,)`` arrays) and the closest pair."""
+
+    obstacle: np.ndarray
+    wall: np.ndarray
+    agent: np.ndarray
+    min_distance: float
+
+    @property
+    def any(self) -> bool:
+        return bool(self.obstacle.any() or self.wall.any() or self.agent.any())
+
+
+def contacts(positions: np.ndarray, geometry: Geometry, radius: float) -> Contacts:
+    """Contacts of agents with body ``radius`` at ``positions`` ``(N, 2|3)``."""
+    p = np.asarray(positions, dtype=float)
+    if p.ndim != 2 or p.shape[1] not in (2, 3):
+        raise ValueError(f"positions: expected shape (N, 2) or (N, 3), got {p.shape}")
+    ne = p[:, :2]
+    # Squared distances throughout: this runs at every control step of every training session.
+    g = p @ p.T
+    sq = np.diag(g)
+    d2 = sq[:, None] + sq[None, :] - 2.0 * g
+    np.fill_diagonal(d2, np.inf)
+    nearest2 = d2.min(axis=1)
+    if len(geometry.discs):
+        dn = ne[:, None, :] - geometry.discs[None, :, :2]
+        reach = geometry.discs[:, 2] + radius
+        obstacle = ((dn[..., 0] ** 2 + dn[..., 1] ** 2) < reach * reach).any(axis=1)
+    else:
+        obstacle = np.zeros(len(p), dtype=bool)
+    wall = ((ne - geometry.lo).min(axis=1) < radius) | ((geometry.hi - ne).min(axis=1) < radius)
+    return Contacts(
+        obstacle=obstacle,
+        wall=wall,
+        agent=nearest2 < 4.0 * radius * radius,
+        min_distance=float(np.sqrt(max(nearest2.min(), 0.0))) if len(p) > 1 else float("inf"),
+    )
+
+
+class CollisionCounter:
+    """Counts collision onsets per kind across the steps of a run."""
+
+    def __init__(self, n_agents: int) -> None:
+        self._prev = {k: np.zeros(n_agents, dtype=bool) for k in ("obstacle", "wall", "agent")}
+        self.counts = dict.fromkeys(self._prev, 0)
+        self.min_distance = float("inf")
+
+    def update(self, c: Contacts) -> int:
+        """Add the onsets in ``c``; return how many started at this step."""
+        new = 0
+        for kind, prev in self._prev.items():
+            now: np.ndarray = getattr(c, kind)
+            started = int((now & ~prev).sum())
+            self.counts[kind] += started
+            new += started
+            self._prev[kind] = now
+        self.min_distance = min(self.min_distance, c.min_distance)
+        return new
+
+    @property
+    def total(self) -> int:
+        return sum(self.counts.values())
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """What ``gcs simulate`` prints and ``gcs evaluate`` tabulates for one run."""
+
+    coverage: float
+    collisions_obstacle: int
+    collisions_wall: int
+    collisions_agent: int
+    min_distance: float
+    time_to_complete: float | None
+    sim_time: float
+    total_reward: float
+    decisions: int
+
+    @property
+    def collisions(self) -> int:
+        return self.collisions_obstacle + self.collisions_wall + self.collisions_agent
+
+    @property
+    def completed(self) -> bool:
+        return self.time_to_complete is not None

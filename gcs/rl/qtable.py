@@ -1,0 +1,241 @@
+"""The Q-table file (``mission_configs/qtables/*.yaml``): format, validation, load and save.
+
+A table is self-describing: it names its states with their definitions and the classifier
+thresholds it was trained with, lists each state's actions with the gains they mean, holds the
+values, and says where it came from. The flight controller needs only::
+
+    table = load_qtable(path)
+    s = classify_state(leader, heading, geometry, table.state_params)
+    k_coh, k_rep = table.gains(s, base_gain)
+
+Gains in the file are written at the table's ``base_gain``; ``gains(state, g)`` rescales them so
+that the dominant gain equals ``g`` (see ``gcs.rl.actions``).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from gcs.config.loader import FrozenModel, load_yaml_model
+from gcs.rl.actions import ACTION_LABELS, ACTION_TABLE, N_ACTIONS
+from gcs.rl.states import N_STATES, STATE_DEFINITIONS, STATE_LABELS, STATE_NAMES, StateParams
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Gain = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+class StateEntry(FrozenModel):
+    label: str
+    name: str = Field(min_length=1)
+    definition: str = Field(min_length=1)
+
+
+class ActionEntry(FrozenModel):
+    label: str
+    rule: str = Field(min_length=1, description="the Figure 3a cell, e.g. 'k_coh = 10 k_rep'")
+    k_coh: Gain
+    k_rep: Gain
+
+
+class ClassifierEntry(FrozenModel):
+    """The ``StateParams`` the table was trained with (metres)."""
+
+    lookahead: Annotated[float, Field(gt=0)]
+    samples: Annotated[int, Field(ge=1)]
+    narrow_width: Annotated[float, Field(gt=0)]
+    field_radius: Annotated[float, Field(gt=0)]
+    wall_distance: Annotated[float, Field(gt=0)]
+
+
+class Provenance(FrozenModel):
+    source: str = Field(min_length=1, description="who or what produced the values")
+    scenario: str | None = None
+    seed: int | None = None
+    sessions: int | None = None
+    alpha: float | None = None
+    gamma: float | None = None
+    date: str = Field(min_length=1, description="ISO date the values were produced")
+
+
+def _check_labels(where: str, got: list[str], expected: tuple[str, ...]) -> None:
+    for i, label in enumerate(got):
+        if label not in expected:
+            raise ValueError(
+                f"{where}[{i}]: unknown label {label!r} (expected one of {', '.join(expected)})"
+            )
+    if tuple(got) != expected:
+        raise ValueError(
+            f"{where}: expected labels {', '.join(expected)} in that order, got {', '.join(got)}"
+        )
+
+
+class QTableFile(FrozenModel):
+    """A Q-table YAML file."""
+
+    fileversion: Literal[1]
+    name: str = Field(min_length=1)
+    base_gain: Gain = Field(description="base gain at which the listed action gains are written")
+    classifier: ClassifierEntry
+    states: tuple[StateEntry, ...]
+    actions: dict[str, tuple[ActionEntry, ...]]
+    values: dict[str, tuple[Finite, ...]]
+    provenance: Provenance
+
+    @field_validator("states")
+    @classmethod
+    def _states(cls, v: tuple[StateEntry, ...]) -> tuple[StateEntry, ...]:
+        if len(v) != N_STATES:
+            raise ValueError(f"expected {N_STATES} states (S1..S5), got {len(v)}")
+        _check_labels("states", [s.label for s in v], STATE_LABELS)
+        return v
+
+    @field_validator("actions")
+    @classmethod
+    def _actions(cls, v: dict[str, tuple[ActionEntry, ...]]) -> dict[str, tuple[ActionEntry, ...]]:
+        _check_labels("actions", list(v), STATE_LABELS)
+        for s, acts in v.items():
+            if len(acts) != N_ACTIONS:
+                raise ValueError(f"{s}: expected {N_ACTIONS} actions (A1..A11), got {len(acts)}")
+            _check_labels(s, [a.label for a in acts], ACTION_LABELS)
+        return v
+
+    @field_validator("values")
+    @classmethod
+    def _values(cls, v: dict[str, tuple[float, ...]]) -> dict[str, tuple[float, ...]]:
+        _check_labels("values", list(v), STATE_LABELS)
+        for s, row in v.items():
+            if len(row) != N_ACTIONS:
+                raise ValueError(
+                    f"{s}: expected {N_ACTIONS} values (A1..A11), got {len(row)} "
+                    f"(the table must be {N_STATES} x {N_ACTIONS})"
+                )
+        return v
+
+
+@dataclass(frozen=True, eq=False)
+class QTable:
+    """A loaded table: ``values`` ``(5, 11)`` and ``relative_gains`` ``(5, 11, 2)`` (max 1)."""
+
+    name: str
+    values: np.ndarray
+    relative_gains: np.ndarray
+    state_params: StateParams
+    file: QTableFile
+
+    def __post_init__(self) -> None:
+        if self.values.shape != (N_STATES, N_ACTIONS):
+            raise ValueError(
+                f"values: expected shape {(N_STATES, N_ACTIONS)}, got {self.values.shape}"
+            )
+        if self.relative_gains.shape != (N_STATES, N_ACTIONS, 2):
+            raise ValueError(
+                f"relative_gains: expected shape (5, 11, 2), got {self.relative_gains.shape}"
+            )
+
+    @classmethod
+    def from_file(cls, f: QTableFile) -> QTable:
+        values = np.array([f.values[s] for s in STATE_LABELS], dtype=float)
+        g = np.array([[[a.k_coh, a.k_rep] for a in f.actions[s]] for s in STATE_LABELS])
+        rel = g / g.max(axis=-1, keepdims=True)
+        values.setflags(write=False)
+        rel.setflags(write=False)
+        return cls(f.name, values, rel, StateParams(**f.classifier.model_dump()), f)
+
+    def _state(self, state: int) -> int:
+        if not (isinstance(state, int | np.integer) and 0 <= state < N_STATES):
+            raise ValueError(f"state: expected an index 0..{N_STATES - 1} (S1..S5), got {state!r}")
+        return int(state)
+
+    def greedy_action(self, state: int) -> int:
+        """Action index 0..10 with the largest value in ``state``; ties go to the lower index."""
+        return int(np.argmax(self.values[self._state(state)]))
+
+    def action_gains(self, state: int, action: int, base_gain: float) -> tuple[float, float]:
+        if not (np.isfinite(base_gain) and base_gain > 0):
+            raise ValueError(f"base_gain: must be a finite number > 0, got {base_gain!r}")
+        c, r = self.relative_gains[self._state(state), action]
+        return float(c * base_gain), float(r * base_gain)
+
+    def gains(self, state: int, base_gain: float) -> tuple[float, float]:
+        """``(k_coh, k_rep)`` of the greedy action in ``state`` at ``base_gain``."""
+        return self.action_gains(state, self.greedy_action(state), base_gain)
+
+    def rule(self, state: int, action: int) -> str:
+        return self.file.actions[STATE_LABELS[self._state(state)]][action].rule
+
+
+def load_qtable(path: str | Path) -> QTable:
+    """Load and validate a Q-table file; raises ``ConfigError`` naming the file and the key."""
+    return QTable.from_file(load_yaml_model(QTableFile, path))
+
+
+def build_table_file(
+    name: str,
+    values: np.ndarray,
+    base_gain: float,
+    state_params: StateParams,
+    provenance: Provenance,
+) -> QTableFile:
+    """A file model for ``values`` over this project's states and actions (``gcs.rl.actions``)."""
+    v = np.asarray(values, dtype=float)
+    if v.shape != (N_STATES, N_ACTIONS):
+        raise ValueError(f"values: expected shape {(N_STATES, N_ACTIONS)}, got {v.shape}")
+    data: dict[str, Any] = {
+        "fileversion": 1,
+        "name": name,
+        "base_gain": base_gain,
+        "classifier": state_params.as_dict(),
+        "states": [
+            {"label": lab, "name": nm, "definition": df}
+            for lab, nm, df in zip(STATE_LABELS, STATE_NAMES, STATE_DEFINITIONS, strict=True)
+        ],
+        "actions": {
+            STATE_LABELS[s]: [
+                {
+                    "label": a.label,
+                    "rule": a.rule(),
+                    "k_coh": round(a.gains(base_gain)[0], 9),
+                    "k_rep": round(a.gains(base_gain)[1], 9),
+                }
+                for a in ACTION_TABLE[s]
+            ]
+            for s in range(N_STATES)
+        },
+        "values": {STATE_LABELS[s]: [round(float(x), 6) for x in v[s]] for s in range(N_STATES)},
+        "provenance": provenance.model_dump(exclude_none=True),
+    }
+    return QTableFile.model_validate(data)
+
+
+def dump_qtable(f: QTableFile, header: str = "") -> str:
+    """YAML text for ``f``: one line per state, action and row, so a diff reads like the table."""
+    lines = [f"# {line}" for line in header.splitlines()]
+    lines += [
+        "fileversion: 1",
+        f"name: {json.dumps(f.name)}",
+        f"base_gain: {f.base_gain:g}",
+        f"classifier: {json.dumps(f.classifier.model_dump())}",
+        "states:",
+    ]
+    lines += [f"  - {json.dumps(s.model_dump())}" for s in f.states]
+    lines.append("actions:")
+    for s, acts in f.actions.items():
+        lines.append(f"  {s}:")
+        lines += [f"    - {json.dumps(a.model_dump())}" for a in acts]
+    lines.append("values:  # columns A1..A11")
+    lines += [f"  {s}: {json.dumps([float(x) for x in row])}" for s, row in f.values.items()]
+    lines.append(f"provenance: {json.dumps(f.provenance.model_dump(exclude_none=True))}")
+    return "\n".join(lines) + "\n"
+
+
+def save_qtable(f: QTableFile, path: str | Path, header: str = "") -> Path:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(dump_qtable(f, header), encoding="utf-8")
+    return p

@@ -1,0 +1,55 @@
+"""Train a Q-table on a scenario: Algorithm 1 over ``SwarmEnv`` sessions, then the table file.
+
+Each session flies the whole scenario once from a freshly jittered spawn (the jitter and the
+exploration share one ``np.random.Generator`` seeded by ``seed``, so a seed fixes the table).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcs.config.scenario import ScenarioConfig
+from gcs.rl.env import SwarmEnv
+from gcs.rl.qlearning import QLearningParams, TrainingResult, train
+from gcs.rl.qtable import Provenance, QTableFile, build_table_file
+
+
+@dataclass
+class Trained:
+    table: QTableFile
+    result: TrainingResult
+
+
+def train_scenario(
+    scenario: ScenarioConfig,
+    params: QLearningParams,
+    seed: int,
+    on_session: Callable[[int, float], None] | None = None,
+    name: str | None = None,
+    date: str | None = None,
+) -> Trained:
+    """Train on ``scenario``; the returned table records the scenario, seed and hyperparameters."""
+    env = SwarmEnv(scenario)
+    rng = np.random.default_rng(seed)
+    result = train(env, params, rng, on_session)
+    provenance = Provenance(
+        source="trained by gcs train (tabular Q-learning, Algorithm 1, eq 24)",
+        scenario=scenario.name,
+        seed=seed,
+        sessions=params.sessions,
+        alpha=params.alpha,
+        gamma=params.gamma,
+        date=date or _dt.date.today().isoformat(),
+    )
+    table = build_table_file(
+        name or f"trained-{scenario.name}",
+        result.q,
+        scenario.base_gain,
+        scenario.state_params(),
+        provenance,
+    )
+    return Trained(table, result)
