@@ -7,7 +7,11 @@ from pathlib import Path
 from typing import Any
 
 from gcs.config.mission import load_mission
+from gcs.config.scenario import load_scenario
+from gcs.rl.qtable import load_qtable
 
 LOADERS: dict[str, Callable[[Path], Any]] = {
     "missions": load_mission,
+    "scenarios": load_scenario,
+    "qtables": load_qtable,
 }
