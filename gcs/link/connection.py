@@ -15,6 +15,7 @@ import asyncio
 import contextlib
 import logging
 import threading
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -284,7 +285,8 @@ class Link:
             s.secret_key = key.secret()
             s.link_id = link_id
             s.sign_outgoing = True
-            s.timestamp = max(s.timestamp, signing_timestamp(self.clock.wall()))
+            # signing timestamps are real UTC on both ends (replay protection), not the scaled clock
+            s.timestamp = max(s.timestamp, signing_timestamp(time.time()))
             s.allow_unsigned_callback = (
                 (lambda _mav_obj, _msg_id: True) if accept_unsigned else None
             )
@@ -298,7 +300,7 @@ class Link:
             vehicle.sysid,
             vehicle.compid,
             list(key.secret()),
-            signing_timestamp(self.clock.wall()),
+            signing_timestamp(time.time()),
         )
         self.send(msg, vehicle)
 
