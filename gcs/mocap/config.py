@@ -8,6 +8,7 @@ is read by ``load_mocap_file`` for ``gcs mocap`` before a mission exists.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -131,7 +132,7 @@ class MocapConfig(FrozenModel):
     def vehicle_of_body(self) -> dict[str, str]:
         return {body: vehicle for vehicle, body in self.bodies.items()}
 
-    def check_vehicles(self, vehicles: dict[str, object] | list[str]) -> None:
+    def check_vehicles(self, vehicles: Iterable[str]) -> None:
         """Raise ConfigError naming ``mocap.bodies.X`` when X is not one of ``vehicles``."""
         known = list(vehicles)
         for name in self.bodies:

@@ -225,3 +225,25 @@ class PoseForwarder:
         """(messages sent, send errors, reset counter) for ``vehicle``."""
         st = self._state[vehicle]
         return st.sent, st.errors, st.reset_counter
+
+
+def check_forwarding_links(
+    bodies: Mapping[str, str], links: Mapping[str, str], sysids: Mapping[str, int]
+) -> None:
+    """Refuse to forward when two tracked vehicles share one link URL.
+
+    VISION_POSITION_ESTIMATE and ODOMETRY carry no target system: on a shared link every
+    autopilot would fuse every vehicle's pose. ``links``/``sysids`` are keyed by vehicle name.
+    Raises ValueError naming the vehicles and the URL.
+    """
+    by_url: dict[str, list[str]] = {}
+    for vehicle in bodies:
+        if vehicle not in links or vehicle not in sysids:
+            raise ValueError(f"mocap.bodies.{vehicle}: no such vehicle in the mission")
+        by_url.setdefault(links[vehicle], []).append(vehicle)
+    for url, names in by_url.items():
+        if len(names) > 1:
+            raise ValueError(
+                f"vehicles {', '.join(names)} share link {url}: external-vision messages have "
+                "no target system, so each tracked vehicle needs a link of its own to forward"
+            )

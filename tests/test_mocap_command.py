@@ -1,0 +1,116 @@
+"""``gcs mocap``: live table against the simulated QTM, exit codes, clear errors."""
+
+from __future__ import annotations
+
+import socket
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs.cli import main
+from gcs.clock import ManualClock
+from gcs.commands.mocap import EXIT_ERROR, EXIT_OK, status_rows
+from gcs.mocap.config import MocapConfig
+from gcs.pose.mock import MockPoseSource, ScriptPose
+
+MISSION = (
+    Path(__file__).resolve().parent.parent / "mission_configs" / "missions" / "indoor-px4.yaml"
+)
+
+
+def closed_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def mocap_file(tmp_path: Path, extra: str = "") -> Path:
+    p = tmp_path / "lab.yaml"
+    p.write_text(
+        "fileversion: 1\nmocap:\n  system: qualisys\n  host: 127.0.0.1\n"
+        f"  bodies: {{alpha: cf1, bravo: cf2}}\n{extra}",
+        encoding="utf-8",
+    )
+    return p
+
+
+def test_simulated_session_shows_every_body_fresh(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status = main(["mocap", str(mocap_file(tmp_path)), "--simulate", "--duration", "0.4"])
+    out = capsys.readouterr().out
+    assert status == EXIT_OK
+    for word in ("cf1", "alpha", "cf2", "bravo", "fresh"):
+        assert word in out
+
+
+def test_mission_with_mocap_section_uses_the_start_positions(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    mission = tmp_path / "indoor.yaml"
+    mission.write_text(
+        MISSION.read_text(encoding="utf-8")
+        + "mocap:\n  system: qualisys\n  bodies: {alpha: cf1, bravo: cf2, charlie: cf3}\n",
+        encoding="utf-8",
+    )
+    status = main(["mocap", str(mission), "--simulate", "--duration", "0.4"])
+    out = capsys.readouterr().out
+    assert status == EXIT_OK
+    assert "-3.200" in out and "-2.400" in out  # alpha's and charlie's start north
+
+
+def test_unreachable_server_is_exit_2_naming_host_and_port(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    port = closed_port()
+    path = mocap_file(tmp_path, f"  port: {port}\n  connect_timeout_s: 1\n")
+    assert main(["mocap", str(path), "--duration", "0.2"]) == EXIT_ERROR
+    assert f"127.0.0.1:{port}" in capsys.readouterr().err
+
+
+def test_forward_without_mission_is_a_clear_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = mocap_file(tmp_path)
+    assert main(["mocap", str(path), "--simulate", "--forward", "--duration", "0.2"]) == EXIT_ERROR
+    assert "--forward needs a mission" in capsys.readouterr().err
+
+
+def test_mission_body_for_unknown_vehicle_names_the_key(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    mission = tmp_path / "indoor.yaml"
+    mission.write_text(
+        MISSION.read_text(encoding="utf-8")
+        + "mocap:\n  system: qualisys\n  bodies: {delta: cf4}\n",
+        encoding="utf-8",
+    )
+    assert main(["mocap", str(mission), "--duration", "0.2"]) == EXIT_ERROR
+    assert "mocap.bodies.delta" in capsys.readouterr().err
+
+
+def test_status_rows_tell_fresh_stale_frozen_and_missing() -> None:
+    clock = ManualClock()
+    cfg = MocapConfig(
+        system="qualisys",
+        bodies={"alpha": "a", "bravo": "b", "charlie": "c", "delta": "d"},
+        stale_after_s=0.2,
+        frozen_after_s=0.3,
+    )
+
+    def script(t: float) -> dict[str, ScriptPose]:
+        poses: dict[str, ScriptPose] = {
+            "alpha": (np.array([t, 0.0, -1.0]), None),
+            "charlie": (np.array([0.0, 0.0, -1.0]), None),  # bit-identical every frame
+        }
+        if t < 0.5:
+            poses["bravo"] = (np.array([0.0, t, -1.0]), None)
+        return poses
+
+    src = MockPoseSource(cfg.bodies.keys(), script, clock, rate_hz=50, frozen_after=0.3)
+    for _ in range(50):
+        clock.advance(0.02)
+        src.tick()
+    states = {r[1]: r[9] for r in status_rows(src, cfg, clock.now())}
+    assert states == {"alpha": "fresh", "bravo": "STALE", "charlie": "FROZEN", "delta": "missing"}
