@@ -161,3 +161,36 @@ async def _wait(clock: Any, pred: Any, timeout: float = 20.0) -> bool:
     from gcs.link.waiting import wait_until
 
     return await wait_until(clock, pred, timeout)
+
+
+def test_tcp_link_reads_and_notices_the_peer_closing() -> None:
+    async def main() -> None:
+        clock = ScaledClock(SPEED)
+        pv = PeerVehicle(4)
+        got_bytes: list[bytes] = []
+
+        async def serve(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+            for _ in range(3):
+                writer.write(
+                    pv.mav.heartbeat_encode(
+                        _mav.MAV_TYPE_QUADROTOR, _mav.MAV_AUTOPILOT_PX4, 0, 0, 0
+                    ).pack(pv.mav)
+                )
+                pv.mav.seq += 1
+            await writer.drain()
+            got_bytes.append(await reader.read(280))  # our heartbeat, over the same stream
+            writer.close()
+
+        server = await asyncio.start_server(serve, "127.0.0.1", 0)
+        port = server.sockets[0].getsockname()[1]
+        async with server:
+            link = Link(f"tcp:127.0.0.1:{port}", clock=clock)
+            state = link.attach(4, "delta")
+            async with link:
+                assert await _wait(clock, lambda: state.stats.received == 3)
+                assert state.heartbeat is not None
+                assert await _wait(clock, lambda: link.error is not None)
+                assert "closed" in str(link.error)
+        assert got_bytes and got_bytes[0][:1] == b"\xfd"
+
+    asyncio.run(main())

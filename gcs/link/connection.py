@@ -98,6 +98,7 @@ class Link:
         self.bad_signatures = 0
         self.error: BaseException | None = None
         self.signing_enabled = False
+        self._stream = self.url.startswith(("tcp:", "tcpin:"))
 
     def __repr__(self) -> str:
         names = ", ".join(f"{v.name}={s}" for s, v in self._vehicles.items())
@@ -315,9 +316,12 @@ class Link:
         if conn is None:
             return
         try:
-            for _ in range(MAX_READS_PER_WAKEUP):
+            for i in range(MAX_READS_PER_WAKEUP):
                 data = conn.recv(4096)
                 if not data:
+                    if i == 0 and self._stream:
+                        # readable yet empty: the stream's peer closed it
+                        raise ConnectionError("connection closed by the peer")
                     return
                 with self._lock:
                     msgs = conn.mav.parse_buffer(data)
@@ -329,6 +333,9 @@ class Link:
             if self._reader_fd is not None and self._loop is not None:
                 self._loop.remove_reader(self._reader_fd)
                 self._reader_fd = None
+            for t in self._tasks:
+                if t.get_name().startswith("poll "):
+                    t.cancel()
 
     def _dispatch(self, msg: Any) -> None:
         mtype = msg.get_type()
