@@ -28,7 +28,7 @@ from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from types import TracebackType
-from typing import Protocol, runtime_checkable
+from typing import Protocol, Self, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -254,7 +254,7 @@ class BufferedPoseSource:
     async def stop(self) -> None:
         raise NotImplementedError
 
-    async def __aenter__(self) -> BufferedPoseSource:
+    async def __aenter__(self) -> Self:
         await self.start()
         return self
 
