@@ -1,0 +1,161 @@
+"""What differs between autopilots, as a strategy interface the vehicle consults.
+
+A ``Mode`` is a firmware flight mode (its name, its wire encoding, and the ``Behaviour`` the
+simulated flight controller runs in it). The personality answers every "what would the
+firmware do" question: which mode a command enters, which ACK a refusal gets, which timeout
+applies to setpoints and what happens when it expires.
+"""
+
+from __future__ import annotations
+
+import enum
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+from sitl.params import ParamSpec
+
+
+class Behaviour(enum.Enum):
+    """What the simulated flight controller does in a mode."""
+
+    IDLE = "idle"  # manual/stabilized: with centred sticks, holds position in the air
+    HOLD = "hold"  # position hold (PX4 Hold/Position, ArduPilot Loiter/Brake)
+    EXTERNAL = "external"  # tracks setpoints from the link (PX4 Offboard, ArduPilot Guided)
+    TAKEOFF = "takeoff"
+    LAND = "land"
+    RTL = "rtl"
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A firmware flight mode: ``custom_mode`` is the HEARTBEAT field."""
+
+    name: str
+    custom_mode: int
+    behaviour: Behaviour
+    needs_position: bool = True
+
+
+class Failsafe(enum.Enum):
+    """Actions a failsafe can take (mapped from each firmware's parameter values)."""
+
+    NONE = "none"
+    HOLD = "hold"
+    POSITION = "position"
+    LAND = "land"
+    RTL = "rtl"
+    DISARM = "disarm"
+    TERMINATE = "terminate"
+    STOP = "stop"  # stay in mode, drop the velocity target (ArduPilot GUIDED timeout)
+
+
+class Personality(ABC):
+    """The firmware rules one simulated vehicle follows."""
+
+    name: str
+    autopilot: int
+    params: tuple[ParamSpec, ...]
+    params_bytewise: bool
+    sysid_param: str
+    # ACK for a refused arm or mode change.
+    refuse_result: int
+    # Firmware version reported in AUTOPILOT_VERSION (major, minor, patch).
+    version: tuple[int, int, int]
+    capabilities: int
+
+    @abstractmethod
+    def modes(self) -> tuple[Mode, ...]: ...
+
+    @abstractmethod
+    def boot_mode(self) -> Mode: ...
+
+    @abstractmethod
+    def hold_mode(self) -> Mode: ...
+
+    @abstractmethod
+    def land_mode(self) -> Mode: ...
+
+    @abstractmethod
+    def rtl_mode(self) -> Mode: ...
+
+    @abstractmethod
+    def external_mode(self) -> Mode: ...
+
+    @abstractmethod
+    def takeoff_mode(self) -> Mode | None:
+        """The mode NAV_TAKEOFF switches to (None: stay in the current mode)."""
+
+    @abstractmethod
+    def decode_mode(self, base_mode: int, custom_mode: int, custom_sub_mode: int) -> Mode | None:
+        """The mode a SET_MODE / DO_SET_MODE asks for, or None if unknown."""
+
+    @abstractmethod
+    def decode_custom_mode(self, custom_mode: int) -> Mode | None:
+        """The mode a SET_MODE message's 32-bit custom_mode names, or None."""
+
+    @abstractmethod
+    def takeoff_altitude(
+        self, param7: float, home_amsl: float, params: dict[str, float]
+    ) -> float | None:
+        """Takeoff height above home from NAV_TAKEOFF's altitude parameter (None = invalid)."""
+
+    @abstractmethod
+    def setpoint_timeout(self, params: dict[str, float]) -> float:
+        """Seconds without a setpoint before ``setpoint_loss_action`` runs."""
+
+    @abstractmethod
+    def setpoint_loss_action(self, params: dict[str, float]) -> Failsafe: ...
+
+    @abstractmethod
+    def ev_in_use(self, params: dict[str, float]) -> bool:
+        """Whether the estimator is configured to fuse external-vision position."""
+
+    @abstractmethod
+    def disarm_after_land_s(self, params: dict[str, float], landing_mode: bool) -> float:
+        """Seconds on the ground after a flight before auto-disarm (<= 0: never)."""
+
+    @abstractmethod
+    def disarm_if_idle_s(self, params: dict[str, float]) -> float:
+        """Seconds after arming without a takeoff before auto-disarm (0 = never)."""
+
+    @abstractmethod
+    def battery_low(self, fraction: float, voltage: float, params: dict[str, float]) -> bool: ...
+
+    @abstractmethod
+    def battery_failsafe(self, params: dict[str, float]) -> Failsafe: ...
+
+    @abstractmethod
+    def takeoff_allowed(self, armed: bool, mode: Mode) -> bool: ...
+
+    def mode_by_name(self, name: str) -> Mode:
+        for m in self.modes():
+            if m.name == name:
+                return m
+        raise KeyError(f"{self.name}: no mode {name!r}")
+
+    def mode_for_failsafe(self, action: Failsafe) -> Mode | None:
+        if action in (Failsafe.HOLD, Failsafe.POSITION):
+            return self.hold_mode()
+        if action is Failsafe.LAND:
+            return self.land_mode()
+        if action is Failsafe.RTL:
+            return self.rtl_mode()
+        return None
+
+    # PX4 can leave the ground on an offboard setpoint; ArduPilot needs NAV_TAKEOFF first.
+    external_can_takeoff: bool = True
+
+    def ev_loss_action(self, params: dict[str, float]) -> Failsafe:
+        """What happens when the external-vision position goes stale in flight."""
+        return Failsafe.LAND
+
+    def gcs_loss(self, params: dict[str, float]) -> tuple[float, Failsafe]:
+        """(timeout, action) of the data-link-loss failsafe; NONE = disabled."""
+        return (0.0, Failsafe.NONE)
+
+    def rtl_altitude(self, params: dict[str, float]) -> float:
+        """Height above home to return at, m."""
+        return 15.0
+
+    def land_speed(self, params: dict[str, float]) -> float:
+        return 0.7

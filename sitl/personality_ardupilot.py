@@ -1,0 +1,153 @@
+"""ArduPilot Copter rules: mode numbers, GUIDED setpoints and GUID_TIMEOUT, relative takeoff, disarm.
+
+Mode numbers are ArduCopter's ``Mode::Number`` values, kept in this one file.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pymavlink import mavutil
+
+from sitl.params import ARDUPILOT_PARAMS
+from sitl.personality import Behaviour, Failsafe, Mode, Personality
+
+_M = mavutil.mavlink
+
+COPTER_MODE_STABILIZE = 0
+COPTER_MODE_ACRO = 1
+COPTER_MODE_ALT_HOLD = 2
+COPTER_MODE_AUTO = 3
+COPTER_MODE_GUIDED = 4
+COPTER_MODE_LOITER = 5
+COPTER_MODE_RTL = 6
+COPTER_MODE_CIRCLE = 7
+COPTER_MODE_LAND = 9
+COPTER_MODE_POSHOLD = 16
+COPTER_MODE_BRAKE = 17
+COPTER_MODE_SMART_RTL = 21
+
+MODES = (
+    Mode("STABILIZE", COPTER_MODE_STABILIZE, Behaviour.IDLE, False),
+    Mode("ACRO", COPTER_MODE_ACRO, Behaviour.IDLE, False),
+    Mode("ALT_HOLD", COPTER_MODE_ALT_HOLD, Behaviour.IDLE, False),
+    Mode("AUTO", COPTER_MODE_AUTO, Behaviour.HOLD),
+    Mode("GUIDED", COPTER_MODE_GUIDED, Behaviour.EXTERNAL),
+    Mode("LOITER", COPTER_MODE_LOITER, Behaviour.HOLD),
+    Mode("RTL", COPTER_MODE_RTL, Behaviour.RTL),
+    Mode("CIRCLE", COPTER_MODE_CIRCLE, Behaviour.HOLD),
+    Mode("LAND", COPTER_MODE_LAND, Behaviour.LAND, False),
+    Mode("POSHOLD", COPTER_MODE_POSHOLD, Behaviour.HOLD),
+    Mode("BRAKE", COPTER_MODE_BRAKE, Behaviour.HOLD),
+    Mode("SMART_RTL", COPTER_MODE_SMART_RTL, Behaviour.RTL),
+)
+_BY_NUMBER = {m.custom_mode: m for m in MODES}
+_BY_NAME = {m.name: m for m in MODES}
+
+# BATT_FS_CRT_ACT / FS_EKF_ACTION values.
+_BATT_ACTIONS = {1: Failsafe.LAND, 2: Failsafe.RTL, 3: Failsafe.RTL, 4: Failsafe.RTL}
+_BATT_ACTIONS[5] = Failsafe.TERMINATE
+
+
+class ArduPilotPersonality(Personality):
+    """ArduCopter 4.5 behaviour as seen over MAVLink."""
+
+    name = "ardupilot"
+    autopilot = _M.MAV_AUTOPILOT_ARDUPILOTMEGA
+    params = ARDUPILOT_PARAMS
+    params_bytewise = False
+    sysid_param = "SYSID_THISMAV"
+    refuse_result = _M.MAV_RESULT_FAILED
+    version = (4, 5, 7)
+    capabilities = (
+        _M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+        | _M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+        | _M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+        | _M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+        | _M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+        | _M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+        | _M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+        | _M.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
+        | _M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    )
+
+    def modes(self) -> tuple[Mode, ...]:
+        return MODES
+
+    def boot_mode(self) -> Mode:
+        return _BY_NAME["STABILIZE"]
+
+    def hold_mode(self) -> Mode:
+        return _BY_NAME["LOITER"]
+
+    def land_mode(self) -> Mode:
+        return _BY_NAME["LAND"]
+
+    def rtl_mode(self) -> Mode:
+        return _BY_NAME["RTL"]
+
+    def external_mode(self) -> Mode:
+        return _BY_NAME["GUIDED"]
+
+    def takeoff_mode(self) -> Mode | None:
+        return None
+
+    def decode_mode(self, base_mode: int, custom_mode: int, custom_sub_mode: int) -> Mode | None:
+        if not base_mode & _M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return None
+        return _BY_NUMBER.get(int(custom_mode))
+
+    def decode_custom_mode(self, custom_mode: int) -> Mode | None:
+        return _BY_NUMBER.get(int(custom_mode))
+
+    def takeoff_altitude(
+        self, param7: float, home_amsl: float, params: dict[str, float]
+    ) -> float | None:
+        # param7 is the altitude above home in metres; ArduPilot refuses a non-positive one.
+        if not math.isfinite(param7) or param7 <= 0.0:
+            return None
+        return param7
+
+    def setpoint_timeout(self, params: dict[str, float]) -> float:
+        return params["GUID_TIMEOUT"]
+
+    def setpoint_loss_action(self, params: dict[str, float]) -> Failsafe:
+        return Failsafe.STOP
+
+    def ev_in_use(self, params: dict[str, float]) -> bool:
+        return int(params["VISO_TYPE"]) > 0 and int(params["EK3_SRC1_POSXY"]) == 6
+
+    external_can_takeoff = False
+
+    def disarm_after_land_s(self, params: dict[str, float], landing_mode: bool) -> float:
+        # LAND mode disarms on touchdown; elsewhere the DISARM_DELAY idle timer applies.
+        return 0.01 if landing_mode else params["DISARM_DELAY"]
+
+    def ev_loss_action(self, params: dict[str, float]) -> Failsafe:
+        # FS_EKF_ACTION: 1 Land, 2 AltHold, 3 Land even in Stabilize.
+        return Failsafe.POSITION if int(params["FS_EKF_ACTION"]) == 2 else Failsafe.LAND
+
+    def gcs_loss(self, params: dict[str, float]) -> tuple[float, Failsafe]:
+        # FS_GCS_ENABLE: 0 disabled, 1 RTL, 2 continue mission else RTL, 3 SmartRTL, 5 Land.
+        act = {1: Failsafe.RTL, 2: Failsafe.RTL, 3: Failsafe.RTL, 4: Failsafe.RTL}
+        act[5] = Failsafe.LAND
+        return (params["FS_GCS_TIMEOUT"], act.get(int(params["FS_GCS_ENABLE"]), Failsafe.NONE))
+
+    def disarm_if_idle_s(self, params: dict[str, float]) -> float:
+        return params["DISARM_DELAY"]
+
+    def battery_low(self, fraction: float, voltage: float, params: dict[str, float]) -> bool:
+        low = params["BATT_LOW_VOLT"]
+        return low > 0 and voltage < low
+
+    def battery_failsafe(self, params: dict[str, float]) -> Failsafe:
+        return _BATT_ACTIONS.get(int(params["BATT_FS_CRT_ACT"]), Failsafe.NONE)
+
+    def takeoff_allowed(self, armed: bool, mode: Mode) -> bool:
+        return armed and mode.behaviour is Behaviour.EXTERNAL
+
+    def rtl_altitude(self, params: dict[str, float]) -> float:
+        return params["RTL_ALT"] / 100.0
+
+    def land_speed(self, params: dict[str, float]) -> float:
+        return params["LAND_SPEED"] / 100.0

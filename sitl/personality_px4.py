@@ -1,0 +1,184 @@
+"""PX4 rules: custom main/sub mode encoding, OFFBOARD entry and loss, takeoff in AMSL, auto-disarm.
+
+PX4 packs its mode into HEARTBEAT.custom_mode as ``main << 16 | sub << 24``; the main and sub
+mode numbers below are PX4's own (px4_custom_mode.h), kept in this one file.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pymavlink import mavutil
+
+from sitl.params import PX4_PARAMS
+from sitl.personality import Behaviour, Failsafe, Mode, Personality
+
+_M = mavutil.mavlink
+
+PX4_CUSTOM_MAIN_MODE_MANUAL = 1
+PX4_CUSTOM_MAIN_MODE_ALTCTL = 2
+PX4_CUSTOM_MAIN_MODE_POSCTL = 3
+PX4_CUSTOM_MAIN_MODE_AUTO = 4
+PX4_CUSTOM_MAIN_MODE_ACRO = 5
+PX4_CUSTOM_MAIN_MODE_OFFBOARD = 6
+PX4_CUSTOM_MAIN_MODE_STABILIZED = 7
+
+PX4_CUSTOM_SUB_MODE_AUTO_READY = 1
+PX4_CUSTOM_SUB_MODE_AUTO_TAKEOFF = 2
+PX4_CUSTOM_SUB_MODE_AUTO_LOITER = 3
+PX4_CUSTOM_SUB_MODE_AUTO_MISSION = 4
+PX4_CUSTOM_SUB_MODE_AUTO_RTL = 5
+PX4_CUSTOM_SUB_MODE_AUTO_LAND = 6
+
+# COM_OBL_RC_ACT values.
+_OBL_ACTIONS = {
+    0: Failsafe.POSITION,
+    1: Failsafe.POSITION,  # Altitude mode: no RC is simulated, so sticks are centred
+    2: Failsafe.POSITION,  # Manual: idem
+    3: Failsafe.RTL,
+    4: Failsafe.LAND,
+    5: Failsafe.HOLD,
+    6: Failsafe.TERMINATE,
+    7: Failsafe.DISARM,
+}
+
+
+def px4_custom_mode(main: int, sub: int = 0) -> int:
+    """HEARTBEAT.custom_mode for a PX4 main/sub mode."""
+    return (main << 16) | (sub << 24)
+
+
+def _mode(name: str, main: int, sub: int, b: Behaviour, needs_position: bool = True) -> Mode:
+    return Mode(name, px4_custom_mode(main, sub), b, needs_position)
+
+
+_AUTO = PX4_CUSTOM_MAIN_MODE_AUTO
+MODES = (
+    _mode("MANUAL", PX4_CUSTOM_MAIN_MODE_MANUAL, 0, Behaviour.IDLE, False),
+    _mode("STABILIZED", PX4_CUSTOM_MAIN_MODE_STABILIZED, 0, Behaviour.IDLE, False),
+    _mode("ACRO", PX4_CUSTOM_MAIN_MODE_ACRO, 0, Behaviour.IDLE, False),
+    _mode("ALTCTL", PX4_CUSTOM_MAIN_MODE_ALTCTL, 0, Behaviour.IDLE, False),
+    _mode("POSCTL", PX4_CUSTOM_MAIN_MODE_POSCTL, 0, Behaviour.HOLD),
+    _mode("OFFBOARD", PX4_CUSTOM_MAIN_MODE_OFFBOARD, 0, Behaviour.EXTERNAL),
+    _mode("AUTO_READY", _AUTO, PX4_CUSTOM_SUB_MODE_AUTO_READY, Behaviour.HOLD),
+    _mode("AUTO_TAKEOFF", _AUTO, PX4_CUSTOM_SUB_MODE_AUTO_TAKEOFF, Behaviour.TAKEOFF),
+    _mode("AUTO_LOITER", _AUTO, PX4_CUSTOM_SUB_MODE_AUTO_LOITER, Behaviour.HOLD),
+    _mode("AUTO_MISSION", _AUTO, PX4_CUSTOM_SUB_MODE_AUTO_MISSION, Behaviour.HOLD),
+    _mode("AUTO_RTL", _AUTO, PX4_CUSTOM_SUB_MODE_AUTO_RTL, Behaviour.RTL),
+    _mode("AUTO_LAND", _AUTO, PX4_CUSTOM_SUB_MODE_AUTO_LAND, Behaviour.LAND, False),
+)
+_BY_CUSTOM = {m.custom_mode: m for m in MODES}
+_BY_NAME = {m.name: m for m in MODES}
+
+
+class PX4Personality(Personality):
+    """PX4 v1.14 multicopter behaviour as seen over MAVLink."""
+
+    name = "px4"
+    autopilot = _M.MAV_AUTOPILOT_PX4
+    params = PX4_PARAMS
+    params_bytewise = True
+    sysid_param = "MAV_SYS_ID"
+    refuse_result = _M.MAV_RESULT_TEMPORARILY_REJECTED
+    version = (1, 14, 3)
+    capabilities = (
+        _M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+        | _M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+        | _M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+        | _M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+        | _M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+        | _M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+        | _M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+        | _M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    )
+
+    def modes(self) -> tuple[Mode, ...]:
+        return MODES
+
+    def boot_mode(self) -> Mode:
+        return _BY_NAME["AUTO_LOITER"]
+
+    def hold_mode(self) -> Mode:
+        return _BY_NAME["AUTO_LOITER"]
+
+    def position_mode(self) -> Mode:
+        return _BY_NAME["POSCTL"]
+
+    def land_mode(self) -> Mode:
+        return _BY_NAME["AUTO_LAND"]
+
+    def rtl_mode(self) -> Mode:
+        return _BY_NAME["AUTO_RTL"]
+
+    def external_mode(self) -> Mode:
+        return _BY_NAME["OFFBOARD"]
+
+    def takeoff_mode(self) -> Mode | None:
+        return _BY_NAME["AUTO_TAKEOFF"]
+
+    def mode_for_failsafe(self, action: Failsafe) -> Mode | None:
+        if action is Failsafe.POSITION:
+            return self.position_mode()
+        return super().mode_for_failsafe(action)
+
+    def decode_mode(self, base_mode: int, custom_mode: int, custom_sub_mode: int) -> Mode | None:
+        if not base_mode & _M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return None
+        main = int(custom_mode)
+        sub = int(custom_sub_mode)
+        if main == _AUTO and sub == 0:
+            sub = PX4_CUSTOM_SUB_MODE_AUTO_LOITER
+        if main != _AUTO:
+            sub = 0
+        return _BY_CUSTOM.get(px4_custom_mode(main, sub))
+
+    def decode_custom_mode(self, custom_mode: int) -> Mode | None:
+        """SET_MODE carries the packed 32-bit form."""
+        main = (custom_mode >> 16) & 0xFF
+        sub = (custom_mode >> 24) & 0xFF
+        return self.decode_mode(_M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub)
+
+    def takeoff_altitude(
+        self, param7: float, home_amsl: float, params: dict[str, float]
+    ) -> float | None:
+        # param7 is AMSL; NaN (or below home) means "use MIS_TAKEOFF_ALT above home".
+        if math.isfinite(param7) and param7 - home_amsl > 0.0:
+            return param7 - home_amsl
+        return params["MIS_TAKEOFF_ALT"]
+
+    def setpoint_timeout(self, params: dict[str, float]) -> float:
+        return params["COM_OF_LOSS_T"]
+
+    def setpoint_loss_action(self, params: dict[str, float]) -> Failsafe:
+        return _OBL_ACTIONS.get(int(params["COM_OBL_RC_ACT"]), Failsafe.POSITION)
+
+    def ev_in_use(self, params: dict[str, float]) -> bool:
+        return bool(int(params["EKF2_EV_CTRL"]) & 1)
+
+    def disarm_after_land_s(self, params: dict[str, float], landing_mode: bool) -> float:
+        return params["COM_DISARM_LAND"]
+
+    def gcs_loss(self, params: dict[str, float]) -> tuple[float, Failsafe]:
+        # NAV_DLL_ACT: 0 disabled, 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Lockdown.
+        act = {1: Failsafe.HOLD, 2: Failsafe.RTL, 3: Failsafe.LAND, 5: Failsafe.TERMINATE}
+        act[6] = Failsafe.DISARM
+        return (params["COM_DL_LOSS_T"], act.get(int(params["NAV_DLL_ACT"]), Failsafe.NONE))
+
+    def disarm_if_idle_s(self, params: dict[str, float]) -> float:
+        return params["COM_DISARM_PRFLT"]
+
+    def battery_low(self, fraction: float, voltage: float, params: dict[str, float]) -> bool:
+        return fraction < params["BAT_LOW_THR"]
+
+    def battery_failsafe(self, params: dict[str, float]) -> Failsafe:
+        act = int(params["COM_LOW_BAT_ACT"])
+        return Failsafe.LAND if act in (2, 3) else Failsafe.NONE
+
+    def takeoff_allowed(self, armed: bool, mode: Mode) -> bool:
+        return True
+
+    def rtl_altitude(self, params: dict[str, float]) -> float:
+        return params["RTL_RETURN_ALT"]
+
+    def land_speed(self, params: dict[str, float]) -> float:
+        return params["MPC_LAND_SPEED"]

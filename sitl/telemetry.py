@@ -1,0 +1,304 @@
+"""Telemetry: which messages stream at which rate, and how each is built from a vehicle's state.
+
+``StreamSchedule`` keeps one period and next-due time per message id (sim time);
+``SET_MESSAGE_INTERVAL`` edits it. ``BUILDERS`` maps a message id to a function that builds that
+message from a ``Vehicle``; REQUEST_MESSAGE uses the same table.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+from pymavlink import mavutil
+from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
+
+from sitl import physics
+from sitl.config import TelemetryRates
+
+if TYPE_CHECKING:
+    from sitl.vehicle import Vehicle
+
+_M = mavutil.mavlink
+
+_RATE_FIELDS = {
+    _M.MAVLINK_MSG_ID_HEARTBEAT: "heartbeat",
+    _M.MAVLINK_MSG_ID_SYS_STATUS: "sys_status",
+    _M.MAVLINK_MSG_ID_BATTERY_STATUS: "battery_status",
+    _M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: "local_position_ned",
+    _M.MAVLINK_MSG_ID_ATTITUDE: "attitude",
+    _M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: "attitude_quaternion",
+    _M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: "global_position_int",
+    _M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: "extended_sys_state",
+    _M.MAVLINK_MSG_ID_HOME_POSITION: "home_position",
+    _M.MAVLINK_MSG_ID_GPS_RAW_INT: "gps_raw_int",
+}
+
+
+class StreamSchedule:
+    """Per-message periods (sim seconds) and next-due times."""
+
+    def __init__(self, rates: TelemetryRates, now: float) -> None:
+        self._defaults: dict[int, float] = {}
+        for msg_id, field in _RATE_FIELDS.items():
+            hz = float(getattr(rates, field))
+            self._defaults[msg_id] = 1.0 / hz if hz > 0 else 0.0
+        self.periods = dict(self._defaults)
+        self.next_due = {k: now for k in self.periods}
+
+    def set_interval(self, msg_id: int, interval_us: float, now: float) -> bool:
+        """MAV_CMD_SET_MESSAGE_INTERVAL semantics: -1 off, 0 default, else microseconds."""
+        if msg_id not in BUILDERS or msg_id in ONE_SHOT:
+            return False
+        if interval_us < 0:
+            period = 0.0
+        elif interval_us == 0:
+            period = self._defaults.get(msg_id, 0.0)
+        else:
+            period = interval_us * 1e-6
+        self.periods[msg_id] = period
+        self.next_due[msg_id] = now
+        return True
+
+    def interval_us(self, msg_id: int) -> float:
+        p = self.periods.get(msg_id, 0.0)
+        return p * 1e6 if p > 0 else -1.0
+
+    def due(self, now: float) -> list[int]:
+        """Message ids due at ``now``; advances their next-due time (no burst after a stall)."""
+        out = []
+        for msg_id, period in self.periods.items():
+            if period <= 0:
+                continue
+            nd = self.next_due[msg_id]
+            if now >= nd:
+                out.append(msg_id)
+                nd += period
+                self.next_due[msg_id] = nd if nd > now else now + period
+        return out
+
+    def next_time(self) -> float:
+        times = [self.next_due[k] for k, p in self.periods.items() if p > 0]
+        return min(times) if times else math.inf
+
+
+def heartbeat(v: Vehicle) -> Message:
+    base = _M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | v.extra_base_mode()
+    if v.armed:
+        base |= _M.MAV_MODE_FLAG_SAFETY_ARMED
+    return _M.MAVLink_heartbeat_message(
+        _M.MAV_TYPE_QUADROTOR,
+        v.personality.autopilot,
+        base,
+        v.mode.custom_mode,
+        v.system_status(),
+        3,
+    )
+
+
+_SENSORS = (
+    _M.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | _M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | _M.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | _M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | _M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+    | _M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    | _M.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+    | _M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+    | _M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    | _M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    | _M.MAV_SYS_STATUS_AHRS
+    | _M.MAV_SYS_STATUS_SENSOR_BATTERY
+    | _M.MAV_SYS_STATUS_PREARM_CHECK
+)
+
+
+def sys_status(v: Vehicle) -> Message:
+    present = _SENSORS
+    present |= (
+        _M.MAV_SYS_STATUS_SENSOR_VISION_POSITION if v.sim.indoor else _M.MAV_SYS_STATUS_SENSOR_GPS
+    )
+    health = present
+    if not v.position_valid():
+        health &= ~(_M.MAV_SYS_STATUS_SENSOR_VISION_POSITION | _M.MAV_SYS_STATUS_SENSOR_GPS)
+    if v.prearm_failure() is not None:
+        health &= ~_M.MAV_SYS_STATUS_PREARM_CHECK
+    if v.battery.low:
+        health &= ~_M.MAV_SYS_STATUS_SENSOR_BATTERY
+    b = v.battery
+    return _M.MAVLink_sys_status_message(
+        present,
+        present,
+        health,
+        250,
+        round(b.voltage * 1000),
+        round(b.current * 100),
+        round(b.fraction * 100),
+        0,
+        v.link_errors,
+        0,
+        0,
+        0,
+        0,
+    )
+
+
+def battery_status(v: Vehicle) -> Message:
+    b = v.battery
+    cell_mv = min(65534, round(b.voltage / b.cells * 1000))
+    cells = [cell_mv] * min(b.cells, 10) + [65535] * (10 - min(b.cells, 10))
+    return _M.MAVLink_battery_status_message(
+        0,
+        _M.MAV_BATTERY_FUNCTION_ALL,
+        _M.MAV_BATTERY_TYPE_LIPO,
+        2500,
+        cells,
+        round(b.current * 100),
+        round(b.consumed_mah),
+        -1,
+        round(b.fraction * 100),
+        0,
+        _M.MAV_BATTERY_CHARGE_STATE_EMERGENCY if b.failed else _M.MAV_BATTERY_CHARGE_STATE_OK,
+        [0, 0, 0, 0],
+        0,
+        0,
+    )
+
+
+def local_position_ned(v: Vehicle) -> Message | None:
+    if not v.position_valid():
+        return None
+    p, vel = v.estimate()
+    return _M.MAVLink_local_position_ned_message(
+        v.time_boot_ms(), p[0], p[1], p[2], vel[0], vel[1], vel[2]
+    )
+
+
+def _tilt(v: Vehicle) -> tuple[float, float]:
+    acc = v.body.acc.reshape(1, 3)
+    roll, pitch = physics.tilt_from_accel(acc, np.array([v.body.yaw]))
+    return float(roll[0]), float(pitch[0])
+
+
+def attitude(v: Vehicle) -> Message:
+    roll, pitch = _tilt(v)
+    return _M.MAVLink_attitude_message(
+        v.time_boot_ms(), roll, pitch, v.body.yaw, 0.0, 0.0, v.body.yaw_rate
+    )
+
+
+def attitude_quaternion(v: Vehicle) -> Message:
+    roll, pitch = _tilt(v)
+    q = physics.euler_to_quat(np.array([roll]), np.array([pitch]), np.array([v.body.yaw]))[0]
+    return _M.MAVLink_attitude_quaternion_message(
+        v.time_boot_ms(),
+        float(q[0]),
+        float(q[1]),
+        float(q[2]),
+        float(q[3]),
+        0.0,
+        0.0,
+        v.body.yaw_rate,
+        [0.0, 0.0, 0.0, 0.0],
+    )
+
+
+def global_position_int(v: Vehicle) -> Message | None:
+    if not v.position_valid():
+        return None
+    p, vel = v.estimate()
+    lat, lon, alt = v.to_geodetic(p)
+    hdg = round(math.degrees(v.body.yaw) % 360 * 100) % 36000
+    return _M.MAVLink_global_position_int_message(
+        v.time_boot_ms(),
+        round(lat * 1e7),
+        round(lon * 1e7),
+        round(alt * 1000),
+        round((v.home_amsl() - alt) * -1000),
+        round(vel[0] * 100),
+        round(vel[1] * 100),
+        round(vel[2] * 100),
+        hdg,
+    )
+
+
+def gps_raw_int(v: Vehicle) -> Message | None:
+    if v.sim.indoor:
+        return None
+    p, _ = v.estimate()
+    lat, lon, alt = v.to_geodetic(p)
+    return _M.MAVLink_gps_raw_int_message(
+        v.time_usec(),
+        _M.GPS_FIX_TYPE_3D_FIX,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        round(alt * 1000),
+        80,
+        120,
+        0,
+        65535,
+        12,
+    )
+
+
+def extended_sys_state(v: Vehicle) -> Message:
+    return _M.MAVLink_extended_sys_state_message(_M.MAV_VTOL_STATE_UNDEFINED, v.landed_state())
+
+
+def home_position(v: Vehicle) -> Message | None:
+    if v.home is None:
+        return None
+    h = v.home
+    lat, lon, alt = v.to_geodetic(h)
+    return _M.MAVLink_home_position_message(
+        round(lat * 1e7),
+        round(lon * 1e7),
+        round(alt * 1000),
+        float(h[0]),
+        float(h[1]),
+        float(h[2]),
+        [1.0, 0.0, 0.0, 0.0],
+        0.0,
+        0.0,
+        0.0,
+        v.time_usec(),
+    )
+
+
+def autopilot_version(v: Vehicle) -> Message:
+    major, minor, patch = v.personality.version
+    sw = (major << 24) | (minor << 16) | (patch << 8) | _M.FIRMWARE_VERSION_TYPE_OFFICIAL
+    uid = 0x5349544C0000 + v.sysid
+    return _M.MAVLink_autopilot_version_message(
+        v.personality.capabilities,
+        sw,
+        0,
+        0,
+        0,
+        [0] * 8,
+        [0] * 8,
+        [0] * 8,
+        0x26AC,
+        0x0011,
+        uid,
+        [0] * 18,
+    )
+
+
+BUILDERS: dict[int, Callable[[Vehicle], Message | None]] = {
+    _M.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
+    _M.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
+    _M.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
+    _M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_ned,
+    _M.MAVLINK_MSG_ID_ATTITUDE: attitude,
+    _M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: attitude_quaternion,
+    _M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
+    _M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
+    _M.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    _M.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
+    _M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+}
+# Sent on request only, never streamed.
+ONE_SHOT = frozenset({_M.MAVLINK_MSG_ID_AUTOPILOT_VERSION})
