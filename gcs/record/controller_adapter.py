@@ -1,0 +1,46 @@
+"""Builds the mission controller for ``--rerun`` from what a flight folder recorded.
+
+Kept apart from ``rerun`` (which only needs the ``step`` protocol) so that comparison logic does
+not depend on the control loop's package.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from pathlib import Path
+
+from gcs.record.errors import RecordingError
+from gcs.record.replay import Flight
+from gcs.record.rerun import StepController
+
+
+def controller_factory(
+    fl: Flight, qtable: str | Path | None = None
+) -> Callable[[], StepController]:
+    """A factory of fresh controllers for the flight's mission and Q-table (or ``qtable``)."""
+    if fl.mission is None:
+        raise RecordingError(
+            f"{fl.source}: --rerun needs the flight's mission.yaml (a flight folder)"
+        )
+    if fl.controller is None or not fl.controller.ticks:
+        raise RecordingError(f"{fl.source}: --rerun needs a controller.log with ticks")
+    try:
+        # Imported by name: the control loop is optional for every other replay feature.
+        ctl_mod = importlib.import_module("gcs.mission.controller")
+    except ImportError as exc:
+        raise RecordingError(f"--rerun: the mission controller is not available ({exc})") from None
+    table = (
+        Path(qtable) if qtable is not None else (fl.folder / "qtable.yaml" if fl.folder else None)
+    )
+    if table is not None and not table.is_file():
+        table = None if qtable is None else table
+        if table is not None:
+            raise RecordingError(f"{qtable}: no such Q-table file")
+    mission = fl.mission
+
+    def make() -> StepController:
+        controller: StepController = ctl_mod.Controller(mission, table, None)
+        return controller
+
+    return make

@@ -1,0 +1,226 @@
+"""What a tlog says about each vehicle: message counts, link loss, setpoints, poses, battery, text.
+
+Works on any tlog, ours or another ground station's with several vehicles in one file. A tlog
+does not record direction, so sources are told apart by what they send: a sysid whose HEARTBEAT
+is not a ground station's (or that reports poses/status without a HEARTBEAT) is a vehicle;
+setpoints are attributed to the vehicle they target. Link loss counts gaps in each
+(sysid, compid) sequence number, the standard MAVLink loss measure.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from itertools import combinations
+from typing import Any
+
+import numpy as np
+from pymavlink import mavutil
+
+from gcs.record.tlog import RawRecord
+
+_ML = mavutil.mavlink
+_GCS_TYPES = frozenset({_ML.MAV_TYPE_GCS})
+_VEHICLE_TELEMETRY = frozenset(
+    {"LOCAL_POSITION_NED", "SYS_STATUS", "ATTITUDE", "GLOBAL_POSITION_INT"}
+)
+_SETPOINT = "SET_POSITION_TARGET_LOCAL_NED"
+_SEQ_MOD = 256
+_UNKNOWN_VOLTAGE = 0xFFFF
+_SEVERITY = {
+    getattr(_ML, n): n.removeprefix("MAV_SEVERITY_")
+    for n in dir(_ML)
+    if n.startswith("MAV_SEVERITY_")
+}
+
+
+@dataclass
+class SourceTrack:
+    """Everything one sysid sent, plus the setpoints the ground sent to it."""
+
+    sysid: int
+    counts: Counter[str] = field(default_factory=Counter)
+    first_t: float = float("inf")
+    last_t: float = float("-inf")
+    received: int = 0
+    lost: int = 0
+    heartbeat_types: set[int] = field(default_factory=set)
+    pose_t: list[float] = field(default_factory=list)
+    pose: list[tuple[float, float, float, float, float, float]] = field(default_factory=list)
+    battery_t: list[float] = field(default_factory=list)
+    battery_v: list[float] = field(default_factory=list)
+    battery_pct: list[float] = field(default_factory=list)
+    texts: list[tuple[float, str, str]] = field(default_factory=list)
+    setpoint_t: list[float] = field(default_factory=list)
+    _last_seq: dict[int, int] = field(default_factory=dict)
+
+    @property
+    def is_vehicle(self) -> bool:
+        if self.heartbeat_types:
+            return bool(self.heartbeat_types - _GCS_TYPES)
+        return any(self.counts[n] for n in _VEHICLE_TELEMETRY)
+
+    @property
+    def duration(self) -> float:
+        return max(0.0, self.last_t - self.first_t) if self.received else 0.0
+
+    @property
+    def loss_fraction(self) -> float:
+        total = self.received + self.lost
+        return self.lost / total if total else 0.0
+
+    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Times (K,), NED positions (K,3) and velocities (K,3) from LOCAL_POSITION_NED."""
+        arr = np.array(self.pose, dtype=float).reshape(-1, 6)
+        return np.array(self.pose_t, dtype=float), arr[:, :3], arr[:, 3:]
+
+    def setpoint_rate(self) -> float:
+        """Setpoints per second the ground sent this vehicle, over the span it sent them."""
+        ts = self.setpoint_t
+        if len(ts) < 2:
+            return 0.0
+        return (len(ts) - 1) / (ts[-1] - ts[0]) if ts[-1] > ts[0] else float("inf")
+
+    def setpoint_latency(self) -> np.ndarray:
+        """For each setpoint, the time until this vehicle's next pose arrived (s)."""
+        if not self.setpoint_t or not self.pose_t:
+            return np.zeros(0)
+        sp = np.array(self.setpoint_t)
+        pt = np.array(self.pose_t)
+        idx = np.searchsorted(pt, sp, side="right")
+        ok = idx < len(pt)
+        return pt[idx[ok]] - sp[ok]
+
+
+@dataclass
+class TlogAnalysis:
+    """Per-sysid tracks of one tlog and its overall time span."""
+
+    sources: dict[int, SourceTrack]
+    records: int
+    t0: float
+    t1: float
+
+    @property
+    def vehicles(self) -> dict[int, SourceTrack]:
+        return {s: tr for s, tr in sorted(self.sources.items()) if tr.is_vehicle}
+
+
+def analyse_tlog(records: Iterable[RawRecord]) -> TlogAnalysis:
+    """Fold tlog records into per-source tracks."""
+    sources: dict[int, SourceTrack] = {}
+    setpoints: list[tuple[int, float]] = []
+    n = 0
+    t0, t1 = float("inf"), float("-inf")
+    for rec in records:
+        msg = rec.msg
+        if msg is None:
+            continue
+        n += 1
+        t = rec.t
+        t0, t1 = min(t0, t), max(t1, t)
+        sysid = msg.get_srcSystem()
+        tr = sources.get(sysid)
+        if tr is None:
+            tr = sources[sysid] = SourceTrack(sysid)
+        _account(tr, msg, t)
+        kind = msg.get_type()
+        if kind == _SETPOINT:
+            setpoints.append((int(msg.target_system), t))
+    for target, t in setpoints:
+        if target in sources:
+            sources[target].setpoint_t.append(t)
+        else:
+            sources.setdefault(target, SourceTrack(target)).setpoint_t.append(t)
+    return TlogAnalysis(sources=sources, records=n, t0=t0, t1=t1)
+
+
+def _account(tr: SourceTrack, msg: Any, t: float) -> None:
+    kind = msg.get_type()
+    tr.counts[kind] += 1
+    tr.received += 1
+    tr.first_t = min(tr.first_t, t)
+    tr.last_t = max(tr.last_t, t)
+    comp = msg.get_srcComponent()
+    seq = msg.get_seq()
+    last = tr._last_seq.get(comp)
+    if last is not None:
+        gap = (seq - last - 1) % _SEQ_MOD
+        if gap != _SEQ_MOD - 1:  # 255 means a repeated sequence number, not 255 losses
+            tr.lost += gap
+    tr._last_seq[comp] = seq
+    if kind == "HEARTBEAT":
+        tr.heartbeat_types.add(int(msg.type))
+    elif kind == "LOCAL_POSITION_NED":
+        tr.pose_t.append(t)
+        tr.pose.append((msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz))
+    elif kind == "SYS_STATUS" or (kind == "BATTERY_STATUS" and not tr.counts["SYS_STATUS"]):
+        if kind == "SYS_STATUS":
+            v = msg.voltage_battery
+            volts = v / 1000.0 if v != _UNKNOWN_VOLTAGE else float("nan")
+        else:
+            cells = [c for c in msg.voltages if c != _UNKNOWN_VOLTAGE]
+            volts = sum(cells) / 1000.0 if cells else float("nan")
+        pct = float(msg.battery_remaining) if msg.battery_remaining >= 0 else float("nan")
+        tr.battery_t.append(t)
+        tr.battery_v.append(volts)
+        tr.battery_pct.append(pct)
+    elif kind == "STATUSTEXT":
+        text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode(errors="replace")
+        tr.texts.append(
+            (t, _SEVERITY.get(int(msg.severity), str(msg.severity)), text.rstrip("\x00"))
+        )
+
+
+@dataclass(frozen=True)
+class PairDistances:
+    """Distances between every pair of vehicles on a common time grid (NaN where unknown)."""
+
+    t: np.ndarray  # (T,)
+    pairs: tuple[tuple[int, int], ...]  # indices into ``ids``
+    ids: tuple[int, ...]
+    distance: np.ndarray  # (T, P)
+
+    def minimum(self) -> tuple[float, float, tuple[int, int]] | None:
+        """(distance, time, (id_a, id_b)) of the closest approach, or None without data."""
+        if self.distance.size == 0 or np.all(np.isnan(self.distance)):
+            return None
+        k, p = np.unravel_index(int(np.nanargmin(self.distance)), self.distance.shape)
+        a, b = self.pairs[p]
+        return float(self.distance[k, p]), float(self.t[k]), (self.ids[a], self.ids[b])
+
+
+def pair_distances(
+    tracks: dict[int, tuple[np.ndarray, np.ndarray]], rate_hz: float = 20.0, max_gap_s: float = 1.0
+) -> PairDistances:
+    """Pairwise distances from asynchronous pose streams ``{id: (t (K,), pos (K,3))}``.
+
+    Each stream is linearly interpolated onto a common ``rate_hz`` grid; a grid time further
+    than ``max_gap_s`` from the stream's nearest sample has no position (a lost link must
+    not look like a vehicle frozen in place).
+    """
+    ids = tuple(sorted(i for i, (t, _) in tracks.items() if len(t) > 0))
+    pairs = tuple(combinations(range(len(ids)), 2))
+    if len(ids) < 2:
+        return PairDistances(np.zeros(0), pairs, ids, np.zeros((0, len(pairs))))
+    start = min(float(tracks[i][0][0]) for i in ids)
+    stop = max(float(tracks[i][0][-1]) for i in ids)
+    grid = np.arange(start, stop + 0.5 / rate_hz, 1.0 / rate_hz)
+    pos = np.full((len(ids), len(grid), 3), np.nan)
+    for k, i in enumerate(ids):
+        t, p = tracks[i]
+        order = np.argsort(t, kind="stable")
+        t, p = t[order], p[order]
+        for ax in range(3):
+            pos[k, :, ax] = np.interp(grid, t, p[:, ax])
+        j = (
+            np.clip(np.searchsorted(t, grid), 1, len(t) - 1)
+            if len(t) > 1
+            else np.zeros(len(grid), int)
+        )
+        near = np.minimum(np.abs(grid - t[j]), np.abs(grid - t[np.maximum(j - 1, 0)]))
+        outside = (grid < t[0] - max_gap_s) | (grid > t[-1] + max_gap_s) | (near > max_gap_s)
+        pos[k, outside] = np.nan
+    dist = np.stack([np.linalg.norm(pos[a] - pos[b], axis=1) for a, b in pairs], axis=1)
+    return PairDistances(grid, pairs, ids, dist)

@@ -1,0 +1,189 @@
+"""Replay: a foreign multi-vehicle tlog and a flight folder give the right metrics and figures."""
+
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from gcs.cli import main
+from gcs.record import replay as rp_mod
+from gcs.record.controller_metrics import ReplayParams
+from gcs.record.tlog_metrics import pair_distances
+from tests.test_record_helpers import (
+    ML,
+    encoder,
+    heartbeat,
+    local_position,
+    statustext,
+    synthetic_flight,
+    sys_status,
+)
+
+MISSION = Path(__file__).parent.parent / "mission_configs" / "missions" / "indoor-px4.yaml"
+T0 = 1_765_000_000.0
+
+
+def _foreign_tlog(path: Path, drop_every: int = 10) -> tuple[dict[int, np.ndarray], int]:
+    """A tlog as another ground station writes it (stamp + msgbuf), 3 vehicles, lossy links.
+
+    Vehicle ``s`` flies a straight line at north = 2 s; every ``drop_every``-th packet of
+    vehicle 2 is lost on the way (packed, so its sequence number advances, but not logged).
+    Returns each vehicle's logged positions and how many packets of vehicle 2 were dropped.
+    """
+    vehicles = {s: encoder(s) for s in (11, 12, 13)}
+    qgc = encoder(255, 190)
+    logged: dict[int, list[np.ndarray]] = {s: [] for s in vehicles}
+    out = bytearray()
+
+    def put(t: float, raw: bytes) -> None:
+        out.extend(struct.pack(">Q", int(t * 1e6)) + raw)
+
+    k_sent = dropped = 0
+    for k in range(100):
+        t = T0 + 0.1 * k
+        if k % 10 == 0:
+            put(t, heartbeat(qgc, gcs=True))
+        for s, mav in vehicles.items():
+            pos = np.array([2.0 * (s - 11), 0.05 * k, -5.0])
+            packets = [local_position(mav, 100 * k, pos, np.array([0, 0.5, 0]))]
+            if k % 10 == 0:
+                packets += [heartbeat(mav), sys_status(mav, 12000 - k, 80 - k // 10)]
+            if s == 13 and k == 50:
+                packets.append(statustext(mav, ML.MAV_SEVERITY_CRITICAL, "Failsafe: battery low"))
+            for i, raw in enumerate(packets):
+                k_sent += 1
+                if s == 12 and k_sent % drop_every == 0 and 0 < k < 99:
+                    dropped += 1
+                    continue
+                put(t + 0.001 * i, raw)
+                if i == 0:
+                    logged[s].append(pos)
+    path.write_bytes(bytes(out))
+    return {s: np.array(v) for s, v in logged.items()}, dropped
+
+
+def test_foreign_multi_vehicle_tlog(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tlog = tmp_path / "qgc.tlog"
+    logged, dropped = _foreign_tlog(tlog)
+    fl = rp_mod.load_flight(tlog)
+    rp = rp_mod.analyse(fl, ReplayParams())
+    m = rp_mod.metrics_dict(rp)
+    assert set(m["vehicles"]) == {"sys11", "sys12", "sys13"}
+    assert m["tlog"]["ground_sources"] == [255]
+    for s in (11, 12, 13):
+        v = m["vehicles"][f"sys{s}"]
+        assert v["messages"]["LOCAL_POSITION_NED"] == len(logged[s])
+        assert v["messages"]["HEARTBEAT"] >= 9 and v["messages"]["SYS_STATUS"] >= 9
+        assert v["duration_s"] == pytest.approx(9.9, abs=0.02)
+    assert m["vehicles"]["sys11"]["lost"] == 0 and m["vehicles"]["sys13"]["lost"] == 0
+    v12 = m["vehicles"]["sys12"]
+    assert v12["lost"] == dropped > 0
+    assert v12["link_loss_pct"] == pytest.approx(
+        100 * dropped / (dropped + v12["received"]), abs=0.01
+    )
+    texts = m["vehicles"]["sys13"]["statustext"]
+    assert texts == [
+        {
+            "t_s": pytest.approx(5.0, abs=0.01),
+            "severity": "CRITICAL",
+            "text": "Failsafe: battery low",
+        }
+    ]
+    # Vehicles fly 2 m apart in parallel: the closest pair is 11-12 or 12-13 at 2 m.
+    assert m["telemetry_min_separation"]["m"] == pytest.approx(2.0, abs=1e-6)
+
+    assert main(["replay", str(tlog), "--animate"]) == 0
+    out = capsys.readouterr().out
+    assert "sys12" in out and "link loss" in out and "Failsafe: battery low" in out
+    figs = tmp_path / "qgc-replay"
+    for name in ("top_view.png", "distances.png", "speed_battery.png", "top_view.gif"):
+        with Image.open(figs / name) as im:
+            assert im.size[0] > 300 and im.size[1] > 300
+    assert not (figs / "timeline.png").exists()  # no controller log, no decisions to show
+    assert json.loads((figs / "metrics.json").read_text())["vehicles"]["sys13"]["sysid"] == 13
+
+
+def test_flight_folder_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    folder = tmp_path / "20251206T054640Z-indoor-px4"
+    folder.mkdir()
+    ticks = synthetic_flight(folder, MISSION)
+    assert main(["replay", str(folder), "--hard-min", "0.9"]) == 0
+    out = capsys.readouterr().out
+    m = json.loads((folder / "replay" / "metrics.json").read_text())
+    assert set(m["vehicles"]) == {"alpha", "bravo", "charlie"}
+    for v in m["vehicles"].values():
+        assert v["setpoint_rate_hz"] == pytest.approx(10.0, rel=0.02)
+        assert v["setpoint_to_pose_ms"]["max"] == pytest.approx(3.0, abs=0.2)
+        assert v["lost"] == 0
+    c = m["controller"]
+    pos = np.array([r.positions for r in ticks])
+    d = np.linalg.norm(pos[:, :, None] - pos[:, None, :], axis=-1)
+    d[:, np.arange(3), np.arange(3)] = np.inf
+    assert c["min_separation_m"] == pytest.approx(d.min(), abs=1e-4)
+    assert c["collisions"]["too_close"] >= 1  # the formation contracts below 0.9 m
+    assert [(s["state"], s["action"]) for s in c["decisions"]] == [("S1", "A9"), ("S3", "A10")]
+    assert c["failsafes"] == [{"t_s": pytest.approx(6.6), "event": "alpha: geofence margin"}]
+    assert 0 < c["coverage_pct"] < 100
+    assert m["thresholds"] == {"d0_m": 1.0, "hard_min_m": 0.9}
+    assert "S3 A10" in out and "geofence margin" in out
+    for name in ("top_view.png", "distances.png", "timeline.png", "speed_battery.png"):
+        assert (folder / "replay" / name).stat().st_size > 10_000
+
+
+def test_obstacle_collision_is_counted_once_per_contact(tmp_path: Path) -> None:
+    from gcs.config.mission import load_mission
+    from gcs.record.controller_metrics import controller_metrics
+    from tests.test_record_helpers import random_tick
+
+    world = load_mission(MISSION).world
+    c = world.cylinders()[0]
+    rng = np.random.default_rng(0)
+    base = random_tick(rng, 0.0, 1)
+    ticks = []
+    # Fly straight through the first cylinder and out again, then back through it.
+    for k, north in enumerate(np.r_[np.linspace(-3.5, 3.5, 71), np.linspace(3.5, -3.5, 71)]):
+        ticks.append(
+            type(base)(
+                **{
+                    **base.__dict__,
+                    "t": 0.1 * k,
+                    "positions": [[north, c.center[1], -1.0]],
+                    "active": [True],
+                }
+            )
+        )
+    params = ReplayParams()
+    m = controller_metrics(ticks, ("solo",), world, params)
+    crossed = [
+        o
+        for o in world.cylinders()
+        if abs(o.center[1] - c.center[1]) < o.radius + params.body_radius
+    ]
+    assert len(crossed) >= 1
+    assert m.collisions["obstacle"] == 2 * len(crossed)
+    assert m.collisions["wall"] == 0
+    assert m.min_separation == float("inf")
+
+
+def test_pair_distances_do_not_bridge_a_lost_link() -> None:
+    t = np.arange(0.0, 10.0, 0.1)
+    a = np.column_stack([np.zeros_like(t), t, np.zeros_like(t)])
+    b = a + np.array([3.0, 0.0, 0.0])
+    keep = (t < 3) | (t > 7)  # b is silent from 3 s to 7 s
+    pd = pair_distances({1: (t, a), 2: (t[keep], b[keep])}, rate_hz=10, max_gap_s=1.0)
+    gap = (pd.t > 4.01) & (pd.t < 5.99)
+    assert np.all(np.isnan(pd.distance[gap, 0]))
+    assert np.allclose(pd.distance[~np.isnan(pd.distance[:, 0]), 0], 3.0)
+
+
+def test_not_a_flight_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["replay", str(tmp_path / "nope")]) == 2
+    assert "no such flight folder or tlog file" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    assert main(["replay", str(tmp_path / "empty")]) == 2
+    assert "neither mavlink.tlog nor controller.log" in capsys.readouterr().err
