@@ -1,0 +1,71 @@
+"""Feed the simulated QTM server from the simulator, for dry runs with a mocap mission.
+
+``serve_mission_mocap(config, fleet.true_poses, clock, visible=fleet.mocap_visible)``
+starts a ``QtmServer`` on 127.0.0.1 (OS-assigned port) publishing each vehicle's true pose
+under its rigid-body name from ``config.bodies``, in the configured mocap axes, and returns
+it with a copy of the config pointing at it (``system: qualisys``). The GCS side then runs
+the real qtm-rt client through ``gcs.mocap.source.make_pose_source``. A vehicle for which
+``visible(name)`` is False (a simulated mocap dropout) is sent as untracked.
+
+The server produces frames at ``rate_hz`` on the *simulation* clock: with a sped-up clock the
+wall rate is ``rate_hz * speed``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gcs.clock import Clock
+from gcs.mocap.config import MocapConfig
+from sitl.mocap_server import PoseFeed, PoseTriple, QtmServer
+
+VehiclePoses = Callable[[], Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64], float]]]
+
+
+def fleet_feed(
+    true_poses: VehiclePoses,
+    bodies: Mapping[str, str],
+    visible: Callable[[str], bool] | None = None,
+) -> PoseFeed:
+    """A server feed keyed by body name from a simulator keyed by vehicle name."""
+
+    def feed() -> dict[str, PoseTriple]:
+        poses = true_poses()
+        out: dict[str, PoseTriple] = {}
+        for vehicle, body in bodies.items():
+            pose = poses.get(vehicle)
+            if pose is None or (visible is not None and not visible(vehicle)):
+                continue
+            out[body] = pose
+        return out
+
+    return feed
+
+
+async def serve_mission_mocap(
+    config: MocapConfig,
+    true_poses: VehiclePoses,
+    clock: Clock,
+    *,
+    visible: Callable[[str], bool] | None = None,
+    rate_hz: float = 100.0,
+) -> tuple[QtmServer, MocapConfig]:
+    """Start a loopback QTM server for ``config``'s bodies; returns it and the GCS config."""
+    server = QtmServer(
+        fleet_feed(true_poses, config.bodies, visible),
+        list(config.bodies.values()),
+        up_axis=config.up_axis,
+        forward_axis=config.forward_axis,
+        rate_hz=rate_hz,
+        host="127.0.0.1",
+        port=0,
+        clock=clock,
+    )
+    await server.start()
+    gcs_config = config.model_copy(
+        update={"system": "qualisys", "host": "127.0.0.1", "port": server.port}
+    )
+    return server, gcs_config
