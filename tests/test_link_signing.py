@@ -123,3 +123,35 @@ def test_unsigned_vehicle_rejected_unless_allowed(accept_unsigned: bool) -> None
     heard, rejected = asyncio.run(main())
     assert heard == accept_unsigned
     assert (rejected > 0) != accept_unsigned
+
+
+def test_start_signing_gives_each_vehicle_the_key_then_signs() -> None:
+    async def main() -> None:
+        pa, pb = free_udp_port(), free_udp_port()
+        mgr = LinkManager(ScaledClock(10.0))
+        a = mgr.add_vehicle("alpha", f"udpin:127.0.0.1:{pa}", 1)
+        b = mgr.add_vehicle("bravo", f"udpin:127.0.0.1:{pb}", 2)
+        va, vb = PeerVehicle(1), PeerVehicle(2)
+        async with (
+            mgr,
+            running_peer([va], connect_to=pa) as peer_a,
+            running_peer([vb], connect_to=pb) as peer_b,
+        ):
+            await mgr.wait_connected(10)
+            cfg = SigningConfig(key=HEX, link_id=7, setup_vehicles=True, accept_unsigned=True)
+            key = mgr.start_signing(cfg)
+            assert key == SigningKey(SECRET)
+            a.send_velocity((0, 0, 0))
+            b.send_velocity((0, 0, 0))
+            for pv in (va, vb):
+                ok = await a.wait_until(lambda s, pv=pv: bool(pv.received_of("SETUP_SIGNING")), 10)
+                assert ok
+            msgid = _mav.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED.to_bytes(3, "little")
+            for peer in (peer_a, peer_b):
+                # MAVLink 2 header: bytes 5, 7..9 are the sender's sysid and the message id
+                setpoints = [r for r in peer.raw_in if r[5] == 255 and r[7:10] == msgid]
+                assert setpoints and all(verify_signature(r, key) for r in setpoints)
+            ids = {a.link.mav.signing.link_id, b.link.mav.signing.link_id}
+            assert ids == {7, 8}  # one link id per link
+
+    asyncio.run(main())

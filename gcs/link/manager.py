@@ -16,8 +16,10 @@ from gcs.link.errors import VehicleNotFound
 from gcs.link.vehicle import Vehicle
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from gcs.config.mission import MissionConfig
-    from gcs.link.signing import SigningKey
+    from gcs.link.signing import SigningConfig, SigningKey
 
 
 class LinkManager:
@@ -80,6 +82,19 @@ class LinkManager:
         """Sign on every link; link ids ``first_link_id``, +1 per link in URL order."""
         self._signing = (key, first_link_id, accept_unsigned)
         self._apply_signing()
+
+    def start_signing(self, cfg: SigningConfig, base_dir: str | Path | None = None) -> SigningKey:
+        """Apply a mission's ``signing:`` section once the vehicles are connected.
+
+        With ``setup_vehicles`` each vehicle first gets the key (SETUP_SIGNING, unsigned, as a
+        vehicle without a key expects); then every link signs. Returns the key (masked repr).
+        """
+        key = cfg.load_key(base_dir)
+        if cfg.setup_vehicles:
+            for veh in self.vehicles.values():
+                veh.link.send_setup_signing(veh.state, key)
+        self.enable_signing(key, cfg.link_id, cfg.accept_unsigned)
+        return key
 
     def _apply_signing(self) -> None:
         if self._signing is None:
