@@ -143,9 +143,8 @@ def test_start_signing_gives_each_vehicle_the_key_then_signs() -> None:
             assert key == SigningKey(SECRET)
             a.send_velocity((0, 0, 0))
             b.send_velocity((0, 0, 0))
-            for pv in (va, vb):
-                ok = await a.wait_until(lambda s, pv=pv: bool(pv.received_of("SETUP_SIGNING")), 10)
-                assert ok
+            got_key = lambda s: all(pv.received_of("SETUP_SIGNING") for pv in (va, vb))  # noqa: E731
+            assert await a.wait_until(got_key, 10)
             msgid = _mav.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED.to_bytes(3, "little")
             for peer in (peer_a, peer_b):
                 # MAVLink 2 header: bytes 5, 7..9 are the sender's sysid and the message id
