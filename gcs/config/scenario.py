@@ -12,7 +12,6 @@ world path's ``speed`` (``world.path.speed``), not a swarm override.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -21,25 +20,13 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from gcs.config.loader import FrozenModel, load_yaml_model
+from gcs.config.overrides import build, controller_params, validate_swarm_overrides
 from gcs.config.world import NE, PositiveMetres, World
 from gcs.rl.geometry import Geometry
 from gcs.rl.rewards import RewardParams
 from gcs.rl.states import StateParams
-from gcs.swarm.params import (
-    BoidsParams,
-    ControllerParams,
-    LeaderParams,
-    LimitParams,
-    ObstacleParams,
-)
+from gcs.swarm.params import ControllerParams
 
-_SECTIONS: dict[str, type] = {
-    "boids": BoidsParams,
-    "obstacles": ObstacleParams,
-    "leader": LeaderParams,
-    "limits": LimitParams,
-}
-_TOP_LEVEL = ("leader_gain", "leader_max_speed")
 Number = int | float
 
 
@@ -89,17 +76,6 @@ def hex_lattice(center: tuple[float, float], spacing: float, count: int) -> np.n
     return np.asarray(pts[order[:count]] + np.asarray(center))
 
 
-def _build(cls: type, overrides: dict[str, Any], where: str) -> Any:
-    names = {f.name for f in dataclasses.fields(cls)}
-    for key in overrides:
-        if key not in names:
-            raise ValueError(f"{where}.{key}: unknown key (known: {', '.join(sorted(names))})")
-    try:
-        return cls(**overrides)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: {exc}") from None
-
-
 class ScenarioConfig(FrozenModel):
     """A scenario file."""
 
@@ -130,28 +106,18 @@ class ScenarioConfig(FrozenModel):
     @field_validator("swarm")
     @classmethod
     def _swarm(cls, v: dict[str, Any]) -> dict[str, Any]:
-        for key, val in v.items():
-            if key in _SECTIONS:
-                if not isinstance(val, dict):
-                    raise ValueError(f"swarm.{key}: expected a mapping of parameters")
-                if key == "leader" and "speed" in val:
-                    raise ValueError("swarm.leader.speed: set world.path.speed instead")
-                _build(_SECTIONS[key], val, f"swarm.{key}")
-            elif key not in _TOP_LEVEL:
-                known = ", ".join([*_SECTIONS, *_TOP_LEVEL])
-                raise ValueError(f"swarm.{key}: unknown key (known: {known})")
-        return v
+        return validate_swarm_overrides(v)
 
     @field_validator("states")
     @classmethod
     def _states(cls, v: dict[str, Number]) -> dict[str, Number]:
-        _build(StateParams, v, "states")
+        build(StateParams, v, "states")
         return v
 
     @field_validator("rewards")
     @classmethod
     def _rewards(cls, v: dict[str, Number]) -> dict[str, Number]:
-        _build(RewardParams, v, "rewards")
+        build(RewardParams, v, "rewards")
         return v
 
     @model_validator(mode="after")
@@ -174,19 +140,13 @@ class ScenarioConfig(FrozenModel):
         return self
 
     def controller_params(self) -> ControllerParams:
-        sections = {
-            key: _build(cls, self.swarm.get(key, {}), f"swarm.{key}")
-            for key, cls in _SECTIONS.items()
-        }
-        sections["leader"] = dataclasses.replace(sections["leader"], speed=self.world.path.speed)
-        top = {k: self.swarm[k] for k in _TOP_LEVEL if k in self.swarm}
-        return _build(ControllerParams, {**sections, **top}, "swarm")
+        return controller_params(self.swarm, self.world.path.speed)
 
     def state_params(self) -> StateParams:
-        return _build(StateParams, self.states, "states")
+        return build(StateParams, self.states, "states")
 
     def reward_params(self) -> RewardParams:
-        return _build(RewardParams, self.rewards, "rewards")
+        return build(RewardParams, self.rewards, "rewards")
 
     def geometry(self) -> Geometry:
         return Geometry.from_world(self.world, self.agents.altitude)
