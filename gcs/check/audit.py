@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 from pymavlink import mavutil
@@ -54,6 +54,7 @@ ROW_TYPE = "vehicle type"
 ROW_MAVLINK = "MAVLink version"
 ROW_SIGNING = "signing"
 ROW_FIRMWARE = "firmware"
+ROW_PARAMS = "parameters"
 
 _EPS = 1e-6  # PARAM_VALUE carries float32: 0.3 reads back as 0.30000001
 
@@ -258,6 +259,42 @@ def needed_text(rule: Rule, refs: Mapping[str, float]) -> str:
     return text
 
 
+def combined_needed(group: Sequence[Rule], refs: Mapping[str, float]) -> str:
+    """What all rules on one parameter ask for together, stated once.
+
+    The strictest statement wins: an ``equals`` says it all; ranges are intersected; excluded
+    values and required bits are merged.
+    """
+    equals = [r for r in group if r.kind == "equals"]
+    if equals:
+        return needed_text(equals[-1], refs)
+    parts: list[str] = []
+    ranges = [r for r in group if r.kind == "range"]
+    if ranges:
+        lo = max(resolve(r.lo, refs) for r in ranges)
+        hi = min(resolve(r.hi, refs) for r in ranges)
+        unless = tuple(sorted(set.intersection(*(set(r.unless) for r in ranges))))
+        parts.append(needed_text(replace(ranges[0], lo=lo, hi=hi, unless=unless), refs))
+    one_of = [r for r in group if r.kind == "one_of"]
+    excluded = {resolve(v, refs) for r in group if r.kind == "none_of" for v in r.values}
+    if one_of:
+        allowed = set.intersection(*({resolve(v, refs) for v in r.values} for r in one_of))
+        keep = tuple(sorted(allowed - excluded))
+        parts.append(needed_text(replace(one_of[0], values=keep or (0.0,)), refs))
+    elif excluded:
+        first = next(r for r in group if r.kind == "none_of")
+        parts.append(needed_text(replace(first, values=tuple(sorted(excluded))), refs))
+    for kind in ("bits_set", "bits_clear"):
+        masks = [r.mask for r in group if r.kind == kind]
+        if masks:
+            first = next(r for r in group if r.kind == kind)
+            mask = 0
+            for m in masks:
+                mask |= m
+            parts.append(needed_text(replace(first, mask=mask), refs))
+    return "; ".join(parts)
+
+
 def _close(a: float, b: float) -> bool:
     return math.isclose(a, b, rel_tol=_EPS, abs_tol=_EPS)
 
@@ -357,7 +394,7 @@ def evaluate(
                     vehicle=plan.name,
                     parameter=param,
                     value=None,
-                    needed="; ".join(needed_text(r, refs) for r in group),
+                    needed=combined_needed(group, refs),
                     verdict="warn",
                     why="not reported by the vehicle (another firmware may name it differently; "
                     "check it by hand)",
@@ -372,9 +409,9 @@ def evaluate(
                     vehicle=plan.name,
                     parameter=name,
                     value=value,
-                    needed="; ".join(needed_text(r, refs) for r in group),
+                    needed=combined_needed(group, refs),
                     verdict="ok",
-                    why=group[0].why,
+                    why="meets every rule for this mission",
                 )
             )
             continue

@@ -26,6 +26,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
 from gcs.check.audit import (
+    ROW_PARAMS,
     MissionContext,
     VehicleInfo,
     Verdict,
@@ -71,6 +72,9 @@ class CheckPolicy:
 
 DEFAULT_CHECK_POLICY = CheckPolicy()
 
+MAX_SILENT_READS = 3
+"""Stop reading after this many parameters in a row got no answer and none ever did."""
+
 ParamProgress = Callable[[str, int, int], None]
 """``progress(vehicle, done, total)`` while parameters are read."""
 
@@ -109,30 +113,42 @@ class _Probe:
     params: dict[str, float] = field(default_factory=dict)
 
 
-async def _find(probe: _Probe, claimed: set[tuple[str, int]], policy: CheckPolicy) -> None:
-    """Wait for the vehicle's heartbeat; adopt the one other system id heard on its link."""
+def _heard(state: VehicleState, clock: Clock, within: float) -> bool:
+    hb = state.heartbeat
+    return hb is not None and clock.now() - hb.received <= within
+
+
+async def _find(
+    probe: _Probe,
+    claimed: set[tuple[str, int]],
+    policy: CheckPolicy,
+    adopted: VehicleState | None = None,
+) -> None:
+    """Wait for the vehicle's heartbeat; adopt the one other system id heard on its link.
+
+    ``adopted`` is the state found for this vehicle under another id by an earlier check.
+    """
     v = probe.vehicle
     link, clock = v.link, v.link.clock
+    t = policy.heartbeat_timeout
     if link.error is not None or not link.is_open:
         probe.error = f"link {link.url}: {link.error or 'not open'}"
         return
-    if await wait_until(clock, lambda: v.state.heartbeat is not None, policy.heartbeat_timeout):
-        probe.state = v.state
+    candidates = [v.state] if adopted is None else [v.state, adopted]
+    if await wait_until(clock, lambda: any(_heard(s, clock, t) for s in candidates), t):
+        probe.state = next(s for s in candidates if _heard(s, clock, t))
         return
     strangers = [s for s in link.unknown_systems if (link.url, s) not in claimed]
     if len(strangers) == 1:
         sysid = strangers[0]
         claimed.add((link.url, sysid))
         state = link.vehicles.get(sysid) or link.attach(sysid, v.name)
-        if await wait_until(clock, lambda: state.heartbeat is not None, policy.heartbeat_timeout):
+        if await wait_until(clock, lambda: _heard(state, clock, t), t):
             probe.state = state
             return
     heard = sorted(link.unknown_systems)
     extra = f"; heard system id(s) {heard} there instead" if heard else ""
-    probe.error = (
-        f"no HEARTBEAT from system id {v.sysid} on {link.url} within "
-        f"{policy.heartbeat_timeout:g} s{extra}"
-    )
+    probe.error = f"no HEARTBEAT from system id {v.sysid} on {link.url} within {t:g} s{extra}"
 
 
 async def _read_version(link: Link, state: VehicleState, policy: CheckPolicy) -> int | None:
@@ -158,6 +174,7 @@ async def _read_params(
         if r.names not in groups:
             groups.append(r.names)
     out: dict[str, float] = {}
+    silent = 0
     for i, names in enumerate(groups):
         for n in names:
             try:
@@ -166,8 +183,11 @@ async def _read_params(
                 continue
             out[n] = float(pv.value)
             break
+        silent = 0 if out else silent + 1
         if progress is not None:
             progress(name, i + 1, len(groups))
+        if silent >= MAX_SILENT_READS:
+            break  # not one answer: the vehicle is not serving parameters to us at all
     return out
 
 
@@ -198,8 +218,9 @@ class CheckSession:
     """Links to the mission's vehicles for one or more checks and fixes.
 
     With ``manager`` (the mission runner's, already open) the session borrows it; otherwise it
-    opens its own from the mission (signing enabled when the mission has a ``signing`` section)
-    and closes it on exit.
+    opens its own from the mission and closes it on exit. With a ``signing`` section in the
+    mission its own links sign what they send and still accept unsigned packets, so that a
+    vehicle that does not sign is reported rather than unheard.
     """
 
     def __init__(
@@ -227,9 +248,9 @@ class CheckSession:
             await self.manager.open()
             signing = getattr(self.mission, "signing", None)
             if signing is not None:
-                self.manager.enable_signing(
-                    signing.load_key(), signing.link_id, signing.accept_unsigned
-                )
+                # sign what we send, but hear unsigned vehicles too: the audit reports them
+                # (SETUP_SIGNING is the mission runner's business, not the audit's)
+                self.manager.enable_signing(signing.load_key(), signing.link_id, True)
         for url, link in self.manager.links.items():
             link.add_tap(self._wire.tap_for(url))
         return self
@@ -244,8 +265,11 @@ class CheckSession:
             n: _Probe(v) for n, v in self.manager.vehicles.items() if n in self.context.vehicles
         }
         claimed = {(v.link.url, v.sysid) for v in self.manager.vehicles.values()}
+        claimed |= {(self.manager.vehicles[n].link.url, s.sysid) for n, s in self._states.items()}
         # ``claimed`` is updated before any await, so two vehicles never adopt one stranger
-        await asyncio.gather(*(_find(p, claimed, self.policy) for p in probes.values()))
+        await asyncio.gather(
+            *(_find(p, claimed, self.policy, self._states.get(n)) for n, p in probes.items())
+        )
 
         async def audit(p: _Probe) -> tuple[VehicleInfo, dict[str, float]]:
             if p.state is None:
@@ -265,7 +289,19 @@ class CheckSession:
         for name, (info, params) in zip(probes, results, strict=True):
             rows: list[Verdict] = identity_checks(info, self.context)
             rows += [v for v in swarm if v.vehicle == name]
-            if info.reachable:
+            if info.reachable and not params:
+                rows.append(
+                    Verdict(
+                        name,
+                        ROW_PARAMS,
+                        None,
+                        "PARAM_VALUE answers",
+                        "fail",
+                        "the vehicle answers no parameter request: signing key mismatch, or "
+                        "the link carries telemetry only",
+                    )
+                )
+            elif info.reachable:
                 rows += evaluate(self.rules, params, info, self.context)
             vehicles[name] = VehicleReport(name, info, params, tuple(rows))
         return CheckReport(self.context, vehicles)

@@ -1,0 +1,191 @@
+"""``gcs check`` end to end against the simulator on 127.0.0.1 (sped-up clock).
+
+Fresh simulated vehicles carry their firmware's real defaults, so an indoor mocap mission
+fails on them; ``--fix`` corrects them and a second audit passes. A vehicle configured with
+another vehicle's system id and a vehicle that is not there are reported by name, and nothing
+is written to an armed vehicle.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import socket
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from gcs.check.audit import Verdict
+from gcs.check.context import mission_context
+from gcs.check.report import CheckReport, audit_passes, exit_status
+from gcs.check.run import CheckPolicy, CheckSession, apply_fix, run_check
+from gcs.clock import ScaledClock
+from gcs.config.mission import MissionConfig, load_mission
+from sitl.fleet import Fleet, VehicleSpec
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[1]
+MISSION = ROOT / "mission_configs" / "missions" / "indoor-px4.yaml"
+SPEED = 10.0
+POLICY = CheckPolicy(heartbeat_timeout=4.0)
+
+
+def _free_ports(n: int) -> list[int]:
+    socks = []
+    try:
+        for _ in range(n):
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind(("127.0.0.1", 0))
+            socks.append(s)
+        return [int(s.getsockname()[1]) for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
+def _mission(tmp_path: Path, autopilot: str = "px4", **sim_params: dict[str, float]) -> Path:
+    """The shipped indoor mission on free loopback ports, with optional per-vehicle params."""
+    data: dict[str, Any] = yaml.safe_load(MISSION.read_text())
+    ports = _free_ports(2 * len(data["vehicles"]))
+    for i, (name, v) in enumerate(data["vehicles"].items()):
+        v["autopilot"] = autopilot
+        v["link"] = f"udpin:127.0.0.1:{ports[2 * i]}"
+        v["sim"] = {"local_port": ports[2 * i + 1]}
+        if name in sim_params:
+            v["sim"]["params"] = sim_params[name]
+    p = tmp_path / "mission.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+@contextmanager
+def _fleet(
+    mission: MissionConfig, clock: ScaledClock, specs: list[VehicleSpec] | None = None
+) -> Iterator[Fleet]:
+    fleet = (
+        Fleet(specs, mission.world, clock, mission.sim)
+        if specs is not None
+        else Fleet.from_mission(mission, clock)
+    )
+    with fleet:
+        yield fleet
+
+
+def _rows(report: CheckReport, vehicle: str) -> dict[str, list[Verdict]]:
+    out: dict[str, list[Verdict]] = {}
+    for v in report.vehicles[vehicle].verdicts:
+        out.setdefault(v.parameter, []).append(v)
+    return out
+
+
+def _worst(report: CheckReport, vehicle: str, parameter: str) -> str:
+    rows = _rows(report, vehicle)[parameter]
+    return max((r.verdict for r in rows), key=("ok", "warn", "fail").index)
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_unsafe_defaults_fail_and_fix_makes_the_second_check_pass(
+    tmp_path: Path, autopilot: str
+) -> None:
+    mission = load_mission(_mission(tmp_path, autopilot))
+    ctx = mission_context(mission, pose_source="mocap", site="indoor")
+    clock = ScaledClock(SPEED)
+    must_fail = (
+        ("COM_OBL_RC_ACT", "COM_RCL_EXCEPT", "COM_RC_IN_MODE", "EKF2_EV_CTRL", "EKF2_HGT_REF")
+        if autopilot == "px4"
+        else ("VISO_TYPE", "EK3_SRC1_POSXY", "EK3_SRC1_YAW", "FENCE_ACTION")
+    )
+
+    async def scenario(fleet: Fleet) -> tuple[CheckReport, CheckReport, int]:
+        async with CheckSession(mission, clock, context=ctx, policy=POLICY) as s:
+            first = await s.check()
+            fixed = await apply_fix(first, s, yes=True)
+            second = await s.check()
+            return first, second, len(fixed.written)
+
+    with _fleet(mission, clock) as fleet:
+        first, second, written = asyncio.run(scenario(fleet))
+        for name in mission.vehicles:
+            for param in must_fail:
+                assert _worst(first, name, param) == "fail", (name, param)
+                assert _worst(second, name, param) == "ok", (name, param)
+        assert not audit_passes(first) and exit_status(first) == 1
+        assert audit_passes(second), [str(v) for v in second.failures()]
+        assert written >= len(must_fail) * len(mission.vehicles)
+        # the simulator itself holds the new values (not only our cache)
+        if autopilot == "px4":
+            assert fleet["alpha"].param("COM_RCL_EXCEPT") == 4
+            assert fleet["bravo"].param("EKF2_EV_CTRL") == 11
+        else:
+            assert fleet["alpha"].param("EK3_SRC1_POSXY") == 6
+    assert first.vehicles["alpha"].info.flight_sw_version is not None  # AUTOPILOT_VERSION read
+
+
+def test_duplicate_system_id_and_unreachable_vehicle_are_named(tmp_path: Path) -> None:
+    mission = load_mission(_mission(tmp_path))
+    ctx = mission_context(mission, pose_source="mocap", site="indoor")
+    clock = ScaledClock(SPEED)
+    alpha, bravo = mission.vehicles["alpha"], mission.vehicles["bravo"]
+    specs = [  # bravo was set up with alpha's system id; charlie is not switched on
+        VehicleSpec("alpha", "px4", 1, alpha.link, alpha.start, alpha.sim),
+        VehicleSpec("bravo", "px4", 1, bravo.link, bravo.start, bravo.sim),
+    ]
+    with _fleet(mission, clock, specs):
+        report = asyncio.run(run_check(mission, clock, context=ctx, policy=POLICY))
+    a, b, c = (_rows(report, n) for n in ("alpha", "bravo", "charlie"))
+    assert any(v.verdict == "fail" and "bravo" in v.why for v in a["system id"])
+    assert any(v.verdict == "fail" and "alpha" in v.why for v in b["system id"])
+    assert any("says system id 1" in v.why for v in b["system id"])
+    link = c["link"][0]
+    assert link.verdict == "fail" and link.vehicle == "charlie"
+    assert mission.vehicles["charlie"].link.removeprefix("udpin:") in link.why
+    assert not report.vehicles["charlie"].info.reachable
+    assert exit_status(report) == 1
+
+
+def test_no_parameter_is_written_to_an_armed_vehicle(tmp_path: Path) -> None:
+    # outdoors (GPS) so the simulated vehicle may arm; no auto-disarm while we check
+    path = _mission(tmp_path, alpha={"COM_DISARM_PRFLT": 0.0})
+    mission = load_mission(path)
+    ctx = mission_context(mission, pose_source="mocap", site="indoor")
+    clock = ScaledClock(SPEED)
+
+    async def scenario(fleet: Fleet) -> Any:
+        async with CheckSession(mission, clock, context=ctx, policy=POLICY) as s:
+            await s.manager.wait_connected(POLICY.heartbeat_timeout)
+            await s.manager.vehicle("alpha").arm()
+            report = await s.check()
+            assert report.vehicles["alpha"].info.armed
+            return await apply_fix(report, s, yes=True)
+
+    with _fleet(mission, clock) as fleet:
+        before = {n: fleet["alpha"].param(n) for n in ("COM_RCL_EXCEPT", "EKF2_EV_CTRL")}
+        result = asyncio.run(scenario(fleet))
+        after = {n: fleet["alpha"].param(n) for n in before}
+        assert fleet["alpha"].state().armed
+        assert fleet["bravo"].param("COM_RCL_EXCEPT") == 4
+    assert after == before
+    alpha = [o for o in result.outcomes if o.vehicle == "alpha"]
+    assert alpha and all(o.status == "refused" and "armed" in o.message for o in alpha)
+    assert all(o.status == "written" for o in result.outcomes if o.vehicle == "bravo")
+
+
+def test_cli_exit_status_and_json_report(tmp_path: Path) -> None:
+    from gcs.cli import main
+
+    path = _mission(tmp_path)
+    mission = load_mission(path)
+    out = tmp_path / "report.json"
+    with _fleet(mission, ScaledClock(SPEED)):
+        status = main(["check", str(path), "--pose-source", "mocap", "--json", str(out)])
+    assert status == 1
+    report = json.loads(out.read_text())
+    assert report["passes"] is False
+    rows = {v["parameter"]: v for v in report["vehicles"]["alpha"]["verdicts"]}
+    assert rows["COM_RCL_EXCEPT"]["verdict"] == "fail" and rows["COM_RCL_EXCEPT"]["fix"] == 4
+    assert report["vehicles"]["bravo"]["info"]["firmware"].startswith("1.14")
