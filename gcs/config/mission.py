@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from gcs.config.loader import FrozenModel, load_yaml_model
+from gcs.config.overrides import controller_params, validate_swarm_overrides
 from gcs.config.world import NE, World
+from gcs.mission.safety_params import SafetyParams
 from gcs.mocap.config import MocapConfig
+from gcs.swarm.params import ControllerParams
 from sitl.config import SimSection, VehicleSim
 
 _LINK_RE = re.compile(
@@ -49,13 +52,41 @@ class VehicleConfig(FrozenModel):
 
 
 class FlightConfig(FrozenModel):
-    """How the mission is flown."""
+    """How the mission is flown, and how long each phase may take (clock seconds)."""
 
     altitude: Annotated[float, Field(gt=0.2, le=120)] = Field(
         default=1.5, description="mission altitude above ground, m"
     )
     rate_hz: Annotated[float, Field(ge=5, le=400)] = Field(
         default=50.0, description="control loop and setpoint rate, Hz"
+    )
+    connect_timeout_s: Annotated[float, Field(gt=0)] = Field(
+        default=10.0, description="every vehicle must send a HEARTBEAT within this time"
+    )
+    takeoff_timeout_s: Annotated[float, Field(gt=0)] = Field(
+        default=30.0, description="time allowed to arm and climb to the mission altitude"
+    )
+    formup_timeout_s: Annotated[float, Field(gt=0)] = Field(
+        default=30.0, description="time allowed to gather round the leader's start"
+    )
+    formup_radius: Annotated[float, Field(gt=0)] = Field(
+        default=1.5, description="form-up is done when every vehicle is this close to the leader, m"
+    )
+    mission_timeout_s: Annotated[float, Field(gt=0)] = Field(
+        default=600.0, description="the path must be flown within this time, else all land"
+    )
+    land_timeout_s: Annotated[float, Field(gt=0)] = Field(
+        default=40.0, description="time allowed for every vehicle to land and disarm"
+    )
+    base_gain: Annotated[float, Field(gt=0)] = Field(
+        default=1.0,
+        description="turns a Q-table action's k_coh:k_rep ratio into gains (the larger one), 1/s",
+    )
+    decision_period: Annotated[float, Field(gt=0)] = Field(
+        default=0.5, description="time between state classifications and gain choices, s"
+    )
+    fixed_ratio: Annotated[float, Field(gt=0)] = Field(
+        default=1.0, description="k_coh / k_rep used when the mission names no Q-table"
     )
 
 
@@ -70,6 +101,12 @@ class MissionConfig(FrozenModel):
         default=None, description="Q-table YAML, relative to the mission file; none = fixed gains"
     )
     flight: FlightConfig = FlightConfig()
+    swarm: dict[str, Any] = Field(
+        default_factory=dict,
+        description="overrides of gcs.swarm.params: boids/obstacles/leader/limits sections, "
+        "leader_gain, leader_max_speed",
+    )
+    safety: SafetyParams = SafetyParams()
     sim: SimSection = SimSection()
     mocap: MocapConfig | None = None
 
@@ -93,6 +130,15 @@ class MissionConfig(FrozenModel):
             if not self.world.arena.contains_ne(veh.start):
                 raise ValueError(f"vehicles.{name}.start: {list(veh.start)} lies outside the arena")
         return self
+
+    @field_validator("swarm")
+    @classmethod
+    def _swarm(cls, v: dict[str, Any]) -> dict[str, Any]:
+        return validate_swarm_overrides(v)
+
+    def controller_params(self) -> ControllerParams:
+        """Controller parameters: the swarm overrides, the leader at the path's speed."""
+        return controller_params(self.swarm, self.world.path.speed)
 
     @field_validator("qtable")
     @classmethod
