@@ -374,6 +374,13 @@ class Fleet:
             for m in dest:
                 self._receive(m, msg, now)
 
+    def _handle(self, m: _Member, msg: Message, now: float) -> None:
+        # A malformed message must not take the whole simulator down.
+        try:
+            m.vehicle.handle(msg, now)
+        except Exception as exc:
+            self._record(m.spec.name, "error", f"{msg.get_type()}: {exc!r}", _M.MAV_SEVERITY_ERROR)
+
     def _receive(self, m: _Member, msg: Message, now: float) -> None:
         if m.checker is not None:
             verdict = m.checker.check(msg.get_msgbuf())
@@ -392,7 +399,7 @@ class Fleet:
         times = m.faults.pass_through(now, outgoing=False)
         for t in times:
             if t <= now:
-                m.vehicle.handle(msg, now)
+                self._handle(m, msg, now)
             else:
                 heapq.heappush(self._delayed, (t, next(self._seq), m.spec.name, "in", msg))
 
@@ -483,7 +490,7 @@ class Fleet:
                 if m.link is not None:
                     m.link.send(item)
             else:
-                m.vehicle.handle(item, now)
+                self._handle(m, item, now)
 
     def _close_links(self) -> None:
         for link in self._links.values():

@@ -110,6 +110,9 @@ def step(
     ]
 
     drag = limits.drag[:, None] * (wind - state.vel)
+    # The controller cancels the drag of its own airspeed in still air; wind remains a
+    # disturbance that the velocity loop only partly rejects.
+    acc_cmd = acc_cmd + limits.drag[:, None] * state.vel
     motors = cmd.motors.astype(bool)
     gravity = np.zeros((n, 3))
     gravity[:, 2] = GRAVITY

@@ -8,6 +8,7 @@ directly. Which firmware it imitates is its ``Personality``.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
 from collections.abc import Callable
@@ -67,6 +68,12 @@ _FORCE_ARM_MAGIC = 21196  # MAV_CMD_COMPONENT_ARM_DISARM param2 that skips check
 _LANDED_ALT = 0.05
 _LANDED_SPEED = 0.25
 _TAKEOFF_TOLERANCE = 0.1
+_OFFBOARD_MIN_PERIOD = 0.5  # s: a 2 Hz setpoint stream
+
+
+def _int(x: float) -> int:
+    """A command parameter as an integer; NaN (\"unused\") reads as 0."""
+    return round(x) if math.isfinite(x) else 0
 
 
 @dataclass
@@ -351,10 +358,22 @@ class Vehicle:
             self.event("mode", f"mode {mode.name}" + (f" ({reason})" if reason else ""))
 
     def _offboard_stream_ok(self, now: float) -> bool:
-        """PX4 enters OFFBOARD only while setpoints arrive at >= 2 Hz."""
-        recent = [t for t in self._setpoint_times if now - t <= 1.0]
-        timeout = self.personality.setpoint_timeout(self._pdict())
-        return len(recent) >= 2 and now - recent[-1] <= min(0.5, timeout)
+        """PX4 enters OFFBOARD only while a setpoint stream of at least 2 Hz is present.
+
+        Like PX4's offboard-available check this looks at the newest setpoint: it must be
+        younger than one period of a 2 Hz stream (and than COM_OF_LOSS_T), and the one
+        before it, if any arrived in the last second, no further apart. A client that sets
+        one setpoint and switches at once (MAVSDK) passes; a stale or trickling one does not.
+        """
+        if not self._setpoint_times:
+            return False
+        timeout = min(_OFFBOARD_MIN_PERIOD, self.personality.setpoint_timeout(self._pdict()))
+        times = list(self._setpoint_times)
+        if now - times[-1] > timeout:
+            return False
+        recent = [t for t in times if now - t <= 1.0]
+        gaps = [b - a for a, b in itertools.pairwise(recent)]
+        return all(g <= _OFFBOARD_MIN_PERIOD for g in gaps)
 
     def prearm_failure(self) -> str | None:
         """Why arming would be refused now, or None."""
@@ -467,8 +486,8 @@ class Vehicle:
 
     # -------------------------------------------------------------- commands
     def _cmd_arm(self, p: list[float], frame: int, now: float) -> int:
-        force = round(p[1]) == _FORCE_ARM_MAGIC
-        if p[0] >= 0.5:
+        force = _int(p[1]) == _FORCE_ARM_MAGIC
+        if _int(p[0]) == 1:
             return _M.MAV_RESULT_ACCEPTED if self.arm(now, force) else self._refused()
         if not force and not self.landed():
             self.event("disarm_refused", "Disarming denied: not landed", 4)
@@ -507,25 +526,25 @@ class Vehicle:
         return _M.MAV_RESULT_ACCEPTED if ok else self._refused()
 
     def _cmd_set_mode(self, p: list[float], frame: int, now: float) -> int:
-        mode = self.personality.decode_mode(int(p[0]), int(p[1]), int(p[2]))
+        mode = self.personality.decode_mode(_int(p[0]), _int(p[1]), _int(p[2]))
         if mode is None:
             return _M.MAV_RESULT_UNSUPPORTED
         ok = self.set_mode(mode, now, "command")
         return _M.MAV_RESULT_ACCEPTED if ok else self._refused()
 
     def _cmd_message_interval(self, p: list[float], frame: int, now: float) -> int:
-        ok = self.streams.set_interval(int(p[0]), p[1], now)
+        ok = self.streams.set_interval(_int(p[0]), p[1] if math.isfinite(p[1]) else 0.0, now)
         return _M.MAV_RESULT_ACCEPTED if ok else _M.MAV_RESULT_UNSUPPORTED
 
     def _cmd_get_message_interval(self, p: list[float], frame: int, now: float) -> int:
-        msg_id = int(p[0])
+        msg_id = _int(p[0])
         self.send(
             _M.MAVLink_message_interval_message(msg_id, int(self.streams.interval_us(msg_id)))
         )
         return _M.MAV_RESULT_ACCEPTED
 
     def _cmd_request_message(self, p: list[float], frame: int, now: float) -> int | None:
-        builder = telemetry.BUILDERS.get(int(p[0]))
+        builder = telemetry.BUILDERS.get(_int(p[0]))
         if builder is None:
             return _M.MAV_RESULT_UNSUPPORTED
         msg = builder(self)
@@ -549,7 +568,7 @@ class Vehicle:
         return None
 
     def _cmd_set_home(self, p: list[float], frame: int, now: float) -> int:
-        if p[0] >= 0.5:
+        if _int(p[0]) == 1:
             self.home = self.body.pos
         else:
             if not all(math.isfinite(x) for x in p[4:7]):
@@ -565,7 +584,7 @@ class Vehicle:
         return _M.MAV_RESULT_ACCEPTED
 
     def _cmd_reboot(self, p: list[float], frame: int, now: float) -> int:
-        if round(p[0]) != 1:
+        if _int(p[0]) != 1:
             return _M.MAV_RESULT_UNSUPPORTED
         if self.armed:
             return self._refused()

@@ -1,0 +1,115 @@
+"""MAVSDK (an independent MAVLink client, libmavsdk) accepts simulated vehicles as PX4."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+
+import pytest
+
+from gcs.clock import ScaledClock
+from sitl.config import VehicleSim
+from sitl.fleet import Fleet, VehicleSpec
+from sitl.testing import free_udp_ports, wait_until
+
+mavsdk = pytest.importorskip("mavsdk")
+from mavsdk import Autopilot, ComponentType, Configuration, Mavsdk  # noqa: E402
+from mavsdk.plugins.action import Action  # noqa: E402
+from mavsdk.plugins.offboard import Offboard, VelocityNedYaw  # noqa: E402
+from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry  # noqa: E402
+
+pytestmark = pytest.mark.slow
+# MAVSDK streams offboard setpoints at 20 Hz wall time; x5 keeps that at 4 Hz of sim time,
+# above PX4's 2 Hz requirement and well inside COM_OF_LOSS_T.
+SPEED = 5.0
+
+
+@pytest.fixture
+def client() -> Iterator[Mavsdk]:
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        yield sdk
+    finally:
+        sdk.destroy()
+
+
+def _systems(sdk: Mavsdk, count: int, timeout: float = 5.0) -> list:
+    assert wait_until(lambda: sdk.system_count() >= count, timeout), "systems discovered"
+    systems = sdk.get_systems()
+    assert wait_until(lambda: all(s.has_autopilot() for s in systems), timeout)
+    return systems
+
+
+def test_mavsdk_arms_takes_off_flies_offboard_lands(client: Mavsdk) -> None:
+    gcs_port, src = free_udp_ports(2)
+    spec = VehicleSpec("alpha", "px4", 1, f"udpin:127.0.0.1:{gcs_port}", (0.0, 0.0))
+    spec = VehicleSpec(spec.name, spec.autopilot, 1, spec.link, sim=VehicleSim(local_port=src))
+    with Fleet([spec], clock=ScaledClock(SPEED)) as fleet:
+        client.add_any_connection(f"udpin://127.0.0.1:{gcs_port}")
+        (system,) = _systems(client, 1)
+        assert system.autopilot_type() == Autopilot.PX4
+        action, tel, off = Action(system), Telemetry(system), Offboard(system)
+        assert wait_until(lambda: tel.flight_mode() == FlightMode.HOLD, 3.0)
+        action.arm()
+        assert wait_until(tel.armed, 2.0)
+        action.takeoff()
+        assert wait_until(lambda: tel.position_velocity_ned().position.down_m < -2.3, 5.0)
+        north0 = tel.position_velocity_ned().position.north_m
+        off.set_velocity_ned(VelocityNedYaw(1.5, 0.0, 0.0, 0.0))
+        off.start()
+        assert wait_until(lambda: tel.flight_mode() == FlightMode.OFFBOARD, 2.0)
+        assert wait_until(
+            lambda: tel.position_velocity_ned().position.north_m > north0 + 2.0, 4.0
+        ), "MAVSDK sees the vehicle move north"
+        assert tel.position_velocity_ned().velocity.north_m_s == pytest.approx(1.5, abs=0.2)
+        off.stop()
+        action.land()
+        assert wait_until(lambda: not tel.armed(), 8.0), "PX4 disarms after landing"
+        assert tel.landed_state() == LandedState.ON_GROUND
+        assert fleet["alpha"].state().position[2] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_mavsdk_flies_three_vehicles_on_one_connection(client: Mavsdk) -> None:
+    gcs_port, src = free_udp_ports(2)
+    link = f"udpin:127.0.0.1:{gcs_port}"
+    starts = {1: (0.0, 0.0), 2: (0.0, 3.0), 3: (0.0, -3.0)}
+    specs = [
+        VehicleSpec(f"v{i}", "px4", i, link, starts[i], VehicleSim(local_port=src)) for i in starts
+    ]
+    # Each vehicle gets its own direction; a vehicle obeying another's setpoints would show it.
+    wanted = {1: (1.5, 0.0), 2: (0.0, 1.5), 3: (-1.5, 0.0)}
+    with Fleet(specs, clock=ScaledClock(SPEED)) as fleet:
+        client.add_any_connection(f"udpin://127.0.0.1:{gcs_port}")
+        systems = _systems(client, 3)
+        by_id = {}
+        for s in systems:
+            tel = Telemetry(s)
+            assert wait_until(lambda t=tel: t.position_velocity_ned().position.down_m == 0.0, 2)
+            assert s.autopilot_type() == Autopilot.PX4
+            by_id[s.get_system_id()] = (Action(s), tel, Offboard(s))
+        assert sorted(by_id) == [1, 2, 3]
+        for action, _, _ in by_id.values():
+            action.arm()
+            action.takeoff()
+        for _, tel, _ in by_id.values():
+            assert wait_until(lambda t=tel: t.position_velocity_ned().position.down_m < -2.3, 5)
+        before = {i: fleet[f"v{i}"].state().position for i in by_id}
+        for i, (_, _, off) in by_id.items():
+            vn, ve = wanted[i]
+            off.set_velocity_ned(VelocityNedYaw(vn, ve, 0.0, 0.0))
+            off.start()
+        time.sleep(1.0)
+        for i in by_id:
+            st = fleet[f"v{i}"].state()
+            assert st.mode == "OFFBOARD"
+            dn = st.position[0] - before[i][0]
+            de = st.position[1] - before[i][1]
+            vn, ve = wanted[i]
+            # Displacement along its own command, nothing across it.
+            assert dn * vn + de * ve > 2.0, (i, dn, de)
+            assert abs(dn * ve - de * vn) < 0.3, (i, dn, de)
+        for action, _, off in by_id.values():
+            off.stop()
+            action.land()
+        for _, tel, _ in by_id.values():
+            assert wait_until(lambda t=tel: not t.armed(), 8.0)
