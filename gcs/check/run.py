@@ -460,10 +460,12 @@ async def apply_fix(
     result = FixResult(tuple(outcomes), tuple(reboot))
     for o in outcomes:
         if o.status != "written":
-            con.print(f"[red]{o.vehicle}: {o.parameter} not written: {o.message}[/red]")
+            con.print(
+                f"{o.vehicle}: {o.parameter} not written: {o.message}", style="red", markup=False
+            )
     con.print(f"gcs check --fix: {len(result.written)} of {len(outcomes)} written and read back")
     for name in reboot:
-        con.print(f"[yellow]{name}: reboot the vehicle for the new values to take effect[/yellow]")
+        con.print(f"{name}: reboot the vehicle for the new values to take effect", style="yellow")
     return result
 
 

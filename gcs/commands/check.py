@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Literal, cast
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from gcs.check.context import mission_context
@@ -60,18 +61,24 @@ def _value(v: float | str | None) -> str:
 
 def vehicle_table(report: CheckReport, name: str) -> Table:
     r = report.vehicles[name]
-    title = f"{name} ({r.info.link}): {r.outcome}"
+    title = escape(f"{name} ({r.info.link}): {r.outcome}")
     t = Table(title=title, title_justify="left", show_lines=False)
     for col in ("parameter", "value", "needed", "verdict", "why"):
         t.add_column(col, overflow="fold")
     for v in r.verdicts:
         style = _STYLE[v.verdict]
-        t.add_row(v.parameter, _value(v.value), v.needed, f"[{style}]{v.verdict}[/{style}]", v.why)
+        t.add_row(
+            escape(v.parameter),
+            escape(_value(v.value)),
+            escape(v.needed),
+            f"[{style}]{v.verdict}[/{style}]",
+            escape(v.why),
+        )
     return t
 
 
 def print_report(report: CheckReport, console: Console) -> None:
-    console.print(f"mission {report.context.mission}: {report.context.describe()}")
+    console.print(f"mission {report.context.mission}: {report.context.describe()}", markup=False)
     for name in report.vehicles:
         console.print(vehicle_table(report, name))
     fails = len(report.failures())
@@ -110,5 +117,5 @@ def run(args: argparse.Namespace) -> int:
     try:
         return asyncio.run(_main(args, console))
     except (ConfigError, LinkError, OSError) as e:
-        console.print(f"[bold red]gcs check: {e}[/bold red]")
+        console.print(f"gcs check: {e}", style="bold red", markup=False, soft_wrap=True)
         return EXIT_ERROR
