@@ -357,6 +357,11 @@ class Vehicle:
         if changed:
             self.event("mode", f"mode {mode.name}" + (f" ({reason})" if reason else ""))
 
+    @property
+    def last_setpoint_time(self) -> float:
+        """Sim time of the newest setpoint received (-inf if none)."""
+        return self._setpoint_times[-1] if self._setpoint_times else -math.inf
+
     def _offboard_stream_ok(self, now: float) -> bool:
         """PX4 enters OFFBOARD only while a setpoint stream of at least 2 Hz is present.
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import pytest
 
@@ -31,6 +32,18 @@ def client() -> Iterator[Mavsdk]:
         yield sdk
     finally:
         sdk.destroy()
+
+
+def _down_is(tel: Telemetry, pred: Callable[[float], bool]) -> Callable[[], bool]:
+    return lambda: pred(tel.position_velocity_ned().position.down_m)
+
+
+def _disarmed(tel: Telemetry) -> Callable[[], bool]:
+    return lambda: not tel.armed()
+
+
+def _is_px4(system: Any) -> Callable[[], bool]:
+    return lambda: bool(system.autopilot_type() == Autopilot.PX4)
 
 
 def _systems(sdk: Mavsdk, count: int, timeout: float = 5.0) -> list:
@@ -84,15 +97,15 @@ def test_mavsdk_flies_three_vehicles_on_one_connection(client: Mavsdk) -> None:
         by_id = {}
         for s in systems:
             tel = Telemetry(s)
-            assert wait_until(lambda t=tel: t.position_velocity_ned().position.down_m == 0.0, 2)
-            assert s.autopilot_type() == Autopilot.PX4
+            assert wait_until(_down_is(tel, lambda d: d == 0.0), 2.0)
+            assert wait_until(_is_px4(s), 2.0)
             by_id[s.get_system_id()] = (Action(s), tel, Offboard(s))
         assert sorted(by_id) == [1, 2, 3]
         for action, _, _ in by_id.values():
             action.arm()
             action.takeoff()
         for _, tel, _ in by_id.values():
-            assert wait_until(lambda t=tel: t.position_velocity_ned().position.down_m < -2.3, 5)
+            assert wait_until(_down_is(tel, lambda d: d < -2.3), 5.0)
         before = {i: fleet[f"v{i}"].state().position for i in by_id}
         for i, (_, _, off) in by_id.items():
             vn, ve = wanted[i]
@@ -112,4 +125,4 @@ def test_mavsdk_flies_three_vehicles_on_one_connection(client: Mavsdk) -> None:
             off.stop()
             action.land()
         for _, tel, _ in by_id.values():
-            assert wait_until(lambda t=tel: not t.armed(), 8.0)
+            assert wait_until(_disarmed(tel), 8.0)

@@ -78,12 +78,12 @@ def test_px4_arm_takeoff_offboard_failsafe_land() -> None:
         assert moved is not None
         stream.stop()
         # Stop streaming: after COM_OF_LOSS_T (1 s sim) PX4 runs COM_OBL_RC_ACT=0 (Position).
-        stopped_at = fleet.clock.now()
         assert wait_until(lambda: fleet["alpha"].state().mode == "POSCTL", 3.0)
         fs = [e for e in fleet.events if e.kind == "failsafe"]
         assert fs, "failsafe event"
-        delay = fs[-1].time - stopped_at
-        assert 0.9 <= delay <= 1.0 + 0.3 * speed / 10 + 0.3, delay
+        delay = fs[-1].time - fleet["alpha"].vehicle.last_setpoint_time
+        # Fires once COM_OF_LOSS_T has passed, within one simulator tick of it.
+        assert 1.0 <= delay <= 1.1, delay
         text = gcs.recv("STATUSTEXT", 2.0, lambda s: "Failsafe" in s.text)
         assert text is not None
         assert gcs.command(1, M.MAV_CMD_NAV_LAND) == M.MAV_RESULT_ACCEPTED
