@@ -1,0 +1,125 @@
+"""The flight controller and its safety filter, flown against ideal velocity-following vehicles."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from gcs.config.mission import load_mission
+from gcs.mission.controller import Controller, fixed_gains
+from gcs.mission.safety import safety_filter
+from gcs.mission.safety_params import SafetyParams
+from gcs.swarm import ObstacleSet, clearance
+
+ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
+MISSION = load_mission(ROOT / "missions" / "indoor-px4.yaml")
+PAPER = ROOT / "qtables" / "paper-table-a1.yaml"
+
+
+def start_positions() -> np.ndarray:
+    alt = MISSION.flight.altitude
+    return np.array([[*v.start, -alt] for v in MISSION.vehicles.values()])
+
+
+def fly(controller: Controller, seconds: float, active: np.ndarray | None = None):  # type: ignore[no-untyped-def]
+    dt = controller.nominal_dt
+    p = start_positions()
+    v = np.zeros_like(p)
+    act = np.ones(len(p), bool) if active is None else active
+    ticks = []
+    for k in range(int(seconds / dt)):
+        rec = controller.step(k * dt, p, v, act)
+        ticks.append(rec)
+        v = rec.sent
+        p = p + dt * v
+        if controller.done:
+            break
+    return ticks
+
+
+def test_indoor_mission_completes_safely_with_the_paper_table() -> None:
+    c = Controller(MISSION, PAPER)
+    ticks = fly(c, 90.0)
+    assert c.done, "the leader did not finish the path"
+    obstacles = ObstacleSet.from_world(MISSION.world)
+    pos = np.stack([t.positions for t in ticks])  # (T, N, 3)
+    assert clearance(pos.reshape(-1, 3), obstacles).min() > 0.0
+    d = np.linalg.norm(pos[:, :, None, :] - pos[:, None, :, :], axis=-1)
+    iu = np.triu_indices(pos.shape[1], 1)
+    assert d[:, iu[0], iu[1]].min() > MISSION.safety.min_separation * 0.9
+    speeds = np.linalg.norm(np.stack([t.sent for t in ticks])[..., :2], axis=-1)
+    assert speeds.max() <= c.params.limits.max_speed + 1e-9
+    assert {t.state for t in ticks} - {-1}, "no state was ever classified"
+    assert all(t.action >= 0 for t in ticks if t.state >= 0)
+
+
+def test_same_inputs_same_setpoints_bit_for_bit() -> None:
+    a = fly(Controller(MISSION, PAPER), 5.0)
+    b = Controller(MISSION, PAPER)
+    for rec in a:
+        assert b.step(rec.t, rec.positions, rec.velocities, rec.active) == rec
+
+
+def test_inactive_vehicles_get_zero_and_leave_the_formation() -> None:
+    act = np.array([True, False, True])
+    ticks = fly(Controller(MISSION, None), 5.0, act)
+    assert all(np.all(t.sent[1] == 0.0) for t in ticks)
+    assert any(np.any(t.sent[0] != 0.0) for t in ticks)
+    # an unknown (NaN) position is never flown, even when marked active
+    c = Controller(MISSION, None)
+    p = start_positions()
+    p[2] = np.nan
+    rec = c.step(0.0, p, np.zeros_like(p), np.ones(3, bool))
+    assert not rec.active[2] and np.all(rec.sent[2] == 0.0)
+
+
+@given(st.floats(0.01, 100), st.floats(0.01, 10))
+def test_fixed_gains_keep_the_ratio(ratio: float, base: float) -> None:
+    kc, kr = fixed_gains(ratio, base)
+    assert np.isclose(kc / kr, ratio)
+    assert np.isclose(max(kc, kr), base)
+
+
+ARENA_LO = MISSION.world.arena.lo_ned()
+ARENA_HI = MISSION.world.arena.hi_ned()
+OBST = ObstacleSet.from_world(MISSION.world)
+coords = st.floats(-4.5, 4.5, allow_nan=False)
+vel = st.floats(-2, 2, allow_nan=False)
+
+
+@given(
+    arrays(np.float64, (4, 3), elements=coords),
+    arrays(np.float64, (4, 3), elements=vel),
+)
+def test_safety_filter_only_removes_motion(p: np.ndarray, v: np.ndarray) -> None:
+    p[:, 2] = -np.abs(p[:, 2]) * 0.5
+    params = SafetyParams()
+    res = safety_filter(p, v, np.ones(4, bool), OBST, ARENA_LO, ARENA_HI, params)
+    assert np.all(np.linalg.norm(res.velocity, axis=1) <= np.linalg.norm(v, axis=1) + 1e-9)
+    for i in res.geofence_breach:
+        assert np.all(res.velocity[i] == 0.0)
+    for i, j in res.too_close:
+        u = p[j] - p[i]
+        u = u / max(np.linalg.norm(u), 1e-9)
+        closing = float(res.velocity[i] @ u - res.velocity[j] @ u)
+        assert closing <= 1e-9
+
+
+def test_safety_filter_stops_motion_into_the_fence_and_obstacles() -> None:
+    params = SafetyParams()
+    # one vehicle at the north wall flying north, one next to a column flying into it
+    col = MISSION.world.cylinders()[0]
+    p = np.array(
+        [
+            [ARENA_HI[0] - params.geofence_margin - 0.05, 0.0, -1.0],
+            [col.center[0] - col.radius - 0.05, col.center[1], -1.0],
+        ]
+    )
+    v = np.array([[1.0, 0.3, 0.0], [1.0, 0.0, 0.0]])
+    res = safety_filter(p, v, np.ones(2, bool), OBST, ARENA_LO, ARENA_HI, params)
+    assert res.velocity[0, 0] == 0.0 and res.velocity[0, 1] == 0.3
+    assert res.velocity[1, 0] <= 1e-9 and 1 in res.near_obstacle
