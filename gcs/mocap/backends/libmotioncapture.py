@@ -1,37 +1,45 @@
-"""Vicon and VRPN through libmotioncapture (PyPI ``motioncapture``).
+"""Vicon and VRPN through libmotioncapture (PyPI ``motioncapture``), in a child process.
 
-``motioncapture.connect(kind, {"hostname": "host:port"})`` and ``waitForNextFrame()`` both
-block with no timeout of their own: connect runs under ``run_blocking`` (thread + timeout)
-and frames are read by a daemon thread that hands each one to the event loop. If the server
-vanishes mid-stream the reader may stay blocked; the bodies then go stale, which is what the
-control loop's failsafe needs to see. The library gives no capture timestamp, so frames are
-stamped on arrival. Its quaternions are objects with ``.w .x .y .z``.
+``motioncapture.connect`` and ``waitForNextFrame`` block in C++ without a timeout and
+without releasing the GIL, so neither the event loop nor a thread can bound them. They run
+in a spawned process (``_mc_worker``); frames come back over a pipe, read by a daemon
+thread that hands each to the event loop. A connect that does not answer within the
+timeout kills the process and raises MocapConnectError naming host:port. If the server
+vanishes mid-stream the child stays blocked, no frames arrive and the bodies go stale,
+which is what the control loop's failsafe needs to see; ``close`` kills the child.
+The library gives no capture timestamp, so frames are stamped on arrival.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import multiprocessing
 import threading
+import time
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from typing import Any
 
 import numpy as np
 
-from gcs.mocap.backends.base import (
-    BodyFrame,
-    FrameHandler,
-    MocapConnectError,
-    MocapFrame,
-    run_blocking,
-)
+from gcs.mocap.backends import _mc_worker
+from gcs.mocap.backends.base import BodyFrame, FrameHandler, MocapConnectError, MocapFrame
 from gcs.mocap.frames import quat_to_matrix
 
+POLL_S = 0.1
 
-def _import() -> Any:
-    try:
-        import motioncapture
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise MocapConnectError(f"the 'motioncapture' package is not installed ({exc})") from None
-    return motioncapture
+
+def frame_from_bodies(frame_number: int, bodies: list[Any]) -> MocapFrame:
+    """A frame from the worker's ``[(name, (x, y, z), (w, x, y, z)), ...]``."""
+    return MocapFrame(
+        frame_number,
+        None,
+        tuple(
+            BodyFrame(str(name), np.asarray(pos, dtype=np.float64), quat_to_matrix(quat))
+            for name, pos, quat in bodies
+        ),
+    )
 
 
 class LibMotionCaptureBackend:
@@ -41,7 +49,8 @@ class LibMotionCaptureBackend:
         self.kind = kind
         self.host = host
         self.port = port
-        self._mc: Any = None
+        self._proc: BaseProcess | None = None
+        self._conn: Connection | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._frame = 0
@@ -52,59 +61,79 @@ class LibMotionCaptureBackend:
 
     @property
     def connected(self) -> bool:
-        return self._mc is not None
+        return self._proc is not None and self._proc.is_alive()
 
     async def connect(self, timeout: float) -> list[str] | None:
-        lib = _import()
-        args = {"hostname": f"{self.host}:{self.port}"}
-        try:
-            self._mc = await run_blocking(
-                lambda: lib.connect(self.kind, args), timeout, self.address
-            )
-        except MocapConnectError:
-            raise
-        except Exception as exc:
-            raise MocapConnectError(f"{self.address}: {exc}") from None
+        ctx = multiprocessing.get_context("spawn")
+        parent, child = ctx.Pipe(duplex=False)
+        proc = ctx.Process(
+            target=_mc_worker.run,
+            args=(child, self.kind, f"{self.host}:{self.port}"),
+            name=f"mocap {self.kind}",
+            daemon=True,
+        )
+        proc.start()
+        child.close()
+        self._proc, self._conn = proc, parent
+        deadline = time.monotonic() + timeout
+        reply: Any = None
+        while time.monotonic() < deadline:
+            if parent.poll(0):
+                try:
+                    reply = parent.recv()
+                except EOFError:
+                    reply = ("error", "the worker process exited")
+                break
+            if not proc.is_alive():
+                reply = ("error", f"the worker process exited with code {proc.exitcode}")
+                break
+            await asyncio.sleep(0.02)
+        if reply is None or reply[0] != "ok":
+            await self.close()
+            why = f"no answer within {timeout:g} s" if reply is None else str(reply[1])
+            raise MocapConnectError(f"{self.address}: {why}")
         return None
 
     def _read(self, loop: asyncio.AbstractEventLoop, on_frame: FrameHandler) -> None:
-        mc = self._mc
-        while not self._stop.is_set() and mc is not None:
+        conn = self._conn
+        while conn is not None and not self._stop.is_set():
             try:
-                mc.waitForNextFrame()
-                items = list(mc.rigidBodies.items())
-            except Exception:
-                return  # connection gone: bodies go stale
+                if not conn.poll(POLL_S):
+                    continue
+                msg = conn.recv()
+            except (EOFError, OSError):
+                return  # worker gone: bodies go stale
+            if msg[0] != "frame":
+                return
             self._frame += 1
-            bodies = tuple(
-                BodyFrame(
-                    str(name),
-                    np.asarray(body.position, dtype=np.float64),
-                    quat_to_matrix(
-                        [body.rotation.w, body.rotation.x, body.rotation.y, body.rotation.z]
-                    ),
-                )
-                for name, body in items
-            )
-            frame = MocapFrame(self._frame, None, bodies)
+            frame = frame_from_bodies(self._frame, msg[1])
             try:
                 loop.call_soon_threadsafe(on_frame, frame)
             except RuntimeError:
                 return  # event loop closed
 
     async def start(self, on_frame: FrameHandler) -> None:
-        if self._mc is None:
+        if self._conn is None:
             raise MocapConnectError(f"{self.address}: start() before connect()")
         self._stop.clear()
-        loop = asyncio.get_running_loop()
         self._thread = threading.Thread(
-            target=self._read, args=(loop, on_frame), name=f"mocap {self.kind}", daemon=True
+            target=self._read,
+            args=(asyncio.get_running_loop(), on_frame),
+            name=f"mocap {self.kind} reader",
+            daemon=True,
         )
         self._thread.start()
 
     async def close(self) -> None:
         self._stop.set()
-        self._mc = None
-        # The reader may be blocked inside waitForNextFrame; it is a daemon thread and exits
-        # on its next frame or with the process.
-        self._thread = None
+        thread, self._thread = self._thread, None
+        if thread is not None:
+            await asyncio.to_thread(thread.join, 2 * POLL_S + 0.5)
+        proc, self._proc = self._proc, None
+        if proc is not None:
+            proc.kill()
+            await asyncio.to_thread(proc.join, 2.0)
+        conn, self._conn = self._conn, None
+        if conn is not None:
+            with contextlib.suppress(OSError):
+                conn.close()

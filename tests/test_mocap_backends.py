@@ -1,0 +1,87 @@
+"""Backends other than Qualisys: decoding of library objects, factory, bounded connects."""
+
+from __future__ import annotations
+
+import asyncio
+import socket
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from gcs.mocap.backends import MocapConnectError, make_backend
+from gcs.mocap.backends.libmotioncapture import LibMotionCaptureBackend, frame_from_bodies
+from gcs.mocap.backends.natnet import NatNetBackend
+from gcs.mocap.backends.qualisys import QualisysBackend
+from gcs.mocap.config import MocapConfig
+from gcs.mocap.frames import quat_to_matrix
+
+
+def closed_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_factory_picks_the_library_for_each_system() -> None:
+    def cfg(system: str) -> MocapConfig:
+        return MocapConfig.model_validate({"system": system, "bodies": {"a": "b"}})
+
+    assert isinstance(make_backend(cfg("qualisys")), QualisysBackend)
+    assert isinstance(make_backend(cfg("optitrack")), NatNetBackend)
+    vicon = make_backend(cfg("vicon"))
+    assert isinstance(vicon, LibMotionCaptureBackend) and vicon.address == "vicon 127.0.0.1:801"
+    with pytest.raises(ValueError, match="mock"):
+        make_backend(
+            MocapConfig.model_validate(
+                {"system": "mock", "bodies": {"a": "b"}, "mock": {"b": {"position": [0, 0, 0]}}}
+            )
+        )
+
+
+def test_natnet_frames_use_model_names_scalar_last_quaternions_and_skip_untracked() -> None:
+    backend = NatNetBackend("127.0.0.1", 1510)
+    backend._names.update({1: "cf1", 2: "cf2"})
+    q_xyzw = (0.0, 0.0, 0.3826834, 0.9238795)  # 45 deg about mocap z
+    frame = SimpleNamespace(
+        prefix=SimpleNamespace(frame_number=42),
+        suffix=SimpleNamespace(timestamp=12.5),
+        rigid_bodies=[
+            SimpleNamespace(id_num=1, pos=(1.0, 2.0, 3.0), rot=q_xyzw, tracking_valid=True),
+            SimpleNamespace(id_num=2, pos=(0.0, 0.0, 0.0), rot=q_xyzw, tracking_valid=False),
+            SimpleNamespace(id_num=9, pos=(0.0, 0.0, 0.0), rot=q_xyzw, tracking_valid=True),
+        ],
+    )
+    out = backend.frame_from_data(frame)
+    assert (out.frame_number, out.timestamp_s) == (42, 12.5)
+    assert [b.name for b in out.bodies] == ["cf1"]
+    np.testing.assert_allclose(out.bodies[0].position_m, [1.0, 2.0, 3.0])
+    assert out.bodies[0].rotation is not None
+    np.testing.assert_allclose(
+        out.bodies[0].rotation, quat_to_matrix([0.9238795, 0, 0, 0.3826834]), atol=1e-6
+    )
+
+
+def test_libmotioncapture_frames_are_scalar_first() -> None:
+    frame = frame_from_bodies(3, [("cf1", (1.0, 2.0, 3.0), (0.0, 1.0, 0.0, 0.0))])
+    (body,) = frame.bodies
+    assert frame.timestamp_s is None  # stamped on arrival
+    assert body.rotation is not None
+    np.testing.assert_allclose(body.rotation, np.diag([1.0, -1.0, -1.0]), atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["vicon", "vrpn"])
+def test_blocking_library_connect_is_bounded_and_names_host_and_port(kind: str) -> None:
+    """libmotioncapture blocks holding the GIL: it runs in a child process that is killed."""
+    port = closed_port()
+
+    async def body() -> None:
+        backend = LibMotionCaptureBackend(kind, "127.0.0.1", port)
+        t0 = time.monotonic()
+        with pytest.raises(MocapConnectError, match=rf"{kind} 127\.0\.0\.1:{port}"):
+            await backend.connect(timeout=1.0)
+        assert time.monotonic() - t0 < 2.5
+        assert not backend.connected
+
+    asyncio.run(body())
