@@ -185,3 +185,22 @@ def test_limit_velocity_bad_input() -> None:
         limit_velocity(np.zeros((2, 3)), np.zeros((3, 3)), LIMITS, DT)
     with pytest.raises(ValueError, match="dt is required"):
         limit_velocity(np.zeros((2, 3)), np.zeros((2, 3)), LIMITS)
+
+
+@pytest.mark.parametrize("coincident", [False, True])
+def test_dense_and_tree_neighbour_paths_give_the_same_command(
+    coincident: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from gcs.swarm import boids as boids_mod
+
+    rng = np.random.default_rng(11)
+    p = rng.uniform([-3.0, -3.0, -7.0], [3.0, 3.0, -1.0], size=(30, 3))
+    if coincident:
+        p[5] = p[4]
+        p[6] = p[4]
+    prev = rng.normal(0.0, 0.3, size=p.shape)
+    args = (p, prev, np.array([1.0, 0.0, -4.0]), CYLINDER, 0.7, 1.2, PARAMS, DT)
+    dense = velocity_command(*args)
+    monkeypatch.setattr(boids_mod, "DENSE_MAX", 0)
+    tree = velocity_command(*args)
+    np.testing.assert_allclose(dense, tree, atol=1e-12)

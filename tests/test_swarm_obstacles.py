@@ -163,3 +163,23 @@ def test_bad_positions_name_the_argument() -> None:
         clearance(np.zeros((2, 2)), MIXED)
     with pytest.raises(ValueError, match="positions contains NaN"):
         obstacle_velocity(np.full((1, 3), np.nan), MIXED, PARAMS)
+
+
+@given(p=arrays(np.float64, (40, 3), elements=st.floats(-5.0, 5.0)))
+def test_field_is_the_sum_of_khatib_terms_along_surface_normals(p: np.ndarray) -> None:
+    # Reference: the field written directly from each surface's distance and outward normal.
+    from gcs.swarm.obstacles import _cylinders, _spheres
+
+    def khatib(rho: np.ndarray, rho0: float) -> np.ndarray:
+        r = np.maximum(rho, PARAMS.min_distance)
+        return np.where(rho < rho0, PARAMS.gain * (1 / r - 1 / rho0) / r**2, 0.0)
+
+    expected = np.zeros_like(p)
+    for geometry in (_cylinders, _spheres):
+        sdf, normal = geometry(p, MIXED)
+        expected += (khatib(sdf, PARAMS.influence)[:, :, None] * normal).sum(axis=1)
+    assert MIXED.arena_lo is not None and MIXED.arena_hi is not None
+    for axis in range(3):
+        expected[:, axis] += khatib(p[:, axis] - MIXED.arena_lo[axis], PARAMS.wall_influence)
+        expected[:, axis] -= khatib(MIXED.arena_hi[axis] - p[:, axis], PARAMS.wall_influence)
+    np.testing.assert_allclose(obstacle_velocity(p, MIXED, PARAMS), expected, rtol=1e-9, atol=1e-9)

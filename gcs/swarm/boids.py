@@ -16,7 +16,8 @@ pushed apart along the north axis, the lower index southwards.
 Neighbours come from one ``scipy.spatial.cKDTree`` query for the whole swarm
 (``k + 1`` nearest with ``distance_upper_bound = d_com``), O(N log N). Small swarms use a
 dense distance matrix instead, which is faster below a few dozen agents and picks the
-same neighbours up to ties between equal distances.
+same neighbours up to ties between equal distances (which of two equally distant agents
+is kept when only one fits is unspecified).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
+from scipy.spatial.distance import cdist
 
 from gcs.swarm._arrays import FloatArray, points
 from gcs.swarm.params import BoidsParams
@@ -57,17 +59,22 @@ class Neighbourhood:
     unit: FloatArray
 
 
-def _dense(p: FloatArray, k: int, d_com: float) -> tuple[NDArray[np.intp], FloatArray]:
-    n = p.shape[0]
-    diff = p[None, :, :] - p[:, None, :]
-    d2 = np.einsum("ijc,ijc->ij", diff, diff)
-    d2[np.diag_indices(n)] = np.inf
-    idx = np.argsort(d2, axis=1, kind="stable")[:, :k]
-    dist = np.sqrt(np.take_along_axis(d2, idx, axis=1))
-    far = dist >= d_com
-    idx[far] = n
-    dist[far] = np.inf
-    return idx, dist
+def _select(d2: FloatArray, k: int, d_com: float) -> NDArray[np.bool_]:
+    """``(N, N)`` mask of each row's ``k`` smallest entries below ``d_com**2`` (diagonal inf)."""
+    n = d2.shape[0]
+    close = d2 < d_com * d_com
+    if k >= n - 1:
+        return close
+    mask = np.zeros((n, n), dtype=bool)
+    mask[np.arange(n)[:, None], np.argpartition(d2, k - 1, axis=1)[:, :k]] = True
+    mask &= close
+    return mask
+
+
+def _squared_distances(p: FloatArray) -> FloatArray:
+    d2 = cdist(p, p, "sqeuclidean")
+    d2.flat[:: p.shape[0] + 1] = np.inf
+    return d2
 
 
 def _tree(p: FloatArray, k: int, d_com: float) -> tuple[NDArray[np.intp], FloatArray]:
@@ -81,6 +88,17 @@ def _tree(p: FloatArray, k: int, d_com: float) -> tuple[NDArray[np.intp], FloatA
     order = np.argsort(is_self, axis=1, kind="stable")[:, :k]
     idx = np.take_along_axis(idx, order, axis=1)
     dist = np.take_along_axis(dist, order, axis=1)
+    far = ~(dist < d_com)
+    idx[far] = n
+    dist[far] = np.inf
+    return idx, dist
+
+
+def _dense_lists(p: FloatArray, k: int, d_com: float) -> tuple[NDArray[np.intp], FloatArray]:
+    n = p.shape[0]
+    d2 = _squared_distances(p)
+    idx = np.argsort(d2, axis=1, kind="stable")[:, :k]
+    dist = np.sqrt(np.take_along_axis(d2, idx, axis=1))
     far = ~(dist < d_com)
     idx[far] = n
     dist[far] = np.inf
@@ -103,18 +121,18 @@ def _neighbourhood(p: FloatArray, params: BoidsParams) -> Neighbourhood:
             distance=np.zeros((n, 0)),
             unit=np.zeros((n, 0, 3)),
         )
-    idx, dist = _dense(p, k, params.d_com) if n <= DENSE_MAX else _tree(p, k, params.d_com)
+    find = _dense_lists if n <= DENSE_MAX else _tree
+    idx, dist = find(p, k, params.d_com)
     valid = idx < n
     own = np.arange(n)[:, None]
     safe_idx = np.where(valid, idx, own)
     diff = p[safe_idx] - p[:, None, :]
-    coincident = valid & (dist <= COINCIDENT)
-    scale = np.where(valid & ~coincident, dist, np.inf)
-    unit = diff / scale[:, :, None]
+    # Missing neighbours have distance inf, so their unit vector comes out zero.
+    unit = diff / np.where(dist > COINCIDENT, dist, np.inf)[:, :, None]
+    coincident = dist <= COINCIDENT
     if coincident.any():
         sign = np.sign(safe_idx - own).astype(np.float64)
         unit[coincident] = sign[coincident][:, None] * _SEPARATION_AXIS
-        dist = np.where(coincident, 0.0, dist)
     return Neighbourhood(index=idx, valid=valid, distance=dist, unit=unit)
 
 
@@ -124,10 +142,59 @@ def neighbour_indices(positions: ArrayLike, params: BoidsParams) -> list[list[in
     return [row[ok].tolist() for row, ok in zip(nb.index, nb.valid, strict=True)]
 
 
-def _boids_from(nb: Neighbourhood, d0: float, k_coh: float, k_rep: float) -> FloatArray:
-    d = np.where(nb.valid, nb.distance, d0)
-    gain = np.where(d > d0, k_coh * (d - d0), -k_rep * (d0 - d))
-    return np.einsum("nk,nkc->nc", gain, nb.unit)
+@dataclass(frozen=True, eq=False)
+class Pairs:
+    """Neighbour pairs laid out for summing ``sum_j f(d_ij) e_ij`` over each neighbourhood.
+
+    Small swarms use dense ``(N, N)`` matrices (the sum becomes two matrix products), larger
+    ones the ``(N, k)`` lists of a ``Neighbourhood``. ``dist`` is finite everywhere: entries
+    that are not neighbours hold ``fill``, and contribute nothing whatever ``f`` is there.
+    """
+
+    dist: FloatArray
+    positions: FloatArray
+    inv: FloatArray | None = None  # dense: 1/d_ij on neighbour pairs, else 0
+    north: FloatArray | None = None  # dense: sign(j - i) on coincident pairs, else 0
+    unit: FloatArray | None = None  # lists: unit vectors (N, k, 3)
+
+    def sum(self, f: FloatArray) -> FloatArray:
+        """``(N, 3)``: ``sum_j f_ij e_ij`` with ``f`` shaped like ``dist``."""
+        if self.unit is not None:
+            return np.einsum("nk,nkc->nc", f, self.unit)
+        assert self.inv is not None
+        q = f * self.inv
+        # sum_j q_ij (p_j - p_i) = (Q p)_i - p_i sum_j q_ij
+        out = q @ self.positions - self.positions * q.sum(axis=1)[:, None]
+        if self.north is not None:
+            out[:, 0] += (f * self.north).sum(axis=1)
+        return out
+
+
+def pairs(p: FloatArray, params: BoidsParams, fill: float) -> Pairs:
+    """The neighbour pairs of ``p`` (validated ``(N, 3)``), non-neighbours at distance ``fill``."""
+    n = p.shape[0]
+    k = min(params.neighbours, n - 1)
+    if n > DENSE_MAX:
+        nb = _neighbourhood(p, params)
+        return Pairs(dist=np.where(nb.valid, nb.distance, fill), positions=p, unit=nb.unit)
+    if k <= 0:
+        return Pairs(dist=np.zeros((n, 0)), positions=p, unit=np.zeros((n, 0, 3)))
+    d2 = _squared_distances(p)
+    mask = _select(d2, k, params.d_com)
+    d = np.sqrt(d2)
+    north = None
+    apart = mask
+    if (d2 <= COINCIDENT * COINCIDENT).any():
+        apart = mask & (d > COINCIDENT)
+        own = np.arange(n)
+        north = np.where(mask & ~apart, np.sign(own[None, :] - own[:, None]), 0.0)
+    inv = np.divide(1.0, d, out=np.zeros_like(d), where=apart)
+    return Pairs(dist=np.where(mask, d, fill), positions=p, inv=inv, north=north)
+
+
+def _boids_from(pr: Pairs, d0: float, k_coh: float, k_rep: float) -> FloatArray:
+    d = pr.dist
+    return pr.sum(np.where(d > d0, k_coh * (d - d0), -k_rep * (d0 - d)))
 
 
 def _gains(k_coh: float, k_rep: float) -> tuple[float, float]:
@@ -154,4 +221,4 @@ def boids_velocity(
     """
     p = points("positions", positions)
     kc, kr = _gains(k_coh, k_rep)
-    return _boids_from(_neighbourhood(p, params), params.d0, kc, kr)
+    return _boids_from(pairs(p, params, params.d0), params.d0, kc, kr)

@@ -2,8 +2,13 @@
 
 The paper does not say how eq 11 combines with eq 3. Chosen reading: a velocity setpoint
 
-    u_i = boids_i (eq 3) + sat(leader_gain * D_i (eq 11), leader_max_speed) + obstacle_i
+    u_i = boids_i (eq 3) + leader_gain * D_i (eq 11) + obstacle_i
 
+where the pull part of ``leader_gain * D_i``, ``leader_gain * w1 * D_vl``, is saturated at
+``leader_max_speed`` (it already saturates at ``leader_gain * w1`` beyond ``soft_radius``);
+the neighbour part ``leader_gain * w2 * R`` is not (it is bounded through
+``repulsion_floor``, and limiting a push apart would not make flying safer). It is summed
+over the neighbourhood together with the Boids term, in one pass. This is
 followed by ``limit_velocity``: the horizontal speed is scaled down to ``max_speed``, the
 vertical speed clipped to ``max_vertical_speed``, and the change from the previous command
 limited to ``max_accel * dt`` (3-D norm). Eq 4's ``p(k+1) = p(k) + u(k)`` becomes, on a real
@@ -16,34 +21,34 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from gcs.swarm._arrays import FloatArray, points, positive, vector
-from gcs.swarm.boids import _boids_from, _gains, _neighbourhood
-from gcs.swarm.leader import _direction_from
+from gcs.swarm.boids import _gains, pairs
 from gcs.swarm.obstacles import ObstacleSet, _obstacle_velocity
 from gcs.swarm.params import ControllerParams, LimitParams
 
+_TINY = 1e-12
+
 
 def _limit_speed(v: FloatArray, limits: LimitParams) -> FloatArray:
-    h = np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1])
-    scale = limits.max_speed / np.maximum(h, limits.max_speed)
-    out = np.empty_like(v)
-    out[:, :2] = v[:, :2] * scale[:, None]
-    out[:, 2] = np.clip(v[:, 2], -limits.max_vertical_speed, limits.max_vertical_speed)
+    """Euclidean projection onto the speed box (disc of ``max_speed`` x vertical interval)."""
+    h = np.hypot(v[:, 0], v[:, 1])
+    out = v * (limits.max_speed / np.maximum(h, limits.max_speed))[:, None]
+    vz = limits.max_vertical_speed
+    out[:, 2] = np.minimum(np.maximum(v[:, 2], -vz), vz)
     return out
 
 
 def _limit(
     v: FloatArray, prev: FloatArray | None, limits: LimitParams, dt: float | None
 ) -> FloatArray:
-    out = _limit_speed(v, limits)
-    if prev is None or dt is None:
-        return out
-    dv = out - prev
-    n = np.sqrt(np.einsum("nc,nc->n", dv, dv))
-    max_dv = limits.max_accel * dt
-    out = prev + dv * (max_dv / np.maximum(n, max_dv))[:, None]
-    # The speed box is convex, so this second pass only acts when ``prev`` was outside it:
-    # speed then takes priority over acceleration.
-    return _limit_speed(out, limits)
+    if prev is not None and dt is not None:
+        dv = v - prev
+        n = np.sqrt(np.einsum("nc,nc->n", dv, dv))
+        max_dv = limits.max_accel * dt
+        v = prev + dv * (max_dv / np.maximum(n, max_dv))[:, None]
+    # Projection onto a convex set is non-expansive and leaves ``prev`` fixed when ``prev`` is
+    # feasible, so projecting last keeps the acceleration bound; if ``prev`` was not
+    # feasible, speed takes priority.
+    return _limit_speed(v, limits)
 
 
 def limit_velocity(
@@ -69,9 +74,16 @@ def limit_velocity(
     return _limit(v, prev, limits, positive("dt", dt))
 
 
-def _saturate(v: FloatArray, max_norm: float) -> FloatArray:
-    n = np.sqrt(np.einsum("nc,nc->n", v, v))
-    return v * (max_norm / np.maximum(n, max_norm))[:, None]
+def _leader_pull(p: FloatArray, leader_pos: FloatArray, params: ControllerParams) -> FloatArray:
+    """``sat(leader_gain * w1 * D_vl, leader_max_speed)`` (eq 8, softened), ``(N, 3)``."""
+    to_leader = leader_pos - p
+    dist = np.sqrt(np.einsum("nc,nc->n", to_leader, to_leader))
+    gain = params.leader_gain * params.leader.w1
+    scale = np.minimum(
+        gain / np.maximum(dist, params.leader.soft_radius),
+        params.leader_max_speed / np.maximum(dist, _TINY),
+    )
+    return to_leader * scale[:, None]
 
 
 def velocity_command(
@@ -104,10 +116,14 @@ def velocity_command(
     period = positive("dt", dt)
     if n == 0:
         return np.zeros((0, 3))
-    nb = _neighbourhood(p, params.boids)
-    u = _boids_from(nb, params.boids.d0, kc, kr)
-    u += _saturate(
-        params.leader_gain * _direction_from(p, nb, lp, params.leader), params.leader_max_speed
-    )
+    boids, leader = params.boids, params.leader
+    d0 = boids.d0
+    pr = pairs(p, boids, d0)
+    d = pr.dist
+    # Eqs 1-2 (gain along e_ij) plus eq 9's R_n = -e_ij / d, weighted as in eq 11.
+    f = np.where(d > d0, kc * (d - d0), -kr * (d0 - d))
+    f -= (params.leader_gain * leader.w2) / np.maximum(d, leader.repulsion_floor)
+    u = pr.sum(f)
+    u += _leader_pull(p, lp, params)
     u += _obstacle_velocity(p, obstacles, params.obstacles)
     return _limit(u, prev, params.limits, period)

@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from gcs.swarm._arrays import FloatArray, non_negative, points, vector
-from gcs.swarm.boids import Neighbourhood, _neighbourhood
+from gcs.swarm.boids import Pairs, pairs
 from gcs.swarm.params import BoidsParams, LeaderParams
 
 
@@ -121,13 +121,13 @@ def leader_step(
 
 
 def _direction_from(
-    p: FloatArray, nb: Neighbourhood, leader_pos: FloatArray, params: LeaderParams
+    p: FloatArray, pr: Pairs, leader_pos: FloatArray, params: LeaderParams
 ) -> FloatArray:
-    to_leader = leader_pos[None, :] - p
+    to_leader = leader_pos - p
     dist = np.sqrt(np.einsum("nc,nc->n", to_leader, to_leader))
     d_vl = to_leader / np.maximum(dist, params.soft_radius)[:, None]
-    inv = np.where(nb.valid, 1.0 / np.maximum(nb.distance, params.repulsion_floor), 0.0)
-    r = -np.einsum("nk,nkc->nc", inv, nb.unit)
+    # R_n = (P_d - P_n) / d^2 = -e_dn / d, with d clamped at repulsion_floor.
+    r = pr.sum(-1.0 / np.maximum(pr.dist, params.repulsion_floor))
     return params.w1 * d_vl + params.w2 * r
 
 
@@ -144,4 +144,4 @@ def direction_term(
     """
     p = points("positions", positions)
     lp = vector("leader_pos", leader_pos, 3)
-    return _direction_from(p, _neighbourhood(p, boids), lp, params)
+    return _direction_from(p, pairs(p, boids, boids.d0), lp, params)

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.spatial.distance import cdist
 
 from gcs.swarm._arrays import FloatArray, points, vector
 from gcs.swarm.params import ObstacleParams
@@ -161,8 +162,14 @@ _WALL_NORMALS = np.concatenate([np.eye(3), -np.eye(3)])
 
 
 def _khatib(rho: FloatArray, rho0: float, params: ObstacleParams) -> FloatArray:
-    r = np.maximum(rho, params.min_distance)
-    return np.where(rho < rho0, params.gain * (1.0 / r - 1.0 / rho0) / (r * r), 0.0)
+    # Clamping rho to [min_distance, rho0] makes the term exactly zero from rho0 on.
+    inv = np.minimum(np.maximum(rho, params.min_distance), rho0)
+    np.reciprocal(inv, out=inv)
+    mag = inv - 1.0 / rho0
+    inv *= inv
+    mag *= inv
+    mag *= params.gain
+    return mag
 
 
 def clearance(positions: ArrayLike, obstacles: ObstacleSet) -> FloatArray:
@@ -190,15 +197,56 @@ def obstacle_velocity(
     return _obstacle_velocity(p, obstacles, params)
 
 
+# The field below is the Khatib term of ``_cylinders``/``_spheres`` written without (N, M, 3)
+# temporaries: sum_m c_m (p - q_m) = p * sum_m c_m - c @ q for centres q_m. It runs every
+# control period, so it skips an obstacle kind entirely when no agent is within reach.
+
+
+def _cylinder_field(
+    p: FloatArray, obs: ObstacleSet, params: ObstacleParams, out: FloatArray
+) -> None:
+    rho0 = params.influence
+    r = cdist(p[:, :2], obs.cylinder_centres)
+    dx = r - obs.cylinder_radii
+    dz = obs.cylinder_tops - p[:, 2:3]  # > 0 above the top (NED down is smaller there)
+    sdf = np.maximum(dx, dz)  # exact except beyond the rim, where it is a lower bound
+    if not (sdf < rho0).any():
+        return
+    corner = (dx > 0) & (dz > 0)
+    h = np.hypot(dx, dz)
+    sdf = np.where(corner, h, sdf)
+    mag = _khatib(sdf, rho0, params)
+    safe_h = np.where(corner, h, 1.0)
+    radial = np.where(corner, dx / safe_h, dx >= dz)  # horizontal share of the normal
+    up = np.where(corner, dz / safe_h, dx < dz)  # vertical share
+    on_axis = r <= _TINY
+    c = mag * radial / np.where(on_axis, np.inf, r)
+    out[:, :2] += p[:, :2] * c.sum(axis=1)[:, None] - c @ obs.cylinder_centres
+    out[:, 2] -= np.einsum("nm,nm->n", mag, up)
+    if on_axis.any():
+        out[:, 0] += np.where(on_axis, mag * radial, 0.0).sum(axis=1)  # push north off the axis
+
+
+def _sphere_field(p: FloatArray, obs: ObstacleSet, params: ObstacleParams, out: FloatArray) -> None:
+    rho0 = params.influence
+    r = cdist(p, obs.sphere_centres)
+    sdf = r - obs.sphere_radii
+    if not (sdf < rho0).any():
+        return
+    mag = _khatib(sdf, rho0, params)
+    at_centre = r <= _TINY
+    c = mag / np.where(at_centre, np.inf, r)
+    out += p * c.sum(axis=1)[:, None] - c @ obs.sphere_centres
+    if at_centre.any():
+        out[:, 2] -= np.where(at_centre, mag, 0.0).sum(axis=1)  # straight up out of the centre
+
+
 def _obstacle_velocity(p: FloatArray, obs: ObstacleSet, params: ObstacleParams) -> FloatArray:
     out = np.zeros_like(p)
-    for present, geometry in (
-        (obs.cylinder_radii.size > 0, _cylinders),
-        (obs.sphere_radii.size > 0, _spheres),
-    ):
-        if present:
-            sdf, normal = geometry(p, obs)
-            out += np.einsum("nm,nmc->nc", _khatib(sdf, params.influence, params), normal)
+    if obs.cylinder_radii.size:
+        _cylinder_field(p, obs, params, out)
+    if obs.sphere_radii.size:
+        _sphere_field(p, obs, params, out)
     if obs.has_walls:
         out += _khatib(_walls(p, obs), params.wall_influence, params) @ _WALL_NORMALS
     return out

@@ -143,7 +143,8 @@ class ControllerParams:
         leader: virtual leader and eqs 8-11.
         limits: speed and acceleration limits.
         leader_gain: speed per unit of the direction term ``D`` (eq 11), m/s.
-        leader_max_speed: the leader term's speed is saturated at this value, m/s.
+        leader_max_speed: the pull towards the leader (``leader_gain * w1 * D_vl``) is saturated
+            at this speed, m/s.
     """
 
     boids: BoidsParams = field(default_factory=BoidsParams)
