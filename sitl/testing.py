@@ -137,3 +137,19 @@ class VelocityStream:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
+
+
+_GCS_ENCODER = _M.MAVLink(None, srcSystem=255, srcComponent=190)
+
+
+def as_received(msg: Any, encoder: Any = None) -> Any:
+    """``msg`` packed by a GCS (system 255) and decoded again, as a vehicle would receive it."""
+    enc = encoder if encoder is not None else _GCS_ENCODER
+    parser = _M.MAVLink(None)
+    return parser.parse_char(bytes(msg.pack(enc)))
+
+
+def run_for(fleet: Any, seconds: float, dt: float = 0.01) -> None:
+    """Advance a lock-step fleet by ``seconds`` of sim time in ``dt`` steps."""
+    for _ in range(round(seconds / dt)):
+        fleet.step(dt)

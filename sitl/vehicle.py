@@ -8,7 +8,6 @@ directly. Which firmware it imitates is its ``Personality``.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections import deque
 from collections.abc import Callable
@@ -366,19 +365,11 @@ class Vehicle:
         """PX4 enters OFFBOARD only while a setpoint stream of at least 2 Hz is present.
 
         Like PX4's offboard-available check this looks at the newest setpoint: it must be
-        younger than one period of a 2 Hz stream (and than COM_OF_LOSS_T), and the one
-        before it, if any arrived in the last second, no further apart. A client that sets
-        one setpoint and switches at once (MAVSDK) passes; a stale or trickling one does not.
+        younger than one period of a 2 Hz stream (and than COM_OF_LOSS_T). A client that sets
+        one setpoint and switches at once (MAVSDK) passes; a stale one does not.
         """
-        if not self._setpoint_times:
-            return False
         timeout = min(_OFFBOARD_MIN_PERIOD, self.personality.setpoint_timeout(self._pdict()))
-        times = list(self._setpoint_times)
-        if now - times[-1] > timeout:
-            return False
-        recent = [t for t in times if now - t <= 1.0]
-        gaps = [b - a for a, b in itertools.pairwise(recent)]
-        return all(g <= _OFFBOARD_MIN_PERIOD for g in gaps)
+        return now - self.last_setpoint_time <= timeout
 
     def prearm_failure(self) -> str | None:
         """Why arming would be refused now, or None."""
@@ -428,8 +419,11 @@ class Vehicle:
             self.disarm(now, f"failsafe {action.value}")
             return
         if action is Failsafe.STOP:
+            # Brake to a standstill and hold where the vehicle comes to rest.
             self.setpoint = None
-            self.hold_point = self.body.pos
+            vel = self.body.vel
+            a_max = float(self.sim.limits.max_accel_m_s2)
+            self.hold_point = self.body.pos + vel * np.linalg.norm(vel) / (2.0 * a_max)
             return
         mode = self.personality.mode_for_failsafe(action)
         if mode is not None:
