@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -38,6 +38,7 @@ def ticks(draw: st.DrawFn, n: int = 3) -> TickRecord:
     )
 
 
+@settings(max_examples=25)  # each example is up to 8 ticks of ~40 arbitrary float64s
 @given(st.lists(ticks(), min_size=1, max_size=8))
 def test_round_trip_is_bit_for_bit(
     tmp_path_factory: pytest.TempPathFactory, recs: list[TickRecord]
@@ -107,3 +108,17 @@ def test_tick_record_checks_shapes_and_is_immutable() -> None:
     assert TickRecord(**{**r.__dict__, "k_coh": float("nan")}) == TickRecord(
         **{**r.__dict__, "k_coh": float("nan")}
     )
+
+
+@given(st.integers(1, 40), st.integers(1, 20))
+def test_disk_estimate_matches_the_record_size(n: int, k: int) -> None:
+    from gcs.record import flight_folder as ff
+    from gcs.record.controller_log import encode_tick
+
+    rec = random_tick(np.random.default_rng(n), 0.0, n)
+    assert len(encode_tick(rec)) == ff._TICK_BYTES_FIXED + n * ff._TICK_BYTES_PER_VEHICLE
+    ctl_only = (
+        ff.required_bytes(n, 50.0, k, margin=1.0)
+        - n * (ff._TLOG_TELEMETRY_BYTES_S + 50 * ff._TLOG_SETPOINT_BYTES) * k
+    )
+    assert ctl_only == 50 * k * len(encode_tick(rec))

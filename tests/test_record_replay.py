@@ -97,13 +97,15 @@ def test_foreign_multi_vehicle_tlog(tmp_path: Path, capsys: pytest.CaptureFixtur
     # Vehicles fly 2 m apart in parallel: the closest pair is 11-12 or 12-13 at 2 m.
     assert m["telemetry_min_separation"]["m"] == pytest.approx(2.0, abs=1e-6)
 
-    assert main(["replay", str(tlog), "--animate"]) == 0
+    assert main(["replay", str(tlog), "--animate", "--frames", "12"]) == 0
     out = capsys.readouterr().out
     assert "sys12" in out and "link loss" in out and "Failsafe: battery low" in out
     figs = tmp_path / "qgc-replay"
     for name in ("top_view.png", "distances.png", "speed_battery.png", "top_view.gif"):
         with Image.open(figs / name) as im:
             assert im.size[0] > 300 and im.size[1] > 300
+    with Image.open(figs / "top_view.gif") as gif:
+        assert getattr(gif, "n_frames", 1) == 12
     assert not (figs / "timeline.png").exists()  # no controller log, no decisions to show
     assert json.loads((figs / "metrics.json").read_text())["vehicles"]["sys13"]["sysid"] == 13
 

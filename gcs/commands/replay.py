@@ -21,6 +21,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--no-plots", action="store_true", help="print metrics only")
     p.add_argument("--animate", action="store_true", help="also write an animated top view (GIF)")
     p.add_argument(
+        "--frames", type=int, default=150, help="GIF frames with --animate (default 150)"
+    )
+    p.add_argument(
         "--d0",
         type=float,
         help="cohesion/repulsion balance distance, m (default: mission, else 1.0)",
@@ -58,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         out = Path(args.out) if args.out else rp_mod.default_out_dir(fl)
         try:
-            files = rp_mod.write_figures(rp, out, animate=args.animate)
+            files = rp_mod.write_figures(rp, out, animate=args.animate, frames=args.frames)
             (out / "metrics.json").write_text(
                 json.dumps(metrics, indent=2) + "\n", encoding="utf-8"
             )

@@ -24,7 +24,17 @@ from gcs.record.redact import redact_signing
 from gcs.record.tlog import TlogWriter
 
 DEFAULT_ROOT = "flights"
-DEFAULT_MIN_FREE_BYTES = 200 * 1024 * 1024  # an hour of a 32-vehicle flight at 50 Hz, with margin
+# Measured (docs/recording.md): 3 vehicles at 50 Hz write ~0.12 GB/h (controller log + tlog),
+# 32 vehicles ~0.9 GB/h. The floor covers an hour of the indoor mission with margin;
+# ``required_bytes`` sizes a specific mission.
+DEFAULT_MIN_FREE_BYTES = 200 * 1024 * 1024
+_TICK_BYTES_FIXED = 78  # record framing, t, state, action, gains, leader, an empty event list
+_TICK_BYTES_PER_VEHICLE = 97  # active flag + 4 x 3 float64
+# Simulator telemetry (~100 msgs/s per vehicle) measured 3.0 kB/s per vehicle in the tlog; a
+# setpoint record is at most 86 bytes (stamp, header, payload, CRC, signature).
+_TLOG_TELEMETRY_BYTES_S = 3000
+_TLOG_SETPOINT_BYTES = 86
+
 
 TLOG_NAME = "mavlink.tlog"
 CONTROLLER_LOG_NAME = "controller.log"
@@ -37,6 +47,13 @@ SUMMARY_TXT = "summary.txt"
 
 def _mib(n: float) -> str:
     return f"{n / (1024 * 1024):.1f} MiB"
+
+
+def required_bytes(n_vehicles: int, rate_hz: float, duration_s: float, margin: float = 2.0) -> int:
+    """Disk space a flight of ``duration_s`` will need, with ``margin`` for safety."""
+    per_s = rate_hz * (_TICK_BYTES_FIXED + _TICK_BYTES_PER_VEHICLE * n_vehicles)
+    per_s += n_vehicles * (_TLOG_TELEMETRY_BYTES_S + _TLOG_SETPOINT_BYTES * rate_hz)
+    return int(margin * per_s * duration_s)
 
 
 def check_writable(root: str | Path, min_free_bytes: int = DEFAULT_MIN_FREE_BYTES) -> int:
@@ -139,6 +156,53 @@ class FlightFolder:
         else:
             raise RecordingError(f"{base}: too many flight folders with this name")
         return cls(path)
+
+    @classmethod
+    def start(
+        cls,
+        mission_path: str | Path,
+        mission_name: str,
+        vehicle_names: Sequence[str],
+        *,
+        root: str | Path = DEFAULT_ROOT,
+        qtable_path: str | Path | None = None,
+        min_free_bytes: int = DEFAULT_MIN_FREE_BYTES,
+        t_wall: float | None = None,
+    ) -> FlightFolder:
+        """Everything before takeoff in one call: check, create, copy configs, open both logs."""
+        folder = cls.create(root, mission_name, t_wall=t_wall, min_free_bytes=min_free_bytes)
+        try:
+            folder.copy_mission(mission_path)
+            if qtable_path is not None:
+                folder.copy_qtable(qtable_path)
+            folder.open_tlog()
+            folder.open_controller_log(vehicle_names)
+        except BaseException:
+            folder.close()
+            raise
+        return folder
+
+    def finish(self, outcome: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """Close the logs, then write the summary: ``outcome`` plus the replay's headline numbers.
+
+        Metrics that cannot be computed (an empty log, say) are left out and noted; the
+        summary is always written.
+        """
+        self.close()
+        summary: dict[str, Any] = {"folder": str(self.path), **(outcome or {})}
+        if self.tlog is not None:
+            summary["tlog_refused"] = {
+                "setup_signing": self.tlog.refused_signing,
+                "malformed": self.tlog.refused_malformed,
+            }
+        try:
+            from gcs.record.replay import headline
+
+            summary.update(headline(self.path))
+        except (RecordingError, ValueError) as exc:
+            summary["metrics_note"] = f"metrics not computed: {exc}"
+        self.write_summary(summary)
+        return summary
 
     @property
     def tlog_path(self) -> Path:

@@ -53,7 +53,8 @@ class Flight:
     def title(self) -> str:
         if self.mission is not None:
             return self.mission.name
-        return self.source.name
+        name = (self.mission_raw or {}).get("name")
+        return str(name) if name else self.source.name
 
 
 def load_flight(path: str | Path) -> Flight:
@@ -109,6 +110,8 @@ def _load_mission(fl: Flight, path: Path) -> None:
     # folder holds its copy.
     qt = path.parent / ff.QTABLE_NAME
     data = {**data, "qtable": str(qt) if qt.is_file() else None}
+    # The copy's signing secrets are redacted, and replay has no use for signing anyway.
+    data.pop("signing", None)
     try:
         fl.mission = validate_model(MissionConfig, data, str(path), base_dir=path.parent)
         fl.world = fl.mission.world
@@ -444,7 +447,9 @@ def default_out_dir(fl: Flight) -> Path:
     return fl.source.with_name(fl.source.stem + "-replay")
 
 
-def write_figures(rp: Replay, out_dir: Path, animate: bool = False) -> list[Path]:
+def write_figures(
+    rp: Replay, out_dir: Path, animate: bool = False, frames: int = 150
+) -> list[Path]:
     """Write the PNG figures (and the GIF with ``animate``); returns the files written."""
     from gcs.record import plots
 
@@ -460,7 +465,35 @@ def write_figures(rp: Replay, out_dir: Path, animate: bool = False) -> list[Path
     if animate:
         from gcs.record.animate import write_animation
 
-        gif = write_animation(d, out_dir / "top_view.gif")
+        gif = write_animation(d, out_dir / "top_view.gif", max_frames=frames)
         if gif is not None:
             out.append(gif)
+    return out
+
+
+def headline(path: str | Path, params: ReplayParams | None = None) -> dict[str, Any]:
+    """The few numbers a flight summary carries, computed from the folder's logs."""
+    fl = load_flight(path)
+    rp = analyse(fl, params if params is not None else resolve_params(fl))
+    m = metrics_dict(rp)
+    out: dict[str, Any] = {}
+    if "tlog" in m:
+        out["tlog_messages"] = m["tlog"]["records"]
+        out["duration_s"] = m["tlog"]["duration_s"]
+        out["link"] = {
+            name: {
+                "loss_pct": v["link_loss_pct"],
+                "setpoint_rate_hz": v["setpoint_rate_hz"],
+                "battery_end_pct": v.get("battery", {}).get("end_pct"),
+            }
+            for name, v in m.get("vehicles", {}).items()
+        }
+    c = m.get("controller")
+    if c:
+        out["ticks"] = c["ticks"]
+        out["min_separation_m"] = c["min_separation_m"]
+        out["collisions"] = c["collisions"]
+        out["coverage_pct"] = c["coverage_pct"]
+        out["failsafes"] = len(c["failsafes"])
+        out["decisions"] = len(c["decisions"])
     return out
