@@ -188,3 +188,25 @@ def test_body_names_from_parameters_xml_keep_packet_order() -> None:
         "<Body><Name>b</Name></Body><Body><Name>a</Name></Body></The_6D></QTM_Parameters_Ver_1.25>"
     )
     assert body_names_from_xml(xml) == ["b", "a"]
+
+
+def test_source_reconnects_after_the_server_restarts() -> None:
+    async def body() -> None:
+        clock = RealClock()
+        first = QtmServer(feed, list(BODIES.values()))
+        await first.start()
+        port = first.port
+        src = MocapPoseSource(config(port, connect_timeout_s=0.5), clock)
+        async with src:
+            await wait_until(lambda: not src.stale_vehicles(clock.now(), 0.1))
+            await first.stop()
+            await wait_until(lambda: src.stale_vehicles(clock.now(), 0.1) == list(BODIES))
+            second = QtmServer(feed, list(BODIES.values()), port=port)
+            await second.start()
+            try:
+                await wait_until(lambda: not src.stale_vehicles(clock.now(), 0.1), timeout=5.0)
+                assert src.reconnects >= 1
+            finally:
+                await second.stop()
+
+    run(body())

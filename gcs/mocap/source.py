@@ -8,11 +8,16 @@ the GCS falls behind. A server restart (timestamps going backwards) resets the m
 without a server timestamp are stamped on arrival.
 
 ``make_pose_source(config, clock)`` is what the mission runner calls: a ``MockPoseSource``
-for ``system: mock``, otherwise a ``MocapPoseSource`` over the configured backend.
+for ``system: mock``, otherwise a ``MocapPoseSource`` over the configured backend. Once
+started, a watchdog reconnects when the server drops the connection (a QTM restart, a
+network blip); until then the bodies go stale and the control loop's failsafe acts.
 """
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
+import logging
 import math
 
 import numpy as np
@@ -23,6 +28,10 @@ from gcs.mocap.config import MocapConfig
 from gcs.mocap.frames import FrameConverter
 from gcs.pose.mock import MockPoseSource, ScriptPose, static_script
 from gcs.pose.source import BufferedPoseSource, PoseBuffer, PoseSample, PoseSource
+
+LOG = logging.getLogger(__name__)
+WATCHDOG_PERIOD_S = 0.25  # how often the connection is checked (wall seconds)
+RECONNECT_BACKOFF_S = 1.0  # pause after a failed reconnect attempt
 
 
 class ServerClockMap:
@@ -56,14 +65,14 @@ class MocapPoseSource(BufferedPoseSource):
         self.frames_received = 0
         self.server_bodies: list[str] | None = None
         self._started = False
+        self._watchdog: asyncio.Task[None] | None = None
+        self.reconnects = 0
 
     @property
     def connected(self) -> bool:
         return self._started and self.backend.connected
 
-    async def start(self) -> None:
-        if self._started:
-            return
+    async def _connect(self) -> None:
         names = await self.backend.connect(self.config.connect_timeout_s)
         self.server_bodies = names
         if names is not None:
@@ -79,10 +88,37 @@ class MocapPoseSource(BufferedPoseSource):
                     f"on the server (it has: {', '.join(names) or 'none'}); check mocap.bodies"
                 )
         await self.backend.start(self.handle_frame)
+
+    async def start(self) -> None:
+        """Connect (raising a clear error if that fails), then keep the connection up."""
+        if self._started:
+            return
+        await self._connect()
         self._started = True
+        self._watchdog = asyncio.create_task(self._keep_connected(), name="mocap-watchdog")
+
+    async def _keep_connected(self) -> None:
+        """Reconnect after the server drops us; meanwhile the bodies simply go stale."""
+        while True:
+            await asyncio.sleep(WATCHDOG_PERIOD_S)
+            if self.backend.connected:
+                continue
+            self.reconnects += 1
+            LOG.warning("%s: connection lost, reconnecting", self.backend.address)
+            try:
+                await self.backend.close()
+                await self._connect()
+            except (MocapConnectError, OSError) as exc:
+                LOG.warning("%s: reconnect failed: %s", self.backend.address, exc)
+                await asyncio.sleep(RECONNECT_BACKOFF_S)
 
     async def stop(self) -> None:
         self._started = False
+        task, self._watchdog = self._watchdog, None
+        if task is not None:
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
         await self.backend.close()
 
     def handle_frame(self, frame: MocapFrame) -> None:

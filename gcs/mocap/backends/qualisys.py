@@ -55,6 +55,7 @@ class QualisysBackend:
 
     async def connect(self, timeout: float) -> list[str]:
         self._timeout = timeout
+        self._disconnected = False
         try:
             conn = await asyncio.wait_for(
                 qtm_rt.connect(
