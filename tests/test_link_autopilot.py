@@ -8,6 +8,7 @@ import math
 from collections.abc import Awaitable, Callable
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -24,7 +25,12 @@ from gcs.link import (
     WrongAutopilot,
     strategy_for,
 )
-from gcs.link.autopilot import VELOCITY_TYPE_MASK, velocity_setpoint
+from gcs.link.autopilot import (
+    PRESTREAM_MIN_HZ,
+    PRESTREAM_S,
+    VELOCITY_TYPE_MASK,
+    velocity_setpoint,
+)
 from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, running_peer
 
 _mav = mavutil.mavlink
@@ -111,6 +117,10 @@ def test_velocity_setpoint_fields() -> None:
     assert with_rate.yaw_rate == pytest.approx(0.3)
     with pytest.raises(ValueError, match="'c'"):
         velocity_setpoint(_FakeLink(), state, (math.nan, 0, 0))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+        velocity_setpoint(_FakeLink(), state, np.zeros((3, 1)))  # type: ignore[arg-type]
+    arr = velocity_setpoint(_FakeLink(), state, np.array([0.1, 0.2, 0.3]))  # type: ignore[arg-type]
+    assert (arr.vx, arr.vy, arr.vz) == pytest.approx((0.1, 0.2, 0.3))
 
 
 # -- procedures against the peer ---------------------------------------------------------------
@@ -182,7 +192,11 @@ def test_px4_arm_takeoff_offboard_land() -> None:
         try:
             await veh.start_offboard()
             assert veh.state.mode == "OFFBOARD"
-            assert len(pv.received_of("SET_POSITION_TARGET_LOCAL_NED")) >= 10
+            # the mode switch came only after >= 1 s of >= 2 Hz setpoints had reached the peer
+            (switch,) = sent(pv, _mav.MAV_CMD_DO_SET_MODE)
+            before = pv.received[: pv.received.index(switch)]
+            n_before = sum(m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" for m in before)
+            assert n_before >= PRESTREAM_S * PRESTREAM_MIN_HZ
             await veh.hold()
             assert veh.state.mode == "AUTO.LOITER"
             await veh.return_to_launch()

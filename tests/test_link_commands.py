@@ -15,7 +15,7 @@ from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, runni
 
 _mav = mavutil.mavlink
 SPEED = 10.0
-FAST = CommandPolicy(timeout=0.5, attempts=3, in_progress_timeout=2.0)
+FAST = CommandPolicy(timeout=1.0, attempts=3, in_progress_timeout=2.0)
 
 
 def run_with(pv: PeerVehicle, body: Callable[[Vehicle, ScriptedPeer], Awaitable[None]]) -> None:

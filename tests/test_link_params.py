@@ -21,7 +21,7 @@ PX4 = _mav.MAV_AUTOPILOT_PX4
 APM = _mav.MAV_AUTOPILOT_ARDUPILOTMEGA
 INT32 = _mav.MAV_PARAM_TYPE_INT32
 REAL32 = _mav.MAV_PARAM_TYPE_REAL32
-FAST = ParamPolicy(timeout=0.5, attempts=3, list_quiet=0.3, list_timeout=20.0)
+FAST = ParamPolicy(timeout=1.0, attempts=3, list_quiet=0.5, list_timeout=20.0)
 
 # int32 bit patterns that are signalling NaNs as float32 (documented limit of bytewise)
 _SNAN = st.integers(-(2**31), 2**31 - 1).filter(

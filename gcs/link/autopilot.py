@@ -16,6 +16,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
+import numpy as np
 from pymavlink import mavutil
 
 from gcs.link.commands import CommandPolicy, send_command
@@ -55,13 +56,16 @@ VELOCITY_YAW_RATE_TYPE_MASK = VELOCITY_TYPE_MASK & ~_mav.POSITION_TARGET_TYPEMAS
 def velocity_setpoint(
     link: Link,
     state: VehicleState,
-    velocity_ned: Sequence[float],
+    velocity_ned: Sequence[float] | np.ndarray,
     yaw_rate: float | None = None,
     time_boot_ms: int = 0,
 ) -> Any:
     """SET_POSITION_TARGET_LOCAL_NED commanding ``velocity_ned`` (m/s) in MAV_FRAME_LOCAL_NED."""
-    if len(velocity_ned) != 3:
-        raise ValueError(f"velocity_ned must have 3 components, got {len(velocity_ned)}")
+    if np.shape(velocity_ned) != (3,):
+        raise ValueError(
+            f"vehicle {state.name!r}: velocity_ned must have shape (3,), "
+            f"got {np.shape(velocity_ned)}"
+        )
     vn, ve, vd = (float(v) for v in velocity_ned)
     if not all(math.isfinite(v) for v in (vn, ve, vd)):
         raise ValueError(f"vehicle {state.name!r}: non-finite velocity setpoint {velocity_ned}")

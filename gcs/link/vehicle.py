@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
+
 from gcs.link import commands, params
 from gcs.link.autopilot import STRATEGIES_BY_NAME, AutopilotStrategy, velocity_setpoint
 from gcs.link.commands import DEFAULT_POLICY, CommandPolicy
@@ -78,7 +80,10 @@ class Vehicle:
         self.link.send(msg, self.state)
 
     def send_velocity(
-        self, velocity_ned: Sequence[float], yaw_rate: float | None = None, time_boot_ms: int = 0
+        self,
+        velocity_ned: Sequence[float] | np.ndarray,
+        yaw_rate: float | None = None,
+        time_boot_ms: int = 0,
     ) -> None:
         """One velocity setpoint (m/s, local NED); stream it above the strategy's rate."""
         self.link.send(
