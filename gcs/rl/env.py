@@ -134,6 +134,8 @@ class SwarmEnv:
     # -- steps ---------------------------------------------------------------------------------
     def step(self, action: int) -> tuple[float, int, bool]:
         """Apply action ``action`` (0..10) of the current state for one decision period."""
+        if not self._started:
+            raise RuntimeError("reset() must be called before step()")
         kc, kr = action_gains(self.state, action, self.scenario.base_gain)
         return self.step_gains(kc, kr, action)
 

@@ -1,0 +1,85 @@
+"""``gcs evaluate``: RL-Boids (trained and paper tables) against the best fixed ratio, GA and PSO."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+from rich.console import Console
+
+from gcs.config import ConfigError
+from gcs.config.scenario import load_scenario
+from gcs.rl.evaluation import Report, evaluate, results_markdown
+from gcs.rl.qtable import load_qtable
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIGS = ROOT / "mission_configs"
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser("evaluate", help="compare RL-Boids with offline-tuned baselines")
+    p.add_argument(
+        "--scenario",
+        default=str(CONFIGS / "scenarios" / "paper-32.yaml"),
+        help="training scenario (the tables and baselines were made on it)",
+    )
+    p.add_argument(
+        "--held-out",
+        nargs="+",
+        default=[str(CONFIGS / "scenarios" / "forest-32.yaml")],
+        help="scenarios used by nothing but this evaluation",
+    )
+    p.add_argument("--trained", default=str(CONFIGS / "qtables" / "trained-paper-32.yaml"))
+    p.add_argument("--paper", default=str(CONFIGS / "qtables" / "paper-table-a1.yaml"))
+    p.add_argument("--seeds", type=int, default=5, help="evaluation seeds (from --first-seed)")
+    p.add_argument("--first-seed", type=int, default=1000, help="first evaluation seed")
+    p.add_argument("--tuning-seeds", type=int, default=2, help="seeds the baselines tune on (0..)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the GA and PSO generators")
+    p.add_argument(
+        "--out", default=None, help="write the markdown report here (e.g. docs/results.md)"
+    )
+    p.set_defaults(func=run)  # fmt: skip
+
+
+def _commit() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+            capture_output=True, text=True, timeout=5, check=True,
+        )  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return out.stdout.strip()
+
+
+def evaluate_command(args: argparse.Namespace, console: Console, argv: list[str]) -> Report:
+    train = load_scenario(args.scenario)
+    held = [load_scenario(p) for p in args.held_out]
+    trained, paper = load_qtable(args.trained), load_qtable(args.paper)
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    with console.status("evaluating") as status:
+        report = evaluate(
+            train, held, trained, paper, seeds, list(range(args.tuning_seeds)), seed=args.seed,
+            on_step=lambda msg: status.update(f"evaluating: {msg}"),
+        )  # fmt: skip
+    command = "gcs evaluate " + " ".join(shlex.quote(a) for a in argv)
+    md = results_markdown(report, command.strip(), context=f"Code at commit `{_commit()}`.\n")
+    console.print(md, markup=False, highlight=False)
+    if args.out:
+        Path(args.out).write_text(md, encoding="utf-8")
+        console.print(f"wrote {args.out}")
+    return report
+
+
+def run(args: argparse.Namespace) -> int:
+    console = Console()
+    try:
+        argv = sys.argv[2:] if len(sys.argv) > 1 and sys.argv[1] == "evaluate" else []
+        evaluate_command(args, console, argv)
+    except (ConfigError, ValueError) as exc:
+        print(f"gcs evaluate: {exc}", file=sys.stderr)
+        return 2
+    return 0

@@ -1,0 +1,108 @@
+"""``gcs train SCENARIO.yaml --out TABLE.yaml``: learn a Q-table on a scenario (Algorithm 1)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from gcs.config import ConfigError
+from gcs.config.scenario import load_scenario
+from gcs.rl.qlearning import QLearningParams, epsilon
+from gcs.rl.qtable import QTable, save_qtable
+from gcs.rl.states import STATE_LABELS, STATE_NAMES
+from gcs.rl.training import Trained, train_scenario
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    defaults = QLearningParams()
+    p = subparsers.add_parser("train", help="train an RL-Boids Q-table on a scenario")
+    p.add_argument("scenario", help="scenario YAML (mission_configs/scenarios/)")
+    p.add_argument("--out", required=True, help="Q-table YAML to write")
+    p.add_argument("--sessions", type=int, default=defaults.sessions, help="training sessions")
+    p.add_argument("--alpha", type=float, default=defaults.alpha, help="learning rate")
+    p.add_argument("--gamma", type=float, default=defaults.gamma, help="discount factor")
+    p.add_argument("--seed", type=int, default=0, help="seed of the session generator")
+    p.add_argument("--name", default=None, help="table name (default trained-<scenario>)")
+    p.set_defaults(func=run)
+
+
+def summary_table(table: QTable, base_gain: float, visits: object = None) -> Table:
+    """Greedy action per state with its rule and gains at ``base_gain``."""
+    t = Table(title=f"{table.name}: greedy action per state (base gain {base_gain:g})")
+    for col in ("state", "situation", "action", "rule", "k_coh", "k_rep", "Q"):
+        t.add_column(col, justify="right" if col in ("k_coh", "k_rep", "Q") else "left")
+    for s in range(len(STATE_LABELS)):
+        a = table.greedy_action(s)
+        kc, kr = table.gains(s, base_gain)
+        t.add_row(
+            STATE_LABELS[s],
+            STATE_NAMES[s],
+            f"A{a + 1}",
+            table.rule(s, a),
+            f"{kc:.3f}",
+            f"{kr:.3f}",
+            f"{table.values[s, a]:.1f}",
+        )
+    return t
+
+
+def train_to_file(
+    scenario_path: str | Path,
+    out: str | Path,
+    params: QLearningParams,
+    seed: int,
+    console: Console,
+    name: str | None = None,
+) -> Trained:
+    """Train, write the table, print the summary; what ``gcs train`` runs."""
+    scenario = load_scenario(scenario_path)
+    t0 = time.perf_counter()
+    columns = (
+        TextColumn("[bold]training[/] {task.fields[scenario]}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("eps {task.fields[eps]:.1f}  return {task.fields[ret]:8.1f}"),
+        TimeElapsedColumn(),
+    )
+    with Progress(*columns, console=console, transient=False) as progress:
+        task = progress.add_task(
+            "train", total=params.sessions, scenario=scenario.name, eps=1.0, ret=0.0
+        )
+
+        def on_session(num: int, total: float) -> None:
+            progress.update(task, advance=1, eps=epsilon(num), ret=total)
+
+        trained = train_scenario(scenario, params, seed, on_session, name=name)
+    elapsed = time.perf_counter() - t0
+    header = (
+        f"Trained by: gcs train {scenario_path} --out {out} --sessions {params.sessions} "
+        f"--alpha {params.alpha:g} --gamma {params.gamma:g} --seed {seed}"
+    )
+    path = save_qtable(trained.table, out, header=header)
+    table = QTable.from_file(trained.table)
+    console.print(summary_table(table, scenario.base_gain))
+    r = trained.result.returns
+    k = max(1, len(r) // 10)
+    console.print(
+        f"{params.sessions} sessions, {trained.result.decisions} decisions in {elapsed:.1f} s; "
+        f"mean return first {k}: {sum(r[:k]) / k:.1f}, last {k}: {sum(r[-k:]) / k:.1f}"
+    )
+    console.print(f"wrote {path}")
+    return trained
+
+
+def run(args: argparse.Namespace) -> int:
+    console = Console()
+    try:
+        params = QLearningParams(alpha=args.alpha, gamma=args.gamma, sessions=args.sessions)
+        train_to_file(args.scenario, args.out, params, args.seed, console, name=args.name)
+    except (ConfigError, ValueError) as exc:
+        print(f"gcs train: {exc}", file=sys.stderr)
+        return 2
+    return 0

@@ -1,0 +1,216 @@
+"""``gcs evaluate``: RL-Boids against offline baselines on held-out seeds and a held-out scenario.
+
+Methods: RL-Boids with the table trained by this project, RL-Boids with the paper's Table A1, the
+best single fixed gain ratio, and GA- and PSO-tuned fixed gains. The baselines are tuned on the
+training scenario with tuning seeds; every method is then flown on evaluation seeds that neither
+training nor tuning saw, in the training scenario and in a scenario never used for either.
+
+Reported per method and scenario: coverage efficiency (mean), collision rate (share of runs with
+at least one collision) and collisions per run, completion rate, mean time to complete, mean
+return (the training reward), online compute per decision (classification plus the policy's
+choice, measured) and offline tuning time (what a re-plan would cost a meta-heuristic).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gcs.config.scenario import ScenarioConfig
+from gcs.rl.baselines import best_fixed_ratio, tune_ga, tune_pso
+from gcs.rl.env import SwarmEnv
+from gcs.rl.metrics import RunMetrics
+from gcs.rl.policies import Policy, TablePolicy, run_episode
+from gcs.rl.qtable import QTable
+
+
+@dataclass
+class Row:
+    method: str
+    scenario: str
+    runs: list[RunMetrics] = field(default_factory=list)
+    decision_seconds: list[float] = field(default_factory=list)
+    tuning_seconds: float = 0.0
+    gains: str = ""
+
+    def mean(self, f: Callable[[RunMetrics], float]) -> float:
+        return float(np.mean([f(m) for m in self.runs]))
+
+    @property
+    def coverage(self) -> float:
+        return self.mean(lambda m: m.coverage)
+
+    @property
+    def collision_rate(self) -> float:
+        return self.mean(lambda m: float(m.collisions > 0))
+
+    @property
+    def collisions_per_run(self) -> float:
+        return self.mean(lambda m: float(m.collisions))
+
+    @property
+    def completion_rate(self) -> float:
+        return self.mean(lambda m: float(m.completed))
+
+    @property
+    def mean_time(self) -> float | None:
+        t = [m.time_to_complete for m in self.runs if m.time_to_complete is not None]
+        return float(np.mean(t)) if t else None
+
+    @property
+    def mean_return(self) -> float:
+        return self.mean(lambda m: m.total_reward)
+
+    @property
+    def min_distance(self) -> float:
+        return min(m.min_distance for m in self.runs)
+
+    @property
+    def us_per_decision(self) -> float:
+        return float(np.mean(self.decision_seconds) * 1e6) if self.decision_seconds else 0.0
+
+
+@dataclass
+class Report:
+    rows: list[Row]
+    train_scenario: str
+    held_out: list[str]
+    eval_seeds: list[int]
+    tuning_seeds: list[int]
+    tuning_evaluations: dict[str, int]
+    seconds: float
+
+
+def _fly(scenario: ScenarioConfig, policy: Policy, seeds: Sequence[int], row: Row) -> None:
+    env = SwarmEnv(scenario, coverage=True)
+    for s in seeds:
+        ep = run_episode(scenario, policy, np.random.default_rng(s), env=env)
+        row.runs.append(ep.metrics)
+        row.decision_seconds += ep.decision_seconds
+
+
+def evaluate(
+    train_scenario: ScenarioConfig,
+    held_out: Sequence[ScenarioConfig],
+    trained: QTable,
+    paper: QTable,
+    eval_seeds: Sequence[int],
+    tuning_seeds: Sequence[int],
+    seed: int = 0,
+    ga: dict[str, int] | None = None,
+    pso: dict[str, int] | None = None,
+    on_step: Callable[[str], None] | None = None,
+) -> Report:
+    """Tune the baselines, fly every method on every scenario and seed, and tabulate."""
+    t0 = time.perf_counter()
+    note = on_step or (lambda _msg: None)
+    rng = np.random.default_rng(seed)
+    note("best fixed ratio")
+    fixed, t_fixed = best_fixed_ratio(train_scenario, tuning_seeds)
+    note("genetic algorithm")
+    ga_policy, t_ga = tune_ga(train_scenario, tuning_seeds, rng, **(ga or {}))
+    note("particle swarm optimisation")
+    pso_policy, t_pso = tune_pso(train_scenario, tuning_seeds, rng, **(pso or {}))
+    methods: list[tuple[Callable[[ScenarioConfig], Policy], str, float]] = [
+        (
+            lambda sc: TablePolicy(trained, sc.base_gain, name="RL-Boids, trained table"),
+            "per state",
+            0.0,
+        ),
+        (
+            lambda sc: TablePolicy(paper, sc.base_gain, name="RL-Boids, paper Table A1"),
+            "per state",
+            0.0,
+        ),
+        (lambda sc: fixed, f"k_coh {fixed.k_coh:.3f}, k_rep {fixed.k_rep:.3f}", t_fixed.seconds),
+        (
+            lambda sc: ga_policy,
+            f"k_coh {ga_policy.k_coh:.3f}, k_rep {ga_policy.k_rep:.3f}",
+            t_ga.seconds,
+        ),
+        (
+            lambda sc: pso_policy,
+            f"k_coh {pso_policy.k_coh:.3f}, k_rep {pso_policy.k_rep:.3f}",
+            t_pso.seconds,
+        ),
+    ]
+    rows: list[Row] = []
+    for sc in (train_scenario, *held_out):
+        for make, gains, tuning in methods:
+            policy = make(sc)
+            note(f"{policy.name} on {sc.name}")
+            row = Row(policy.name, sc.name, tuning_seconds=tuning, gains=gains)
+            _fly(sc, policy, eval_seeds, row)
+            rows.append(row)
+    return Report(
+        rows=rows,
+        train_scenario=train_scenario.name,
+        held_out=[s.name for s in held_out],
+        eval_seeds=list(eval_seeds),
+        tuning_seeds=list(tuning_seeds),
+        tuning_evaluations={
+            "best fixed ratio": t_fixed.evaluations,
+            "GA": t_ga.evaluations,
+            "PSO": t_pso.evaluations,
+        },
+        seconds=time.perf_counter() - t0,
+    )
+
+
+def results_markdown(report: Report, command: str, context: str = "") -> str:
+    """``docs/results.md``: how it was made, then one table per scenario."""
+    seeds = ", ".join(map(str, report.eval_seeds))
+    lines = [
+        "# RL-Boids evaluation",
+        "",
+        "Made by:",
+        "",
+        "```",
+        command,
+        "```",
+        "",
+        context,
+        f"Training scenario: `{report.train_scenario}` (the trained table and all baselines were "
+        f"made on it). Held out: {', '.join(f'`{h}`' for h in report.held_out)} (used by nothing "
+        f"but this evaluation). Evaluation seeds (spawn jitter): {seeds}; baselines were tuned on "
+        f"seeds {', '.join(map(str, report.tuning_seeds))}. Tuning budget in episode evaluations "
+        f"per seed: "
+        + ", ".join(f"{k} {v}" for k, v in report.tuning_evaluations.items())
+        + f". Total wall time {report.seconds:.0f} s.",
+        "",
+        "Columns: coverage efficiency (share of the free arena area that came within the "
+        "scenario's `coverage_radius` of an agent, mean over runs); collision rate (share of runs "
+        "with at least one collision with an obstacle, a wall or another agent) and collisions per "
+        "run; completed (share of runs where the swarm reached the goal in the time limit); time to "
+        "complete (mean over completed runs); return (the training reward summed over the run); "
+        "online compute per decision (state classification plus the policy's choice, measured on "
+        "this machine); offline tuning time (what re-planning the gains once would cost).",
+        "",
+    ]
+    for sc in [report.train_scenario, *report.held_out]:
+        tag = (
+            "training scenario, held-out seeds"
+            if sc == report.train_scenario
+            else "held-out scenario"
+        )
+        lines += [
+            f"## {sc} ({tag})",
+            "",
+            "| method | gains | coverage | collision rate | collisions/run | completed | time (s) "
+            "| min dist (m) | return | compute/decision (us) | offline tuning (s) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in report.rows:
+            if r.scenario != sc:
+                continue
+            t = f"{r.mean_time:.1f}" if r.mean_time is not None else "-"
+            lines.append(
+                f"| {r.method} | {r.gains} | {r.coverage:.1%} | {r.collision_rate:.0%} | "
+                f"{r.collisions_per_run:.1f} | {r.completion_rate:.0%} | {t} | {r.min_distance:.2f} | "
+                f"{r.mean_return:.0f} | {r.us_per_decision:.0f} | {r.tuning_seconds:.1f} |"
+            )
+        lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,70 @@
+"""GA and PSO find the optimum of known functions, reproducibly; the evaluation table renders."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcs.rl.baselines import candidate_ratios, gain_bounds, genetic_algorithm, particle_swarm
+from gcs.rl.evaluation import Report, Row, results_markdown
+from gcs.rl.metrics import RunMetrics
+
+BOUNDS = np.array([[-2.0, 2.0], [-2.0, 2.0]])
+
+
+def bowl(centre: np.ndarray) -> Callable[[np.ndarray], float]:
+    return lambda x: -float(np.sum((x - centre) ** 2))
+
+
+@settings(max_examples=10)
+@given(cx=st.floats(-1.5, 1.5), cy=st.floats(-1.5, 1.5), seed=st.integers(0, 1000))
+def test_optimisers_get_near_the_top_of_a_bowl(cx: float, cy: float, seed: int) -> None:
+    c = np.array([cx, cy])
+    ga = genetic_algorithm(
+        bowl(c), BOUNDS, np.random.default_rng(seed), population=16, generations=20
+    )
+    pso = particle_swarm(bowl(c), BOUNDS, np.random.default_rng(seed), particles=12, iterations=25)
+    for t in (ga, pso):
+        assert np.all(t.x >= BOUNDS[:, 0]) and np.all(t.x <= BOUNDS[:, 1])
+        assert np.linalg.norm(t.x - c) < 0.3
+    assert ga.evaluations == 16 + 19 * 14 and pso.evaluations == 12 * 25
+
+
+def test_optimisers_are_deterministic_and_check_bounds() -> None:
+    f = bowl(np.array([0.5, -0.5]))
+    a = genetic_algorithm(f, BOUNDS, np.random.default_rng(3))
+    b = genetic_algorithm(f, BOUNDS, np.random.default_rng(3))
+    assert np.array_equal(a.x, b.x)
+    p = particle_swarm(f, BOUNDS, np.random.default_rng(3))
+    q = particle_swarm(f, BOUNDS, np.random.default_rng(3))
+    assert np.array_equal(p.x, q.x)
+    with pytest.raises(ValueError, match="bounds"):
+        particle_swarm(f, np.array([[1.0, 0.0]]), np.random.default_rng(0))
+
+
+def test_candidate_ratios_cover_the_action_table() -> None:
+    rules = {r for r, _, _ in candidate_ratios(2.0)}
+    assert {"k_coh = 50 k_rep", "k_rep = 50 k_coh", "k_rep = 2 k_coh", "k_rep = k_coh"} <= rules
+    assert len(rules) == len({r for r, _, _ in candidate_ratios(0.1)})
+    lo, hi = 10.0 ** gain_bounds(2.0)[0]
+    assert lo < 2.0 / 50 and hi > 2.0
+
+
+def _metrics(coverage: float, collisions: int, t: float | None) -> RunMetrics:
+    return RunMetrics(coverage, collisions, 0, 0, 1.0, t, 10.0, 5.0, 10)
+
+
+def test_results_markdown_has_one_row_per_method_and_the_command() -> None:
+    rows = [
+        Row("A", "s1", [_metrics(0.5, 0, 9.0), _metrics(0.3, 2, None)], [1e-4], 0.0, "per state"),
+        Row("B", "s2", [_metrics(0.2, 1, 8.0)], [2e-4], 3.0, "k"),
+    ]
+    assert rows[0].collision_rate == 0.5 and rows[0].completion_rate == 0.5
+    assert rows[0].coverage == pytest.approx(0.4) and rows[0].mean_time == 9.0
+    md = results_markdown(Report(rows, "s1", ["s2"], [7], [0], {"GA": 3}, 1.0), "gcs evaluate --x")
+    assert "gcs evaluate --x" in md and "## s1" in md and "## s2 (held-out scenario)" in md
+    assert md.count("| A |") == 1 and md.count("| B |") == 1

@@ -1,0 +1,58 @@
+"""Training end to end on a shortened paper scenario: it learns, and a seed fixes the table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from gcs.config.scenario import ScenarioConfig
+from gcs.rl.policies import ArrayPolicy, RandomPolicy, run_episode
+from gcs.rl.qlearning import QLearningParams
+from gcs.rl.qtable import dump_qtable, load_qtable, save_qtable
+from gcs.rl.training import train_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "mission_configs" / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def short_paper() -> ScenarioConfig:
+    """paper-32 cut to its first 15 s: open space, a lone column, the obstacle field."""
+    data = yaml.safe_load((SCENARIOS / "paper-32.yaml").read_text())
+    data["duration"] = 15.0
+    return ScenarioConfig.model_validate(data)
+
+
+def test_greedy_policy_beats_random_on_reward(short_paper: ScenarioConfig, tmp_path: Path) -> None:
+    trained = train_scenario(short_paper, QLearningParams(sessions=20), seed=0, date="2026-01-01")
+    q = trained.result.q
+    assert q.shape == (5, 11) and np.any(q != 0)
+    seeds = range(100, 103)
+    greedy = [
+        run_episode(short_paper, ArrayPolicy(q, short_paper.base_gain), np.random.default_rng(s),
+                    coverage=False).metrics.total_reward
+        for s in seeds
+    ]  # fmt: skip
+    rng = np.random.default_rng(1)
+    random = [
+        run_episode(short_paper, RandomPolicy(rng, short_paper.base_gain), np.random.default_rng(s),
+                    coverage=False).metrics.total_reward
+        for s in seeds
+    ]  # fmt: skip
+    assert np.mean(greedy) > np.mean(random)
+    # The file written from the result is the same table.
+    table = load_qtable(save_qtable(trained.table, tmp_path / "t.yaml"))
+    assert np.allclose(table.values, q, atol=1e-5)
+    assert table.file.provenance.seed == 0 and table.file.provenance.sessions == 20
+
+
+def test_training_is_deterministic_for_a_seed(short_paper: ScenarioConfig) -> None:
+    params = QLearningParams(sessions=4)
+    a = train_scenario(short_paper, params, seed=11, date="2026-01-01")
+    b = train_scenario(short_paper, params, seed=11, date="2026-01-01")
+    c = train_scenario(short_paper, params, seed=12, date="2026-01-01")
+    assert dump_qtable(a.table) == dump_qtable(b.table)
+    assert a.result.returns == b.result.returns
+    assert not np.array_equal(a.result.q, c.result.q)
