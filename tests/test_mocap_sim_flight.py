@@ -1,0 +1,91 @@
+"""Dry-run chain: simulator truth -> simulated QTM -> qtm-rt -> GCS -> links -> indoor autopilots.
+
+Indoor simulated vehicles have a valid position only while they receive external vision;
+this checks that every one of them gets its own mocap pose through the real link layer,
+and loses its position (so its own failsafe would act) during a mocap dropout.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from pathlib import Path
+
+from gcs.clock import ScaledClock
+from gcs.config.mission import load_mission
+from gcs.link.manager import LinkManager
+from gcs.mocap.forward import PoseForwarder
+from gcs.mocap.source import make_pose_source
+from sitl.fleet import Fleet
+from sitl.mocap_bridge import serve_mission_mocap
+from sitl.testing import free_udp_ports
+
+MISSION = (
+    Path(__file__).resolve().parent.parent / "mission_configs" / "missions" / "indoor-px4.yaml"
+)
+
+
+def indoor_mission(tmp_path: Path) -> Path:
+    ports = free_udp_ports(3)
+    text = MISSION.read_text(encoding="utf-8")
+    for default, port in zip((14540, 14541, 14542), ports, strict=True):
+        text = text.replace(f"udpin:127.0.0.1:{default}", f"udpin:127.0.0.1:{port}")
+    text = text.replace("start: [", "sim: {indoor: true}, start: [")
+    text += "mocap:\n  system: qualisys\n  bodies: {alpha: cf1, bravo: cf2, charlie: cf3}\n"
+    path = tmp_path / "indoor-mocap.yaml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_each_indoor_vehicle_gets_its_position_from_mocap(tmp_path: Path) -> None:
+    mission = load_mission(indoor_mission(tmp_path))
+    assert mission.mocap is not None
+    clock = ScaledClock(2.0)
+    names = list(mission.vehicles)
+
+    with Fleet.from_mission(mission, clock=clock) as fleet:
+        for n in names:
+            fleet[n].set_param("EKF2_EV_CTRL", 11)
+
+        def valid(n: str) -> bool:
+            return fleet[n].state().position_valid
+
+        async def run() -> None:
+            assert mission.mocap is not None
+            server, cfg = await serve_mission_mocap(
+                mission.mocap, fleet.true_poses, clock, visible=fleet.mocap_visible
+            )
+            source = make_pose_source(cfg, clock)
+            try:
+                async with LinkManager.from_mission(mission, clock) as links, source:
+                    await links.wait_connected(10.0)
+                    assert not any(valid(n) for n in names)  # no vision yet
+
+                    def send(name: str, msg: object) -> None:
+                        links.vehicle(name).send(msg)
+
+                    sysids = {n: v.sysid for n, v in mission.vehicles.items()}
+                    fwd = PoseForwarder.from_config(cfg, source, send, clock, sysids=sysids)
+                    fwd.start()
+                    await until(lambda: all(valid(n) for n in names))
+                    fleet["bravo"].mocap_dropout = True
+                    await until(lambda: not valid("bravo"))
+                    assert valid("alpha") and valid("charlie")
+                    assert source.stale_vehicles(clock.now(), cfg.stale_after_s) == ["bravo"]
+                    fleet["bravo"].mocap_dropout = False
+                    await until(lambda: valid("bravo"))
+                    assert fwd.counts("bravo")[2] == 1  # reset counter after the gap
+                    fwd.stop()
+            finally:
+                await server.stop()
+
+        asyncio.run(asyncio.wait_for(run(), 30))
+
+
+async def until(cond: object, timeout: float = 8.0) -> None:
+    assert callable(cond)
+    deadline = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > deadline:
+            raise AssertionError("condition not met in time")
+        await asyncio.sleep(0.02)
