@@ -189,3 +189,19 @@ def test_cli_exit_status_and_json_report(tmp_path: Path) -> None:
     rows = {v["parameter"]: v for v in report["vehicles"]["alpha"]["verdicts"]}
     assert rows["COM_RCL_EXCEPT"]["verdict"] == "fail" and rows["COM_RCL_EXCEPT"]["fix"] == 4
     assert report["vehicles"]["bravo"]["info"]["firmware"].startswith("1.14")
+
+
+def test_a_vehicle_running_other_firmware_is_named_and_not_audited(tmp_path: Path) -> None:
+    mission = load_mission(_mission(tmp_path))  # the mission says px4 everywhere
+    ctx = mission_context(mission, pose_source="mocap", site="indoor")
+    clock = ScaledClock(SPEED)
+    specs = [
+        VehicleSpec(n, "ardupilot" if n == "bravo" else "px4", v.sysid, v.link, v.start, v.sim)
+        for n, v in mission.vehicles.items()
+    ]
+    with _fleet(mission, clock, specs):
+        report = asyncio.run(run_check(mission, clock, context=ctx, policy=POLICY))
+    bravo = _rows(report, "bravo")
+    assert bravo["autopilot"][0].verdict == "fail" and "ARDUPILOTMEGA" in bravo["autopilot"][0].why
+    assert "COM_OBL_RC_ACT" not in bravo and not report.vehicles["bravo"].params
+    assert "COM_OBL_RC_ACT" in _rows(report, "alpha")

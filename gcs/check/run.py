@@ -26,6 +26,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
 from gcs.check.audit import (
+    AUTOPILOT_IDS,
     ROW_PARAMS,
     MissionContext,
     VehicleInfo,
@@ -277,9 +278,12 @@ class CheckSession:
             link = p.vehicle.link
             version = await _read_version(link, p.state, self.policy)
             plan = self.context.vehicles[p.vehicle.name]
+            info = _info(p, self._wire, version)
+            if info.autopilot != AUTOPILOT_IDS[plan.autopilot]:
+                return info, {}  # another firmware: its parameters would all be "missing"
             rules = rules_for(plan.autopilot, self.rules)
             params = await _read_params(link, p.state, rules, p.vehicle.name, self.policy, progress)
-            return _info(p, self._wire, version), params
+            return info, params
 
         results = await asyncio.gather(*(audit(p) for p in probes.values()))
         infos = {name: r[0] for name, r in zip(probes, results, strict=True)}
@@ -289,7 +293,10 @@ class CheckSession:
         for name, (info, params) in zip(probes, results, strict=True):
             rows: list[Verdict] = identity_checks(info, self.context)
             rows += [v for v in swarm if v.vehicle == name]
-            if info.reachable and not params:
+            wrong_firmware = info.autopilot != AUTOPILOT_IDS[self.context.vehicles[name].autopilot]
+            if info.reachable and wrong_firmware:
+                pass  # the autopilot row already fails; its parameters mean nothing here
+            elif info.reachable and not params:
                 rows.append(
                     Verdict(
                         name,
