@@ -42,6 +42,7 @@ from sitl.world import contacts
 _M = mavutil.mavlink
 _UNSIGNED_OK = frozenset({"HEARTBEAT", "RADIO_STATUS"})
 _MAX_SUBSTEPS = 200
+_SIGNING_EPOCH = 1_420_070_400
 
 PERSONALITIES: dict[str, type[Personality]] = {
     "px4": PX4Personality,
@@ -88,7 +89,12 @@ class _Member:
             except ValueError as exc:
                 raise ValueError(f"vehicle {spec.name!r}: {exc}") from None
             self.checker = SignatureChecker(key)
-            self.encoder.setup_signing(key, sign_outgoing=True)
+            signing = self.encoder.signing
+            signing.secret_key = key
+            signing.sign_outgoing = True
+            signing.link_id = 0
+            # MAVLink signing timestamps count 10 us units since 2015-01-01.
+            signing.timestamp = int((time.time() - _SIGNING_EPOCH) * 100_000)
         self.sent: list[Message] = []
         self.fired: set[str] = set()
         self.last_reject_report = -1e9
