@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import socket
 from pathlib import Path
 
@@ -114,3 +115,29 @@ def test_status_rows_tell_fresh_stale_frozen_and_missing() -> None:
         src.tick()
     states = {r[1]: r[9] for r in status_rows(src, cfg, clock.now())}
     assert states == {"alpha": "fresh", "bravo": "STALE", "charlie": "FROZEN", "delta": "missing"}
+
+
+def test_forward_feeds_the_simulated_indoor_vehicles(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from gcs.clock import ScaledClock
+    from gcs.config.mission import load_mission
+    from sitl.fleet import Fleet
+    from sitl.testing import free_udp_ports
+
+    text = MISSION.read_text(encoding="utf-8")
+    for default, port in zip((14540, 14541, 14542), free_udp_ports(3), strict=True):
+        text = text.replace(f"udpin:127.0.0.1:{default}", f"udpin:127.0.0.1:{port}")
+    text = text.replace("start: [", "sim: {indoor: true}, start: [")
+    text += "mocap:\n  system: qualisys\n  bodies: {alpha: cf1, bravo: cf2, charlie: cf3}\n"
+    path = tmp_path / "indoor.yaml"
+    path.write_text(text, encoding="utf-8")
+    with Fleet.from_mission(load_mission(path), clock=ScaledClock(1.0)) as fleet:
+        for name in ("alpha", "bravo", "charlie"):
+            fleet[name].set_param("EKF2_EV_CTRL", 11)
+        status = main(["mocap", str(path), "--simulate", "--forward", "--duration", "0.6"])
+        assert status == EXIT_OK
+        # Each simulated autopilot fused external vision (its last EV time is set).
+        assert all(math.isfinite(fleet[n].vehicle.ev_time) for n in ("alpha", "bravo", "charlie"))
+    out = capsys.readouterr().out
+    assert "forwarding" in out and "sent" in out
