@@ -137,3 +137,41 @@ def test_parameters_and_version_against_the_simulator() -> None:
                     assert veh.state.version.firmware.count(".") == 2
 
     asyncio.run(main())
+
+
+@pytest.mark.parametrize("same_key", [True, False])
+def test_signed_link_against_a_signing_vehicle(same_key: bool) -> None:
+    from gcs.link import CommandPolicy, CommandTimeout, SigningKey
+
+    secret = bytes(range(32))
+    ours = SigningKey(secret if same_key else bytes(range(1, 33)))
+
+    async def main() -> None:
+        clock = ScaledClock(SPEED)
+        url = f"udpin:127.0.0.1:{free_udp_port()}"
+        sim = VehicleSim(local_port=free_udp_port(), signing_key="hex:" + secret.hex())
+        fleet = Fleet([VehicleSpec("alpha", "px4", 1, url, (0.0, 0.0), sim)], clock=clock)
+        mgr = LinkManager(clock)
+        veh = mgr.add_vehicle("alpha", url, 1, "px4")
+        with fleet:
+            async with mgr:
+                mgr.enable_signing(ours)
+                heard = await veh.wait_until(lambda s: s.heartbeat is not None, 3.0)
+                link = veh.link
+                if same_key:
+                    assert heard and link.bad_signatures == 0
+                    await veh.arm()  # the vehicle took our signed command
+                    assert veh.state.armed
+                else:
+                    # its packets fail our check, and ours fail its check
+                    assert not heard and link.bad_signatures > 0
+                    with pytest.raises(CommandTimeout):
+                        await veh.command(
+                            _mav.MAV_CMD_COMPONENT_ARM_DISARM,
+                            (1,),
+                            policy=CommandPolicy(timeout=0.5, attempts=2),
+                        )
+                    assert not fleet["alpha"].state().armed
+                    assert fleet["alpha"].signing_rejected > 0
+
+    asyncio.run(main())
