@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -32,7 +34,7 @@ def vector(name: str, value: ArrayLike, length: int) -> FloatArray:
 def positive(name: str, value: float) -> float:
     """``value`` as a finite float greater than zero."""
     v = float(value)
-    if not (np.isfinite(v) and v > 0.0):
+    if not (math.isfinite(v) and v > 0.0):
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return v
 
@@ -40,6 +42,6 @@ def positive(name: str, value: float) -> float:
 def non_negative(name: str, value: float) -> float:
     """``value`` as a finite float greater than or equal to zero."""
     v = float(value)
-    if not (np.isfinite(v) and v >= 0.0):
+    if not (math.isfinite(v) and v >= 0.0):
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     return v

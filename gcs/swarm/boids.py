@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
-from gcs.swarm._arrays import FloatArray, points
+from gcs.swarm._arrays import FloatArray, non_negative, points
 from gcs.swarm.params import BoidsParams
 
 COINCIDENT = 1e-9
@@ -198,11 +198,7 @@ def _boids_from(pr: Pairs, d0: float, k_coh: float, k_rep: float) -> FloatArray:
 
 
 def _gains(k_coh: float, k_rep: float) -> tuple[float, float]:
-    kc, kr = float(k_coh), float(k_rep)
-    for name, v in (("k_coh", kc), ("k_rep", kr)):
-        if not (np.isfinite(v) and v >= 0.0):
-            raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-    return kc, kr
+    return non_negative("k_coh", k_coh), non_negative("k_rep", k_rep)
 
 
 def boids_velocity(

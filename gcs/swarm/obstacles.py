@@ -206,25 +206,34 @@ def _cylinder_field(
     p: FloatArray, obs: ObstacleSet, params: ObstacleParams, out: FloatArray
 ) -> None:
     rho0 = params.influence
-    r = cdist(p[:, :2], obs.cylinder_centres)
+    centres = obs.cylinder_centres
+    dn = p[:, :1] - centres[:, 0]
+    de = p[:, 1:2] - centres[:, 1]
+    r = np.hypot(dn, de)
     dx = r - obs.cylinder_radii
     dz = obs.cylinder_tops - p[:, 2:3]  # > 0 above the top (NED down is smaller there)
     sdf = np.maximum(dx, dz)  # exact except beyond the rim, where it is a lower bound
     if not (sdf < rho0).any():
         return
     corner = (dx > 0) & (dz > 0)
-    h = np.hypot(dx, dz)
-    sdf = np.where(corner, h, sdf)
+    if corner.any():
+        h = np.hypot(dx, dz)
+        sdf = np.where(corner, h, sdf)
+        safe_h = np.where(corner, h, 1.0)
+        radial = np.where(corner, dx / safe_h, dx >= dz)  # horizontal share of the normal
+        up = np.where(corner, dz / safe_h, dx < dz)  # vertical share
+    else:
+        radial = (dx >= dz).astype(np.float64)
+        up = 1.0 - radial
     mag = _khatib(sdf, rho0, params)
-    safe_h = np.where(corner, h, 1.0)
-    radial = np.where(corner, dx / safe_h, dx >= dz)  # horizontal share of the normal
-    up = np.where(corner, dz / safe_h, dx < dz)  # vertical share
+    push = mag * radial
     on_axis = r <= _TINY
-    c = mag * radial / np.where(on_axis, np.inf, r)
-    out[:, :2] += p[:, :2] * c.sum(axis=1)[:, None] - c @ obs.cylinder_centres
+    c = push / np.where(on_axis, np.inf, r)
+    out[:, 0] += np.einsum("nm,nm->n", c, dn)
+    out[:, 1] += np.einsum("nm,nm->n", c, de)
     out[:, 2] -= np.einsum("nm,nm->n", mag, up)
     if on_axis.any():
-        out[:, 0] += np.where(on_axis, mag * radial, 0.0).sum(axis=1)  # push north off the axis
+        out[:, 0] += np.where(on_axis, push, 0.0).sum(axis=1)  # push north off the axis
 
 
 def _sphere_field(p: FloatArray, obs: ObstacleSet, params: ObstacleParams, out: FloatArray) -> None:
@@ -248,5 +257,7 @@ def _obstacle_velocity(p: FloatArray, obs: ObstacleSet, params: ObstacleParams) 
     if obs.sphere_radii.size:
         _sphere_field(p, obs, params, out)
     if obs.has_walls:
-        out += _khatib(_walls(p, obs), params.wall_influence, params) @ _WALL_NORMALS
+        walls = _walls(p, obs)
+        if walls.min() < params.wall_influence:
+            out += _khatib(walls, params.wall_influence, params) @ _WALL_NORMALS
     return out
