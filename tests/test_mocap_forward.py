@@ -256,3 +256,14 @@ def test_qtm_to_autopilots_over_real_udp_each_gets_its_own() -> None:
     finally:
         for c in [*peers.values(), *outs.values()]:
             c.close()
+
+
+def test_shared_link_is_refused_naming_vehicles_and_url() -> None:
+    from gcs.mocap.forward import check_forwarding_links
+
+    links = {"alpha": "udpin:127.0.0.1:14550", "bravo": "udpin:127.0.0.1:14550", "charlie": "x"}
+    with pytest.raises(ValueError, match=r"alpha, bravo share link udpin:127\.0\.0\.1:14550"):
+        check_forwarding_links({"alpha": "a", "bravo": "b"}, links, SYSIDS)
+    check_forwarding_links({"alpha": "a", "charlie": "c"}, links, SYSIDS)
+    with pytest.raises(ValueError, match=r"mocap\.bodies\.delta"):
+        check_forwarding_links({"delta": "d"}, links, SYSIDS)

@@ -14,8 +14,7 @@ from pathlib import Path
 from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
 from gcs.link.manager import LinkManager
-from gcs.mocap.forward import PoseForwarder
-from gcs.mocap.source import make_pose_source
+from gcs.mocap.session import ForwardingPoseSource, mocap_pose_source
 from sitl.fleet import Fleet
 from sitl.mocap_bridge import serve_mission_mocap
 from sitl.testing import free_udp_ports
@@ -55,18 +54,16 @@ def test_each_indoor_vehicle_gets_its_position_from_mocap(tmp_path: Path) -> Non
             server, cfg = await serve_mission_mocap(
                 mission.mocap, fleet.true_poses, clock, visible=fleet.mocap_visible
             )
-            source = make_pose_source(cfg, clock)
+            make_source = mocap_pose_source(cfg, mission, forward=True)  # the runner's hook
             try:
-                async with LinkManager.from_mission(mission, clock) as links, source:
+                async with LinkManager.from_mission(mission, clock) as links:
                     await links.wait_connected(10.0)
                     assert not any(valid(n) for n in names)  # no vision yet
-
-                    def send(name: str, msg: object) -> None:
-                        links.vehicle(name).send(msg)
-
-                    sysids = {n: v.sysid for n, v in mission.vehicles.items()}
-                    fwd = PoseForwarder.from_config(cfg, source, send, clock, sysids=sysids)
-                    fwd.start()
+                    source = make_source(links, clock)
+                    assert isinstance(source, ForwardingPoseSource)
+                    await source.start()
+                    fwd = source.forwarder
+                    assert fwd is not None
                     await until(lambda: all(valid(n) for n in names))
                     fleet["bravo"].mocap_dropout = True
                     await until(lambda: not valid("bravo"))
@@ -75,7 +72,7 @@ def test_each_indoor_vehicle_gets_its_position_from_mocap(tmp_path: Path) -> Non
                     fleet["bravo"].mocap_dropout = False
                     await until(lambda: valid("bravo"))
                     assert fwd.counts("bravo")[2] == 1  # reset counter after the gap
-                    fwd.stop()
+                    await source.stop()
             finally:
                 await server.stop()
 

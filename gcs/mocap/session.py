@@ -1,0 +1,66 @@
+"""Mocap as the mission runner's pose source, with forwarding to the vehicles bundled in.
+
+``mocap_pose_source(config, mission, forward=True)`` returns the factory the runner takes
+(``Callable[[LinkManager, Clock], PoseSource]``). The source it builds connects to the mocap
+server on ``start`` and, when forwarding, sends each vehicle its own pose over the runner's
+links (after checking that no two tracked vehicles share a link); ``stop`` undoes both. For
+a dry run, pass the config returned by ``sitl.mocap_bridge.serve_mission_mocap``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from gcs.clock import Clock
+from gcs.mocap.config import MocapConfig
+from gcs.mocap.forward import PoseForwarder, check_forwarding_links
+from gcs.mocap.source import make_pose_source
+from gcs.pose.source import BufferedPoseSource, PoseSource
+
+if TYPE_CHECKING:
+    from gcs.link.manager import LinkManager
+
+
+class ForwardingPoseSource(BufferedPoseSource):
+    """A mocap pose source whose samples are also forwarded to the vehicles."""
+
+    def __init__(self, source: BufferedPoseSource, forwarder: PoseForwarder | None) -> None:
+        super().__init__(source.buffer)
+        self.source = source
+        self.forwarder = forwarder
+
+    async def start(self) -> None:
+        await self.source.start()
+        if self.forwarder is not None:
+            self.forwarder.start()
+
+    async def stop(self) -> None:
+        if self.forwarder is not None:
+            self.forwarder.stop()
+        await self.source.stop()
+
+
+def mocap_pose_source(
+    config: MocapConfig, mission: Any, *, forward: bool = True
+) -> Callable[[LinkManager, Clock], PoseSource]:
+    """The runner's pose-source factory for ``config`` (usually ``mission.mocap``)."""
+    config.check_vehicles(mission.vehicles)
+    links_of = {n: v.link for n, v in mission.vehicles.items()}
+    sysids = {n: v.sysid for n, v in mission.vehicles.items()}
+    if forward:
+        check_forwarding_links(config.bodies, links_of, sysids)
+
+    def make(manager: LinkManager, clock: Clock) -> PoseSource:
+        source = make_pose_source(config, clock)
+        assert isinstance(source, BufferedPoseSource)
+        forwarder = None
+        if forward:
+
+            def send(name: str, msg: Any) -> None:
+                manager.vehicle(name).send(msg)
+
+            forwarder = PoseForwarder.from_config(config, source, send, clock, sysids=sysids)
+        return ForwardingPoseSource(source, forwarder)
+
+    return make
