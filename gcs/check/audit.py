@@ -411,7 +411,7 @@ def evaluate(
                     value=value,
                     needed=combined_needed(group, refs),
                     verdict="ok",
-                    why="meets every rule for this mission",
+                    why="as needed",
                 )
             )
             continue
@@ -447,8 +447,8 @@ def identity_checks(info: VehicleInfo, ctx: MissionContext) -> list[Verdict]:
     plan = ctx.vehicles[info.name]
     if not info.reachable:
         why = info.error or f"no HEARTBEAT from system {plan.sysid} on {plan.link}"
-        return [_row(info, ROW_LINK, plan.link, "HEARTBEAT heard", "fail", why)]
-    out = [_row(info, ROW_LINK, plan.link, "HEARTBEAT heard", "ok", "vehicle answers on its link")]
+        return [_row(info, ROW_LINK, "silent", "HEARTBEAT heard", "fail", why)]
+    out = [_row(info, ROW_LINK, "heard", "HEARTBEAT heard", "ok", f"answers on {plan.link}")]
 
     if info.sysid == plan.sysid:
         out.append(_row(info, ROW_SYSID, str(info.sysid), f"= {plan.sysid}", "ok", "as planned"))
