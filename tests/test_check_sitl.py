@@ -21,10 +21,11 @@ import yaml
 
 from gcs.check.audit import Verdict
 from gcs.check.context import mission_context
-from gcs.check.report import CheckReport, audit_passes, exit_status
+from gcs.check.report import CheckReport, audit_passes, exit_status, failure_rows
 from gcs.check.run import CheckPolicy, CheckSession, apply_fix, run_check
 from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig, load_mission
+from gcs.link import LinkManager
 from sitl.fleet import Fleet, VehicleSpec
 
 pytestmark = pytest.mark.slow
@@ -205,3 +206,21 @@ def test_a_vehicle_running_other_firmware_is_named_and_not_audited(tmp_path: Pat
     assert bravo["autopilot"][0].verdict == "fail" and "ARDUPILOTMEGA" in bravo["autopilot"][0].why
     assert "COM_OBL_RC_ACT" not in bravo and not report.vehicles["bravo"].params
     assert "COM_OBL_RC_ACT" in _rows(report, "alpha")
+
+
+def test_preflight_borrows_the_runners_open_links(tmp_path: Path) -> None:
+    mission = load_mission(_mission(tmp_path))
+    clock = ScaledClock(SPEED)
+
+    async def scenario() -> tuple[CheckReport, bool]:
+        async with LinkManager.from_mission(mission, clock) as manager:
+            report = await run_check(mission, clock, manager=manager, policy=POLICY)
+            return report, all(link.is_open for link in manager.links.values())
+
+    with _fleet(mission, clock):
+        report, still_open = asyncio.run(scenario())
+    assert still_open
+    assert not audit_passes(report)
+    rows = failure_rows(report)
+    assert any(v == "charlie" and c == "audit COM_RCL_EXCEPT" for v, c, _ in rows)
+    assert all(detail for _, _, detail in rows)

@@ -85,6 +85,17 @@ def exit_status(report: CheckReport) -> int:
     return EXIT_OK if audit_passes(report) else EXIT_FAIL
 
 
+def failure_rows(report: CheckReport) -> list[tuple[str, str, str]]:
+    """``(vehicle, check, detail)`` per failed row, for a preflight that lists its refusals."""
+    out = []
+    for v in report.failures():
+        value = (
+            "—" if v.value is None else (f"{v.value:g}" if isinstance(v.value, float) else v.value)
+        )
+        out.append((v.vehicle, f"audit {v.parameter}", f"{value} (needs {v.needed}): {v.why}"))
+    return out
+
+
 def failure_summary(report: CheckReport) -> str:
     """One line per failed row: ``bravo: COM_RCL_EXCEPT = 0 (needs bit 2 set): why``."""
     lines = []

@@ -218,7 +218,9 @@ def _info(probe: _Probe, wire: _Wire, version: int | None) -> VehicleInfo:
 class CheckSession:
     """Links to the mission's vehicles for one or more checks and fixes.
 
-    With ``manager`` (the mission runner's, already open) the session borrows it; otherwise it
+    With ``manager`` (the mission runner's, already open) the session borrows it and leaves it
+    open (its only lasting trace: a vehicle heard under another system id is attached to its
+    link under that id); otherwise it
     opens its own from the mission and closes it on exit. With a ``signing`` section in the
     mission its own links sign what they send and still accept unsigned packets, so that a
     vehicle that does not sign is reported rather than unheard.
@@ -243,6 +245,7 @@ class CheckSession:
         self.manager = manager or LinkManager.from_mission(mission, clock)
         self._wire = _Wire()
         self._states: dict[str, VehicleState] = {}
+        self._untap: list[Callable[[], None]] = []
 
     async def __aenter__(self) -> CheckSession:
         if self._own:
@@ -252,11 +255,15 @@ class CheckSession:
                 # sign what we send, but hear unsigned vehicles too: the audit reports them
                 # (SETUP_SIGNING is the mission runner's business, not the audit's)
                 self.manager.enable_signing(signing.load_key(), signing.link_id, True)
-        for url, link in self.manager.links.items():
-            link.add_tap(self._wire.tap_for(url))
+        self._untap = [
+            link.add_tap(self._wire.tap_for(url)) for url, link in self.manager.links.items()
+        ]
         return self
 
     async def __aexit__(self, *exc: object) -> None:
+        for remove in self._untap:
+            remove()
+        self._untap = []
         if self._own:
             await self.manager.close()
 
