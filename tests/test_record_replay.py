@@ -129,7 +129,7 @@ def test_flight_folder_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert c["min_separation_m"] == pytest.approx(d.min(), abs=1e-4)
     assert c["collisions"]["too_close"] >= 1  # the formation contracts below 0.9 m
     assert [(s["state"], s["action"]) for s in c["decisions"]] == [("S1", "A9"), ("S3", "A10")]
-    assert c["failsafes"] == [{"t_s": pytest.approx(6.6), "event": "alpha: geofence margin"}]
+    assert c["events"] == [{"t_s": pytest.approx(6.6), "event": "alpha: geofence margin"}]
     assert 0 < c["coverage_pct"] < 100
     assert m["thresholds"] == {"d0_m": 1.0, "hard_min_m": 0.9}
     assert "S3 A10" in out and "geofence margin" in out

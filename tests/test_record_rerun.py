@@ -100,6 +100,13 @@ def test_other_table_differences_are_listed_with_tick_time_and_vehicle(tmp_path:
     assert per_vehicle and {d.vehicle for d in per_vehicle} <= set(NAMES)
     # An inactive vehicle gets zero from both tables, so charlie only differs while active.
     assert all(d.tick < 150 for d in per_vehicle if d.vehicle == "charlie")
+    # Decision changes come as runs of consecutive ticks covering exactly those ticks.
+    covered = [k for d in report.decisions for k in range(d.first_tick, d.last_tick + 1)]
+    assert covered == expected_ticks
+    assert all(
+        d.recorded[0] == d.rerun[0] == s and d.recorded[1] != d.rerun[1] for d in report.decisions
+    )
+    assert max(report.max_sent_delta.values()) > 0
     text = report.describe(limit=5)
     assert f"tick {expected_ticks[0]}" in text and "action" in text
 

@@ -349,7 +349,7 @@ def metrics_dict(rp: Replay) -> dict[str, Any]:
                 }
                 for s in cm.segments
             ],
-            "failsafes": [{"t_s": round(t - t_first, 3), "event": e} for t, e in cm.events],
+            "events": [{"t_s": round(t - t_first, 3), "event": e} for t, e in cm.events],
         }
     if rp.flight.events:
         out["events_log"] = rp.flight.events
@@ -422,8 +422,10 @@ def render_text(rp: Replay, metrics: dict[str, Any]) -> str:
             lines.append(f"    {d['t_s']:8.2f} - {d['until_s']:8.2f} s  {d['state']} {d['action']}")
         if len(c["decisions"]) > 30:
             lines.append(f"    ... {len(c['decisions']) - 30} more")
-        for f in c["failsafes"]:
-            lines.append(f"  failsafe [{f['t_s']:8.2f} s] {f['event']}")
+        for f in c["events"][:50]:
+            lines.append(f"  event [{f['t_s']:8.2f} s] {f['event']}")
+        if len(c["events"]) > 50:
+            lines.append(f"  ... {len(c['events']) - 50} more events")
     for ev in metrics.get("events_log", [])[:50]:
         lines.append(f"  event: {_event_line(ev)}")
     for note in metrics.get("notes", []):
@@ -494,6 +496,6 @@ def headline(path: str | Path, params: ReplayParams | None = None) -> dict[str, 
         out["min_separation_m"] = c["min_separation_m"]
         out["collisions"] = c["collisions"]
         out["coverage_pct"] = c["coverage_pct"]
-        out["failsafes"] = len(c["failsafes"])
+        out["controller_events"] = len(c["events"])
         out["decisions"] = len(c["decisions"])
     return out

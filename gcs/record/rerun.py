@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -43,7 +43,28 @@ class Difference:
 
     def describe(self) -> str:
         who = f" {self.vehicle}" if self.vehicle else ""
-        return f"tick {self.tick} t={self.t:.3f}{who} {self.field}: recorded {_fmt(self.recorded)}, rerun {_fmt(self.rerun)}"
+        a, b = _fmt(self.field, self.recorded), _fmt(self.field, self.rerun)
+        return f"tick {self.tick} t={self.t:.3f}{who} {self.field}: recorded {a}, rerun {b}"
+
+
+@dataclass(frozen=True)
+class DecisionChange:
+    """A run of consecutive ticks where the rerun chose another (state, action)."""
+
+    first_tick: int
+    last_tick: int
+    t_start: float
+    t_end: float
+    recorded: tuple[int, int]
+    rerun: tuple[int, int]
+
+    def describe(self) -> str:
+        (rs, ra), (xs, xa) = self.recorded, self.rerun
+        n = self.last_tick - self.first_tick + 1
+        return (
+            f"t={self.t_start:.3f}..{self.t_end:.3f} s (ticks {self.first_tick}-{self.last_tick}, {n}): "
+            f"recorded {_label('S', rs)} {_label('A', ra)}, rerun {_label('S', xs)} {_label('A', xa)}"
+        )
 
 
 @dataclass(frozen=True)
@@ -55,6 +76,8 @@ class RerunReport:
     counts: dict[str, int]
     differences: tuple[Difference, ...]
     truncated: bool
+    decisions: tuple[DecisionChange, ...] = ()
+    max_sent_delta: dict[str, float] = field(default_factory=dict)  # m/s, per vehicle
 
     @property
     def identical(self) -> bool:
@@ -69,11 +92,20 @@ class RerunReport:
             + ", ".join(f"{k} {v}" for k, v in sorted(self.counts.items()))
             + ")"
         ]
-        lines += ["  " + d.describe() for d in self.differences[:limit]]
+        if self.max_sent_delta:
+            lines.append(
+                "  largest change of the sent velocity: "
+                + ", ".join(f"{k} {v:.3g} m/s" for k, v in self.max_sent_delta.items())
+            )
+        if self.decisions:
+            lines.append(f"  decisions that differ ({len(self.decisions)} runs):")
+            lines += ["    " + d.describe() for d in self.decisions[:limit]]
+        lines.append("  first differences:")
+        lines += ["    " + d.describe() for d in self.differences[:limit]]
         more = len(self.differences) - limit
         if more > 0 or self.truncated:
             lines.append(
-                f"  ... {max(more, 0)} more listed{', list truncated' if self.truncated else ''}"
+                f"    ... {max(more, 0)} more{' (list truncated)' if self.truncated else ''}"
             )
         return "\n".join(lines)
 
@@ -112,10 +144,18 @@ def rerun(
     controller = controller_factory()
     counts: Counter[str] = Counter()
     diffs: list[Difference] = []
+    decisions: list[DecisionChange] = []
+    max_delta = dict.fromkeys(vehicle_names, 0.0)
     differing = 0
     truncated = False
     for k, rec in enumerate(ticks):
         out = controller.step(rec.t, rec.positions, rec.velocities, rec.active)
+        _note_decision(decisions, k, rec, out)
+        if out.sent.shape == rec.sent.shape:
+            delta = np.linalg.norm(out.sent - rec.sent, axis=1)
+            for i, name in enumerate(vehicle_names):
+                if np.isfinite(delta[i]):
+                    max_delta[name] = max(max_delta[name], float(delta[i]))
         found = compare_ticks(k, rec, out, vehicle_names, fields)
         if found:
             differing += 1
@@ -130,10 +170,31 @@ def rerun(
         counts=dict(counts),
         differences=tuple(diffs),
         truncated=truncated,
+        decisions=tuple(decisions),
+        max_sent_delta=max_delta if differing else {},
     )
 
 
-def _fmt(v: Any) -> str:
+def _note_decision(out: list[DecisionChange], k: int, rec: TickRecord, new: TickRecord) -> None:
+    a, b = (rec.state, rec.action), (new.state, new.action)
+    if a == b:
+        return
+    last = out[-1] if out else None
+    if last is not None and last.last_tick == k - 1 and (last.recorded, last.rerun) == (a, b):
+        out[-1] = DecisionChange(last.first_tick, k, last.t_start, rec.t, a, b)
+    else:
+        out.append(DecisionChange(k, k, rec.t, rec.t, a, b))
+
+
+def _label(prefix: str, index: int) -> str:
+    return f"{prefix}{index + 1}" if index >= 0 else "none"
+
+
+def _fmt(field_name: str, v: Any) -> str:
+    if field_name == "state":
+        return _label("S", int(v))
+    if field_name == "action":
+        return _label("A", int(v))
     if isinstance(v, np.ndarray):
         return "[" + ", ".join(repr(float(x)) for x in v.ravel()) + "]"
     return repr(v)
