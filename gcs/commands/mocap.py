@@ -191,9 +191,8 @@ async def session(
             sysids = {n: v.sysid for n, v in mission.vehicles.items()}
             forwarder = PoseForwarder.from_config(config, source, send, clock, sysids=sysids)
             forwarder.start()
-        title = f"mocap {config.system} {config.host}:{config.server_port}" + (
-            " (forwarding)" if forward else ""
-        )
+        where = "" if config.system == "mock" else f" {config.host}:{config.server_port}"
+        title = f"mocap {config.system}{where}" + (" (forwarding)" if forward else "")
         t_end = math.inf if duration is None else clock.now() + duration
         with Live(console=console, refresh_per_second=REFRESH_HZ) as live:
             while True:
@@ -201,6 +200,7 @@ async def session(
                 if clock.now() >= t_end:
                     break
                 await clock.sleep(min(1.0 / REFRESH_HZ, max(0.0, t_end - clock.now())))
+        console.print()
         stale = source.stale_vehicles(clock.now(), config.stale_after_s)
         if stale:
             console.print(f"stale: {', '.join(stale)}")
