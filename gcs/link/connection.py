@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import socket
 import threading
 import time
 from collections.abc import Callable
@@ -39,6 +40,8 @@ POLL_HZ = 200.0
 MAX_READS_PER_WAKEUP = 256
 """Datagrams drained per readiness callback, so one busy link cannot starve the loop."""
 DEFAULT_BAUD = 57600
+UDP_RCVBUF = 1 << 21
+"""Receive buffer asked for on UDP sockets (the kernel may cap it at net.core.rmem_max)."""
 
 Tap = Callable[[str, bytes, float], None]
 """``tap(direction, raw_bytes, t_wall)``; direction is ``'in'`` or ``'out'``."""
@@ -125,6 +128,11 @@ class Link:
             self._conn = await self._loop.run_in_executor(None, self._connect)
         except (OSError, ValueError, ImportError) as e:
             raise LinkOpenError(self.url, str(e)) from e
+        sock = getattr(self._conn, "port", None)
+        if isinstance(sock, socket.socket) and sock.type == socket.SOCK_DGRAM:
+            # bursts from many vehicles behind one port overflow the default ~200 kB buffer
+            with contextlib.suppress(OSError):
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, UDP_RCVBUF)
         fd = getattr(self._conn, "fd", None)
         if isinstance(fd, int) and fd >= 0:
             self._loop.add_reader(fd, self._drain)
