@@ -2,9 +2,22 @@
 
 ``rules`` holds the table of parameter rules per autopilot (data), ``audit`` judges parameters
 and identity (pure), ``context`` derives what the mission needs, ``run`` talks to the vehicles
-through ``gcs.link`` and applies ``--fix``, ``report`` holds the result and ``audit_passes``.
+through ``gcs.link`` and applies ``--fix``, ``report`` holds the result and ``audit_passes``,
+``keys_doc`` renders the mission-key table of the operator's guide.
+
+Preflight use: ``report = await run_check(mission, clock, manager=open_manager)``, then
+``audit_passes(report)`` (False on any ``fail`` row) and ``failure_rows(report)``.
 """
 
-from gcs.check.report import CheckReport, audit_passes, exit_status
+from gcs.check.report import CheckReport, audit_passes, exit_status, failure_rows
+from gcs.check.run import CheckSession, apply_fix, run_check
 
-__all__ = ["CheckReport", "audit_passes", "exit_status"]
+__all__ = [
+    "CheckReport",
+    "CheckSession",
+    "apply_fix",
+    "audit_passes",
+    "exit_status",
+    "failure_rows",
+    "run_check",
+]

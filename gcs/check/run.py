@@ -219,11 +219,10 @@ class CheckSession:
     """Links to the mission's vehicles for one or more checks and fixes.
 
     With ``manager`` (the mission runner's, already open) the session borrows it and leaves it
-    open (its only lasting trace: a vehicle heard under another system id is attached to its
-    link under that id); otherwise it
-    opens its own from the mission and closes it on exit. With a ``signing`` section in the
-    mission its own links sign what they send and still accept unsigned packets, so that a
-    vehicle that does not sign is reported rather than unheard.
+    open; its only lasting trace is that a vehicle heard under another system id is attached
+    to its link under that id. Otherwise it opens its own manager from the mission and closes
+    it on exit. With a ``signing`` section in the mission its own links sign what they send and
+    still accept unsigned packets, so that a vehicle that does not sign is reported, not unheard.
     """
 
     def __init__(
