@@ -194,3 +194,18 @@ def test_tcp_link_reads_and_notices_the_peer_closing() -> None:
         assert got_bytes and got_bytes[0][:1] == b"\xfd"
 
     asyncio.run(main())
+
+
+def test_heartbeat_under_a_manual_clock_is_paced_not_spinning() -> None:
+    from gcs.clock import ManualClock
+
+    async def main() -> int:
+        port = free_udp_port()
+        clock = ManualClock()
+        link = Link(f"udpout:127.0.0.1:{port}", clock=clock, heartbeat_hz=20.0)
+        async with link:
+            await asyncio.sleep(0.2)
+            return link.mav.total_packets_sent
+
+    sent = asyncio.run(main())
+    assert 1 <= sent <= 8  # about 0.2 s x 20 Hz of wall time, not thousands

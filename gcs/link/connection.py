@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import math
 import socket
 import threading
 import time
@@ -274,12 +275,17 @@ class Link:
 
     async def _heartbeat_loop(self) -> None:
         period = 1.0 / self.heartbeat_hz
+        # a manual clock's sleep returns at once: pace by wall time there, or this would spin
+        manual = not math.isfinite(self.clock.speed)
         while True:
             try:
                 self.send_heartbeat()
             except Exception:
                 log.exception("link %s: heartbeat send failed", self.url)
-            await self.clock.sleep(period)
+            if manual:
+                await asyncio.sleep(period)
+            else:
+                await self.clock.sleep(period)
 
     # -- signing --------------------------------------------------------------------------------
     def enable_signing(self, key: SigningKey, link_id: int, accept_unsigned: bool = False) -> None:
@@ -357,7 +363,8 @@ class Link:
         sysid = msg.get_srcSystem()
         state = self._vehicles.get(sysid)
         if state is None:
-            self.unknown_systems[sysid] = self.unknown_systems.get(sysid, 0) + 1
+            if sysid != self.source_system:  # another GCS, or our own echo: not a vehicle
+                self.unknown_systems[sysid] = self.unknown_systems.get(sysid, 0) + 1
             return
         now = self.clock.now()
         state.stats.on_packet(msg.get_srcComponent(), msg.get_seq(), now)
