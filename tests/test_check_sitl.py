@@ -224,3 +224,32 @@ def test_preflight_borrows_the_runners_open_links(tmp_path: Path) -> None:
     rows = failure_rows(report)
     assert any(v == "charlie" and c == "audit COM_RCL_EXCEPT" for v, c, _ in rows)
     assert all(detail for _, _, detail in rows)
+
+
+def test_fix_writes_nothing_when_declined_or_when_a_vehicle_goes_quiet(tmp_path: Path) -> None:
+    mission = load_mission(_mission(tmp_path))
+    ctx = mission_context(mission, pose_source="mocap", site="indoor")
+    clock = ScaledClock(SPEED)
+    questions: list[str] = []
+
+    def decline(question: str) -> bool:
+        questions.append(question)
+        return False
+
+    async def scenario(fleet: Fleet) -> tuple[Any, Any]:
+        async with CheckSession(mission, clock, context=ctx, policy=POLICY) as s:
+            report = await s.check()
+            declined = await apply_fix(report, s, confirm=decline)
+            fleet["alpha"].cut_link()
+            await clock.sleep(POLICY.armed_fresh_s + 1.0)
+            quiet = await apply_fix(report, s, yes=True)
+            return declined, quiet
+
+    with _fleet(mission, clock) as fleet:
+        before = fleet["alpha"].param("COM_RCL_EXCEPT")
+        declined, quiet = asyncio.run(scenario(fleet))
+        assert fleet["alpha"].param("COM_RCL_EXCEPT") == before
+        assert fleet["bravo"].param("COM_RCL_EXCEPT") == 4  # written by the second, --yes run
+    assert questions and all(o.status == "skipped" for o in declined.outcomes)
+    alpha = [o for o in quiet.outcomes if o.vehicle == "alpha"]
+    assert alpha and all(o.status == "refused" and "no fresh HEARTBEAT" in o.message for o in alpha)
