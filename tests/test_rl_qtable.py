@@ -95,3 +95,16 @@ def test_bad_table_names_the_problem(tmp_path: Path, mutate: Any, expected: str)
         load_qtable(path)
     assert expected in str(info.value)
     assert str(path) in str(info.value)
+
+
+def test_unlearned_row_falls_back_to_the_neutral_action(tmp_path: Path) -> None:
+    values = np.zeros((5, 11))
+    values[0, 3] = 5.0
+    values[1, [2, 6]] = 4.0
+    f = build_table_file(
+        "t", values, 1.0, StateParams(), Provenance(source="test", date="2026-01-01")
+    )
+    t = load_qtable(save_qtable(f, tmp_path / "t.yaml"))
+    assert t.greedy_action(0) == 3
+    assert t.greedy_action(1) == 2  # a tie between learned values goes to the lower index
+    assert t.greedy_action(2) == 10 and t.gains(2, 1.0) == (1.0, 1.0)

@@ -70,10 +70,12 @@ def top_view(env: SwarmEnv, path: str | Path, title: str, snapshots: int = 7) ->
     times = np.array(tr.times)
     leader = np.stack(tr.leader)
     g = env.geometry
-    width = float(g.hi[0] - g.lo[0])
-    height = float(g.hi[1] - g.lo[1])
-    fig_w = 14.0
-    top_h = max(2.5, fig_w * height / width * 0.95)
+    aspect = float(g.hi[1] - g.lo[1] + 2.0) / float(g.hi[0] - g.lo[0] + 2.0)
+    fig_w = 13.0
+    top_h = max(2.5, fig_w * aspect)
+    if top_h > 7.0:  # a room rather than a corridor: keep the figure on one screen
+        top_h = 7.0
+        fig_w = max(8.0, top_h / aspect)
     fig, (ax, ax_t) = plt.subplots(
         2, 1, figsize=(fig_w, top_h + 2.6), gridspec_kw={"height_ratios": [top_h, 2.0]}
     )
@@ -82,7 +84,11 @@ def top_view(env: SwarmEnv, path: str | Path, title: str, snapshots: int = 7) ->
         ax.plot(pos[:, i, 0], pos[:, i, 1], lw=0.5, color="tab:blue", alpha=0.35)
     ax.plot(leader[:, 0], leader[:, 1], color="black", lw=1.2, alpha=0.6, label="virtual leader")
     cmap = plt.get_cmap("viridis")
-    idx = _snapshot_indices(len(times), snapshots)
+    # Fewer snapshots when the swarm travels only a few of its own sizes, so labels do not pile up.
+    travel = float(np.sum(np.linalg.norm(np.diff(leader[:, :2], axis=0), axis=1)))
+    size = float(np.mean([radius_of_gyration(p) for p in pos[:: max(1, len(pos) // 20)]]))
+    count = int(np.clip(travel / max(3.0 * size, 1e-6), 3, snapshots))
+    idx = _snapshot_indices(len(times), count)
     radii = [radius_of_gyration(pos[k]) for k in idx]
     for j, k in enumerate(idx):
         colour = cmap(j / max(len(idx) - 1, 1))
@@ -100,13 +106,14 @@ def top_view(env: SwarmEnv, path: str | Path, title: str, snapshots: int = 7) ->
         if d is not None:
             label += f"\n{STATE_LABELS[d.state]}" + (f"/A{d.action + 1}" if d.action >= 0 else "")
         label += f"\nRg {radii[j]:.1f} m{trend}"
+        above = j % 2 == 0  # alternate above and below the formation circle
         ax.annotate(
             label,
-            (c[0], c[1] - radii[j]),
+            (c[0], c[1] - radii[j] if above else c[1] + radii[j]),
             textcoords="offset points",
-            xytext=(0, 4),
+            xytext=(0, 4 if above else -4),
             ha="center",
-            va="bottom",
+            va="bottom" if above else "top",
             fontsize=7,
             color="black",
             bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": colour, "alpha": 0.85},

@@ -153,8 +153,15 @@ class QTable:
         return int(state)
 
     def greedy_action(self, state: int) -> int:
-        """Action index 0..10 with the largest value in ``state``; ties go to the lower index."""
-        return int(np.argmax(self.values[self._state(state)]))
+        """Action index 0..10 with the largest value in ``state``; ties go to the lower index.
+
+        A row whose values are all equal was never learned (training never met the state): it
+        yields A11 (``k_rep = k_coh``), the neutral action, rather than whatever A1 means there.
+        """
+        row = self.values[self._state(state)]
+        if np.all(row == row[0]):
+            return N_ACTIONS - 1
+        return int(np.argmax(row))
 
     def action_gains(self, state: int, action: int, base_gain: float) -> tuple[float, float]:
         if not (np.isfinite(base_gain) and base_gain > 0):
