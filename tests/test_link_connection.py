@@ -209,3 +209,23 @@ def test_heartbeat_under_a_manual_clock_is_paced_not_spinning() -> None:
 
     sent = asyncio.run(main())
     assert 1 <= sent <= 8  # about 0.2 s x 20 Hz of wall time, not thousands
+
+
+def test_mavlink1_packets_are_counted() -> None:
+    async def main() -> None:
+        clock = ScaledClock(SPEED)
+        port = free_udp_port()
+        link = Link(f"udpin:127.0.0.1:{port}", clock=clock)
+        state = link.attach(6, "foxtrot")
+        pv = PeerVehicle(6)
+        async with link, running_peer([pv], connect_to=port, heartbeat_hz=1) as peer:
+            assert peer.transport is not None
+            for i in range(5):
+                buf = pv.mav.system_time_encode(0, i).pack(pv.mav, force_mavlink1=True)
+                pv.mav.seq += 1
+                peer.transport.sendto(buf, ("127.0.0.1", port))
+            assert await _wait(clock, lambda: state.stats.mavlink1 == 5)
+            assert await _wait(clock, lambda: state.stats.received - state.stats.mavlink1 >= 1)
+            assert state.stats.signed == 0
+
+    asyncio.run(main())

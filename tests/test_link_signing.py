@@ -98,6 +98,7 @@ def test_signed_link_verifies_and_never_leaks_the_key(caplog: pytest.LogCaptureF
             assert all(verify_signature(raw, key) for raw in ours)
             assert not any(verify_signature(raw, wrong) for raw in ours)
             assert all(raw[-13] == 5 for raw in ours)  # link id
+            assert veh.state.stats.signed > 0 and veh.state.stats.mavlink1 == 0
             for text in (repr(veh.link), repr(veh), repr(veh.state)):
                 assert HEX not in text
 

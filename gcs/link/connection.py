@@ -49,6 +49,7 @@ Tap = Callable[[str, bytes, float], None]
 Subscriber = Callable[[VehicleState, Any], None]
 
 _NEVER_TAPPED = frozenset({"SETUP_SIGNING"})
+_MAVLINK2_MAGIC = 0xFD
 
 
 def normalize_url(url: str) -> str:
@@ -367,7 +368,12 @@ class Link:
                 self.unknown_systems[sysid] = self.unknown_systems.get(sysid, 0) + 1
             return
         now = self.clock.now()
-        state.stats.on_packet(msg.get_srcComponent(), msg.get_seq(), now)
+        stats = state.stats
+        stats.on_packet(msg.get_srcComponent(), msg.get_seq(), now)
+        if msg.get_signed():
+            stats.signed += 1
+        elif msg.get_msgbuf()[0] != _MAVLINK2_MAGIC:
+            stats.mavlink1 += 1
         state.handle(msg, now)
         for key in (mtype, "*"):
             subs = self._subs.get(key)

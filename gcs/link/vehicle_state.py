@@ -161,6 +161,10 @@ class LinkStats:
     lost: int = 0
     last_heard: float | None = None
     sent: int = 0
+    mavlink1: int = 0
+    """Packets that came as MAVLink 1 (the GCS expects 2 throughout)."""
+    signed: int = 0
+    """Packets that carried a (verified, if we sign) MAVLink 2 signature."""
     _last_seq: dict[int, int] = field(default_factory=dict, repr=False)
 
     @property
