@@ -1,0 +1,492 @@
+"""The mission runner: connect, preflight, arm, take off, form up, fly the path, land, disarm.
+
+One asyncio TaskGroup owns every task of a flight (the control loop, the status view, landing
+commands); nothing outlives ``run``. The same code flies real vehicles (``gcs fly``) and
+simulated ones (``gcs dry-run``): only the links' far ends differ.
+
+The control loop is the only sender of setpoints. It streams to every vehicle that is armed
+and not landing, from before the offboard switch (PX4 needs a stream before OFFBOARD) to the
+landing, at ``flight.rate_hz`` at least: a tick runs when new poses arrive (low latency) but
+never faster than 1.5x the rate, and at the latest one period after the previous one.
+
+Failsafes (``gcs.mission.failsafe``) act per vehicle: a held vehicle gets zero velocity, a
+landing one gets LAND and no more setpoints, a dropped one (link lost) gets no more setpoints,
+so its own offboard-loss failsafe takes over; the rest fly on.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pymavlink import mavutil
+
+from gcs.clock import Clock
+from gcs.config.mission import MissionConfig
+from gcs.link import LinkManager
+from gcs.link.errors import LinkError
+from gcs.link.vehicle import Vehicle
+from gcs.mission.abort import Abort, AbortLevel
+from gcs.mission.controller import Controller
+from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
+from gcs.mission.loop_stats import LoopFigures, LoopStats
+from gcs.mission.preflight import PreflightFailed, check_separation, check_vehicle
+from gcs.pose.mavlink_source import MavlinkPoseSource
+from gcs.pose.source import PoseSource
+from gcs.record.controller_log import ControllerLogWriter
+from gcs.record.flight_folder import FlightFolder
+from gcs.rl.qtable import QTable, load_qtable
+
+_M = mavutil.mavlink
+
+ALTITUDE_TOLERANCE_M = 0.25
+TELEMETRY_RATES_HZ = {
+    _M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
+    _M.MAVLINK_MSG_ID_SYS_STATUS: 2.0,
+    _M.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
+    _M.MAVLINK_MSG_ID_ATTITUDE: 10.0,
+}
+
+
+class MissionFailed(RuntimeError):
+    """The mission could not be flown as planned (the vehicles were landed)."""
+
+
+@dataclass
+class FlightReport:
+    """What happened, for the summary, the exit status and the tests."""
+
+    mission: str
+    folder: Path | None
+    outcome: str = "not started"
+    completed: bool = False
+    aborted: str = ""
+    error: str = ""
+    vehicles: dict[str, dict[str, Any]] = field(default_factory=dict)
+    failsafes: list[str] = field(default_factory=list)
+    events: list[str] = field(default_factory=list)
+    loop: LoopFigures | None = None
+    flight_time_s: float = 0.0
+
+    @property
+    def all_landed(self) -> bool:
+        return all(v.get("landed") and not v.get("armed") for v in self.vehicles.values())
+
+    @property
+    def ok(self) -> bool:
+        return self.completed and self.all_landed and not self.error
+
+    def as_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["folder"] = str(self.folder) if self.folder else None
+        d["all_landed"] = self.all_landed
+        d["ok"] = self.ok
+        return d
+
+
+@dataclass
+class RunOptions:
+    """How to run: where logs go, who to tell, and hooks for the CLI and the tests."""
+
+    flight_root: Path = Path("flights")
+    notify: Callable[[str], None] = print
+    status: Callable[[MissionRunner], Any] | None = None
+    install_signals: bool = True
+    pose_source: Callable[[LinkManager, Clock], PoseSource] | None = None
+    abort: Abort | None = None
+
+
+class MissionRunner:
+    """Flies ``mission`` with ``clock``; ``run()`` returns a ``FlightReport``."""
+
+    def __init__(
+        self,
+        mission: MissionConfig,
+        mission_path: str | Path,
+        clock: Clock,
+        options: RunOptions | None = None,
+    ) -> None:
+        self.mission = mission
+        self.mission_path = Path(mission_path)
+        self.clock = clock
+        self.opts = options or RunOptions()
+        self.names = list(mission.vehicles)
+        self.qtable: QTable | None = load_qtable(mission.qtable) if mission.qtable else None
+        self.controller = Controller(mission, self.qtable)
+        self.monitor = FailsafeMonitor(self.names, mission.safety)
+        self.abort = self.opts.abort or Abort(self.opts.notify)
+        self.stats = LoopStats()
+        self.phase = "preflight"
+        self.streaming: set[str] = set()
+        self.formation = False
+        self.last_sent: dict[str, np.ndarray] = {n: np.zeros(3) for n in self.names}
+        self.report = FlightReport(mission=mission.name, folder=None)
+        self.manager: LinkManager | None = None
+        self.poses: PoseSource | None = None
+        self._pose_event = asyncio.Event()
+        self._newest_pose_wall = 0.0
+        self._landing_tasks: dict[str, asyncio.Task[None]] = {}
+        self._ctl_log: ControllerLogWriter | None = None
+        self._folder: FlightFolder | None = None
+        self._active_events: set[str] = set()
+        self._disarming: set[str] = set()
+
+    # -- helpers ---------------------------------------------------------------------------------
+    def vehicle(self, name: str) -> Vehicle:
+        assert self.manager is not None
+        return self.manager.vehicle(name)
+
+    def note(self, text: str, failsafe: bool = False) -> None:
+        stamp = f"[{self.clock.now():7.2f}] {text}"
+        self.report.events.append(stamp)
+        if failsafe:
+            self.report.failsafes.append(text)
+        if self._folder is not None:
+            self._folder.events.write("gcs", text)
+        self.opts.notify(stamp)
+
+    # -- the flight ------------------------------------------------------------------------------
+    async def run(self) -> FlightReport:
+        folder = FlightFolder.start(
+            self.mission_path,
+            self.mission.name,
+            self.names,
+            root=self.opts.flight_root,
+            qtable_path=self.mission.qtable,
+        )
+        self._folder = folder
+        self.report.folder = folder.path
+        self.opts.notify(f"flight log: {folder.path}")
+        assert folder.tlog is not None and folder.controller_log is not None
+        self._ctl_log = folder.controller_log
+        manager = LinkManager.from_mission(self.mission, self.clock)
+        manager.add_tap(folder.tlog.tap)
+        self.manager = manager
+        if self.opts.install_signals:
+            self.abort.install()
+        t_start = self.clock.now()
+        try:
+            async with manager:
+                make_source = self.opts.pose_source or MavlinkPoseSource
+                self.poses = make_source(manager, self.clock)
+                async with self.poses:
+                    self.poses.on_pose(self._on_pose)
+                    await self._fly()
+        except PreflightFailed as exc:
+            self.report.outcome = "preflight refused"
+            self.report.error = str(exc)
+        except (LinkError, MissionFailed, TimeoutError) as exc:
+            self.report.outcome = "failed"
+            self.report.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            if self.opts.install_signals:
+                self.abort.uninstall()
+            self.report.flight_time_s = self.clock.now() - t_start
+            self.report.loop = self.stats.figures()
+            self._final_states()
+            self._folder = None
+            folder.finish(self.report.as_dict())
+            self.opts.notify(f"flight log: {folder.path}")
+        return self.report
+
+    async def _fly(self) -> None:
+        f = self.mission.flight
+        manager = self.manager
+        assert manager is not None
+        self.phase = "connecting"
+        await manager.wait_connected(f.connect_timeout_s)
+        for name in self.names:
+            _ = self.vehicle(name).strategy  # WrongAutopilot names the vehicle
+        await self._request_telemetry()
+        await self._preflight()
+        if self.abort.level:
+            self.report.outcome = "aborted before takeoff"
+            self.report.aborted = self.abort.reason
+            return
+        async with asyncio.TaskGroup() as tg:
+            loop = tg.create_task(self._control_loop(), name="control-loop")
+            view = (
+                tg.create_task(self._status_task(), name="status-view")
+                if self.opts.status
+                else None
+            )
+            try:
+                await self._takeoff_all()
+                await self._offboard_all()
+                await self._formation_flight()
+            except (LinkError, MissionFailed, TimeoutError) as exc:
+                self.report.error = f"{type(exc).__name__}: {exc}"
+                self.note(f"mission failed: {self.report.error}; landing every vehicle")
+            finally:
+                await self._land_all()
+                self.phase = "done"
+                loop.cancel()
+                if view is not None:
+                    view.cancel()
+        if self.report.error:
+            self.report.outcome = "failed (landed)"
+        elif self.report.aborted:
+            self.report.outcome = f"aborted ({self.report.aborted})"
+        elif not self.report.completed:
+            self.report.outcome = "incomplete"
+        else:
+            self.report.outcome = "completed"
+
+    async def _request_telemetry(self) -> None:
+        rates = {_M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: self.mission.flight.rate_hz}
+        rates.update(TELEMETRY_RATES_HZ)
+        for name in self.names:
+            veh = self.vehicle(name)
+            for msg_id, hz in rates.items():
+                try:
+                    await veh.set_message_interval(msg_id, hz)
+                except LinkError as exc:
+                    self.note(f"{name}: could not set the rate of message {msg_id}: {exc}")
+
+    async def _preflight(self) -> None:
+        self.phase = "preflight"
+        # Position, battery and landed state need a moment of telemetry after the rate requests.
+        await self.clock.sleep(1.0)
+        now = self.clock.now()
+        states = {n: self.vehicle(n).state for n in self.names}
+        failures = [c for n in self.names for c in check_vehicle(n, states[n], self.mission, now)]
+        failures += check_separation(states, self.mission)
+        if failures:
+            raise PreflightFailed(failures)
+        self.note("preflight passed: " + ", ".join(self.names))
+
+    # -- phases ----------------------------------------------------------------------------------
+    async def _takeoff_all(self) -> None:
+        f = self.mission.flight
+        self.phase = "takeoff"
+
+        async def one(name: str) -> None:
+            veh = self.vehicle(name)
+            await veh.arm()
+            self.note(f"{name}: armed")
+            await veh.takeoff(f.altitude)
+            self.note(f"{name}: taking off to {f.altitude} m")
+
+        await asyncio.gather(*(one(n) for n in self.names))
+        ok = await self._wait_all(self._at_altitude, f.takeoff_timeout_s)
+        if not ok:
+            low = [n for n in self.names if not self._at_altitude(n)]
+            raise MissionFailed(f"takeoff: {', '.join(low)} did not reach {f.altitude} m in time")
+        self.note(f"all at {f.altitude} m")
+
+    def _altitude(self, name: str) -> float | None:
+        pos = self.vehicle(name).state.position
+        return None if pos is None else -float(pos.position[2])
+
+    def _at_altitude(self, name: str) -> bool:
+        alt = self._altitude(name)
+        return alt is not None and abs(alt - self.mission.flight.altitude) < ALTITUDE_TOLERANCE_M
+
+    async def _offboard_all(self) -> None:
+        self.phase = "offboard"
+        self.streaming = set(self.monitor.flying())
+        # The stream runs (zero velocity: hover) before the switch, as PX4 requires.
+        await self.clock.sleep(1.2)
+        await asyncio.gather(*(self.vehicle(n).start_offboard() for n in self.names))
+        for n in self.names:
+            self.note(f"{n}: {self.vehicle(n).state.mode}")
+
+    async def _formation_flight(self) -> None:
+        f = self.mission.flight
+        self.phase = "formation"
+        self.formation = True
+        t_end = self.clock.now() + f.mission_timeout_s
+        while True:
+            if self.abort.level:
+                self.report.aborted = self.abort.reason
+                return
+            if self.controller.done:
+                self.report.completed = True
+                self.note("path flown: the swarm has arrived")
+                return
+            if not self.monitor.flying():
+                raise MissionFailed("no vehicle left in the formation")
+            if self.clock.now() > t_end:
+                raise MissionFailed(f"the path was not flown within {f.mission_timeout_s} s")
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self.abort.changed.wait(), timeout=0.05)
+
+    async def _land_all(self) -> None:
+        f = self.mission.flight
+        self.phase = "landing"
+        self.formation = False
+        airborne = [n for n in self.names if self.monitor.status[n] is not Status.DROPPED]
+        if self.abort.level < AbortLevel.LAND_NOW and self.streaming:
+            # An orderly stop: hover a moment so the swarm is still before it descends.
+            for n in self.streaming:
+                self.last_sent[n] = np.zeros(3)
+            await self.clock.sleep(1.0)
+        for n in airborne:
+            self._start_landing(n, "mission end" if not self.abort.level else "abort")
+        deadline = self.clock.now() + f.land_timeout_s
+        while self.clock.now() < deadline:
+            pending = [
+                n
+                for n in airborne
+                if not (self.vehicle(n).state.landed and not self.vehicle(n).state.armed)
+            ]
+            if not pending:
+                break
+            for n in pending:
+                st = self.vehicle(n).state
+                if st.landed and st.armed and n not in self._disarming:
+                    self._disarming.add(n)
+                    with contextlib.suppress(LinkError):
+                        await self.vehicle(n).disarm()
+            await self.clock.sleep(0.1)
+        for task in self._landing_tasks.values():
+            if not task.done():
+                task.cancel()
+        still = [n for n in airborne if not self.vehicle(n).state.landed]
+        if still:
+            self.note(f"not landed within {f.land_timeout_s} s: {', '.join(still)}", failsafe=True)
+        else:
+            self.note("all landed")
+
+    def _start_landing(self, name: str, why: str) -> None:
+        self.streaming.discard(name)
+        task = self._landing_tasks.get(name)
+        if task is not None and not task.done():
+            return
+        self._landing_tasks[name] = asyncio.get_running_loop().create_task(
+            self._land_one(name, why), name=f"land-{name}"
+        )
+
+    async def _land_one(self, name: str, why: str) -> None:
+        try:
+            await self.vehicle(name).land()
+            self.note(f"{name}: landing ({why})")
+        except LinkError as exc:
+            self.note(f"{name}: LAND not confirmed ({exc}); retrying", failsafe=True)
+            await self.clock.sleep(0.5)
+            with contextlib.suppress(LinkError):
+                await self.vehicle(name).land()
+
+    async def _wait_all(self, pred: Callable[[str], bool], timeout: float) -> bool:
+        deadline = self.clock.now() + timeout
+        while self.clock.now() < deadline:
+            if self.abort.level:
+                raise MissionFailed(f"aborted ({self.abort.reason})")
+            if all(pred(n) for n in self.names if not self.monitor.status[n].final):
+                return True
+            await self.clock.sleep(0.05)
+        return False
+
+    # -- the control loop ------------------------------------------------------------------------
+    def _on_pose(self, vehicle: str, sample: Any) -> None:
+        self._newest_pose_wall = time.perf_counter()
+        self._pose_event.set()
+
+    async def _control_loop(self) -> None:
+        period = 1.0 / self.mission.flight.rate_hz
+        min_gap = period / 1.5
+        last = self.clock.now() - period
+        while True:
+            now = self.clock.now()
+            wait = last + period - now
+            if wait > 0:
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(self._pose_event.wait(), timeout=wait / self.clock.speed)
+            now = self.clock.now()
+            gap = now - last
+            if gap < min_gap:
+                await self.clock.sleep(min_gap - gap)
+                now = self.clock.now()
+            pose_wall = self._newest_pose_wall if self._pose_event.is_set() else None
+            self._pose_event.clear()
+            overrun = now - last > 2.0 * period
+            last = now
+            self._tick(now)
+            latency = time.perf_counter() - pose_wall if pose_wall is not None else None
+            self.stats.tick(now, latency, overrun)
+
+    def _tick(self, now: float) -> None:
+        assert self.poses is not None
+        n = len(self.names)
+        positions = np.full((n, 3), np.nan)
+        velocities = np.zeros((n, 3))
+        for i, name in enumerate(self.names):
+            sample = self.poses.latest(name)
+            if sample is not None:
+                positions[i] = sample.position_ned
+            tel = self.vehicle(name).state.position
+            if tel is not None:
+                velocities[i] = tel.velocity
+        if self.phase in ("offboard", "formation"):
+            self._failsafes(now)
+        if self.formation:
+            active = np.array(
+                [
+                    self.monitor.status[nm] is Status.FLYING
+                    and self.poses.is_fresh(nm, now, self.mission.safety.stale_pose_hold_s)
+                    for nm in self.names
+                ]
+            )
+            rec = self.controller.step(now, positions, velocities, active)
+            assert self._ctl_log is not None
+            self._ctl_log.write_tick(rec)
+            for text in rec.events:
+                if text not in self._active_events:
+                    self.note(text, failsafe="formed up" not in text)
+            self._active_events = set(rec.events)
+            for i, name in enumerate(self.names):
+                self.last_sent[name] = rec.sent[i]
+        for name in list(self.streaming):
+            try:
+                self.vehicle(name).send_velocity(self.last_sent[name])
+            except LinkError as exc:
+                self.note(f"{name}: setpoint not sent: {exc}")
+
+    def _failsafes(self, now: float) -> None:
+        assert self.poses is not None
+        obs = {}
+        for name in self.monitor.flying():
+            st = self.vehicle(name).state
+            bat = st.battery.remaining_pct if st.battery is not None else None
+            obs[name] = Observation(
+                pose_age=self.poses.pose_age(name, now),
+                heard_age=st.stats.age(now),
+                battery_fraction=None if bat is None else bat / 100.0,
+            )
+        for d in self.monitor.update(obs):
+            self.note(f"{d.vehicle}: {d.action.value.upper()}: {d.reason}", failsafe=True)
+            if d.action in (Action.HOLD, Action.DROP):
+                self.last_sent[d.vehicle] = np.zeros(3)
+            if d.action is Action.LAND:
+                self._start_landing(d.vehicle, d.reason)
+            elif d.action is Action.DROP:
+                # No more setpoints: the vehicle's own offboard-loss failsafe takes over.
+                self.streaming.discard(d.vehicle)
+
+    # -- reporting -------------------------------------------------------------------------------
+    async def _status_task(self) -> None:
+        assert self.opts.status is not None
+        await self.opts.status(self)
+
+    def _final_states(self) -> None:
+        if self.manager is None:
+            return
+        for name in self.names:
+            st = self.manager.vehicle(name).state
+            pos = st.position
+            self.report.vehicles[name] = {
+                "status": self.monitor.status[name].value,
+                "mode": st.mode,
+                "armed": st.armed,
+                "landed": st.landed,
+                "battery_pct": st.battery.remaining_pct if st.battery else None,
+                "position": [round(float(x), 3) for x in pos.position] if pos else None,
+                "link_loss_pct": round(st.stats.loss_pct, 2),
+            }
