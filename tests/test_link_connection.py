@@ -229,3 +229,42 @@ def test_mavlink1_packets_are_counted() -> None:
             assert state.stats.signed == 0
 
     asyncio.run(main())
+
+
+def test_serial_device_link_over_a_pty() -> None:
+    import os
+    import tty
+
+    async def main() -> None:
+        clock = ScaledClock(SPEED)
+        master, slave = os.openpty()
+        tty.setraw(master)
+        device = os.ttyname(slave)
+        link = Link(f"{device}:115200", clock=clock)
+        state = link.attach(7, "golf")
+        pv = PeerVehicle(7)
+        try:
+            async with link:
+                hb = pv.mav.heartbeat_encode(
+                    _mav.MAV_TYPE_QUADROTOR, _mav.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0
+                )
+                os.write(master, hb.pack(pv.mav))
+                assert await _wait(clock, lambda: state.heartbeat is not None)
+                assert state.strategy is not None and state.strategy.name == "ardupilot"
+                link.send_heartbeat()
+                os.set_blocking(master, False)
+                data = b""
+                for _ in range(500):  # up to ~5 s
+                    try:
+                        data += os.read(master, 280)
+                        break
+                    except BlockingIOError:
+                        await asyncio.sleep(0.01)
+                parsed = _mav.MAVLink(None).parse_buffer(data)
+                assert parsed and parsed[0].get_type() == "HEARTBEAT"
+                assert parsed[0].get_srcSystem() == GCS_SYSID
+        finally:
+            os.close(master)
+            os.close(slave)
+
+    asyncio.run(main())
