@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 import threading
 from collections import Counter
 from pathlib import Path
@@ -180,3 +181,36 @@ def test_frame_headers_tile_packed_messages(items: list[tuple[int, str]]) -> Non
     assert sum(f.length for f in frames) == len(buf)
     assert split_frames(buf[:-1]) is None
     assert parse_header(b"\x00" + buf) is None
+
+
+def test_raw_reader_skips_garbage_and_reads_mavlink1(tmp_path: Path) -> None:
+    v2 = encoder(7)
+    v1 = ML.MAVLink(None, srcSystem=8, srcComponent=1)
+    v1.WIRE_PROTOCOL_VERSION = "1.0"
+    hb1 = bytes(
+        v1.heartbeat_encode(ML.MAV_TYPE_QUADROTOR, ML.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0).pack(
+            v1, force_mavlink1=True
+        )
+    )
+    assert hb1[0] == ML.PROTOCOL_MARKER_V1
+    good = [heartbeat(v2), hb1, statustext(v2, ML.MAV_SEVERITY_INFO, "after junk"), hb1]
+    junk = [b"", b"\xfd\x01\x02garbage\xfe\x00", bytes(range(40)), b""]
+    data = b"".join(
+        j + struct.pack(">Q", int((T0 + i) * 1e6)) + g
+        for i, (g, j) in enumerate(zip(good, junk, strict=True))
+    )
+    # A record whose frame is damaged: its checksum fails and it is skipped, not trusted.
+    bad = bytearray(struct.pack(">Q", int((T0 + 9) * 1e6)) + heartbeat(v2))
+    bad[-3] ^= 0x55
+    path = tmp_path / "dirty.tlog"
+    path.write_bytes(data + bytes(bad) + struct.pack(">Q", int((T0 + 10) * 1e6)) + heartbeat(v2))
+    scan = TlogScan()
+    got = [(r.msg.get_srcSystem(), r.msg.get_type()) for r in read_tlog_raw(path, scan)]
+    assert got == [
+        (7, "HEARTBEAT"),
+        (8, "HEARTBEAT"),
+        (7, "STATUSTEXT"),
+        (8, "HEARTBEAT"),
+        (7, "HEARTBEAT"),
+    ]
+    assert scan.skipped_bytes >= sum(map(len, junk)) and scan.bad_crc >= 1

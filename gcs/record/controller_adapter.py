@@ -26,17 +26,14 @@ def controller_factory(
     if fl.controller is None or not fl.controller.ticks:
         raise RecordingError(f"{fl.source}: --rerun needs a controller.log with ticks")
     try:
-        # Imported by name: the control loop is optional for every other replay feature.
+        # Imported here: every other replay feature works without the control loop's package.
         ctl_mod = importlib.import_module("gcs.mission.controller")
     except ImportError as exc:
         raise RecordingError(f"--rerun: the mission controller is not available ({exc})") from None
-    table = (
-        Path(qtable) if qtable is not None else (fl.folder / "qtable.yaml" if fl.folder else None)
-    )
-    if table is not None and not table.is_file():
-        table = None if qtable is None else table
-        if table is not None:
-            raise RecordingError(f"{qtable}: no such Q-table file")
+    if qtable is not None and not Path(qtable).is_file():
+        raise RecordingError(f"{qtable}: no such Q-table file")
+    # Replay points the mission's qtable at the folder's copy (None: the flight used fixed gains).
+    table = Path(qtable) if qtable is not None else fl.mission.qtable
     mission = fl.mission
 
     def make() -> StepController:
