@@ -101,19 +101,43 @@ def test_mock_tick_with_manual_clock_and_dropout() -> None:
 
 
 def test_mock_runs_at_its_rate_on_a_sped_up_clock() -> None:
-    clock = ScaledClock(20.0)
+    clock = ScaledClock(5.0)
     src = MockPoseSource(["alpha"], static_script({"alpha": [0.0, 0.0, -1.0]}), clock, rate_hz=50)
 
     async def run() -> None:
         async with src:
             await clock.sleep(1.0)
-        assert src.is_fresh("alpha", clock.now(), 0.1)
+            # 50 clock-Hz is 250 wall-Hz here: allow a few periods of scheduling jitter.
+            assert src.is_fresh("alpha", clock.now(), 0.3)
 
     asyncio.run(run())
     count = src.stats("alpha").samples
-    assert 35 <= count <= 60
+    assert 30 <= count <= 55  # never a burst above the rate; slips under load only
 
 
 def test_static_script_rejects_bad_poses() -> None:
     with pytest.raises(ValueError, match=r"poses\.alpha"):
         static_script({"alpha": [0.0, 1.0]})
+
+
+@given(
+    st.floats(-100e-6, 100e-6),
+    st.lists(st.floats(0.0, 0.004), min_size=50, max_size=200),
+)
+def test_server_clock_map_tracks_drift_and_never_reports_negative_latency(
+    drift: float, delays: list[float]
+) -> None:
+    from gcs.mocap.source import ServerClockMap
+
+    m = ServerClockMap()
+    offset0 = 123.0
+    worst = 0.0
+    for k, delay in enumerate(delays * 10):
+        t_true = k * 30.0  # long gaps: hours of drift in a few hundred frames
+        t_server = t_true * (1.0 + drift)
+        t_rx = offset0 + t_true + delay
+        t_cap = m.to_local(t_server, t_rx)
+        assert t_cap <= t_rx + 1e-9
+        worst = max(worst, t_rx - t_cap)
+    # Latency estimate stays within jitter plus one inter-frame creep, however long it runs.
+    assert worst < 0.004 + 2e-4 * 30.0 + 1e-6

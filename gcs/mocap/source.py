@@ -4,8 +4,9 @@ Capture times: servers stamp frames on their own clock. ``ServerClockMap`` maps 
 GCS clock with the smallest offset seen so far (``t_received - t_server``), the usual
 one-way estimate: the fastest frame is taken as zero-latency, so reported latency is the
 delay *above* the fastest delivery (queueing, jitter), which is what grows when the link or
-the GCS falls behind. A server restart (timestamps going backwards) resets the map. Frames
-without a server timestamp are stamped on arrival.
+the GCS falls behind. The offset creeps up by at most 200 ppm so clock drift does not
+accumulate; a server restart (timestamps going backwards) resets the map. Frames without a
+server timestamp are stamped on arrival.
 
 ``make_pose_source(config, clock)`` is what the mission runner calls: a ``MockPoseSource``
 for ``system: mock``, otherwise a ``MocapPoseSource`` over the configured backend. Once
@@ -35,16 +36,26 @@ RECONNECT_BACKOFF_S = 1.0  # pause after a failed reconnect attempt
 
 
 class ServerClockMap:
-    """Maps server timestamps (s) to local clock seconds via the minimum observed offset."""
+    """Maps server timestamps (s) to local clock seconds via the minimum observed offset.
 
-    def __init__(self) -> None:
+    The offset may creep up by ``drift`` (s/s) between frames so that a server clock running
+    slower than ours (crystal drift, tens of ppm) does not make capture times fall further
+    and further behind over a long session.
+    """
+
+    def __init__(self, drift: float = 2e-4) -> None:
+        self._drift = drift
         self._offset = math.inf
         self._last_server = -math.inf
+        self._last_rx = -math.inf
 
     def to_local(self, t_server: float, t_received: float) -> float:
         if t_server < self._last_server:
             self._offset = math.inf  # server restarted its clock
+        elif math.isfinite(self._offset):
+            self._offset += self._drift * max(0.0, t_received - self._last_rx)
         self._last_server = t_server
+        self._last_rx = t_received
         self._offset = min(self._offset, t_received - t_server)
         return t_server + self._offset
 
