@@ -10,7 +10,8 @@ Timing: forwarding is driven by new pose samples (no extra timer latency) and li
 vehicle to ``rate_hz`` (a frame is forwarded when at least 80 % of the period has passed,
 so 100 Hz mocap gives an even 50 Hz and jitter does not halve the rate). Stale or frozen
 poses are never forwarded: the autopilot must see the gap and fall back. ``time_usec`` is
-the capture time in UNIX microseconds on the GCS clock (PX4 translates it with TIMESYNC).
+the capture time in UNIX microseconds on the GCS clock (PX4 translates it once TIMESYNC has
+converged, else stamps on arrival and relies on EKF2_EV_DELAY).
 The reset counter goes up when a vehicle's pose comes back after being stale, telling the
 EKF to expect a jump. Covariance: diagonal from ``position_std_m`` / ``attitude_std_rad``
 (upper-triangle row-major, 21 floats); unknown velocity is NaN with NaN covariance.
