@@ -268,3 +268,18 @@ def test_serial_device_link_over_a_pty() -> None:
             os.close(slave)
 
     asyncio.run(main())
+
+
+def test_udpin_port_already_taken_is_refused() -> None:
+    async def main() -> None:
+        clock = ScaledClock(SPEED)
+        port = free_udp_port()
+        first = Link(f"udpin:127.0.0.1:{port}", clock=clock)
+        async with first:
+            with pytest.raises(LinkOpenError, match=f"UDP port {port} on 127.0.0.1 is in use"):
+                await Link(f"udpin:127.0.0.1:{port}", clock=clock).open()
+        # and free again once the first link closed
+        async with Link(f"udpin:127.0.0.1:{port}", clock=clock) as again:
+            assert again.is_open
+
+    asyncio.run(main())

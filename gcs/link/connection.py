@@ -72,6 +72,20 @@ def _split_serial(url: str) -> tuple[str, int]:
     return url, DEFAULT_BAUD
 
 
+def _check_udp_port_free(host: str, port: int) -> None:
+    """Fail if another socket holds ``host:port``.
+
+    pymavlink binds udpin sockets with SO_REUSEADDR, with which Linux lets a second program
+    (another GCS, a second mission) share the port and silently take the vehicle's packets.
+    A probe bound without it fails with EADDRINUSE in that case.
+    """
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.bind((host, port))
+        except OSError as e:
+            raise OSError(e.errno, f"UDP port {port} on {host} is in use ({e.strerror})") from None
+
+
 class Link:
     """One connection; several vehicles may share it (routed by their system id)."""
 
@@ -160,6 +174,8 @@ class Link:
                 raise ValueError(f"expected {proto}:HOST:PORT")
             if proto == "tcp":
                 kw["retries"] = 1
+            if proto == "udpin":
+                _check_udp_port_free(host, int(port))
             return mavutil.mavlink_connection(u, **kw)
         device, baud = _split_serial(u)
         return mavutil.mavlink_connection(device, baud=baud, **kw)
