@@ -77,3 +77,27 @@ def test_rerun_of_a_bare_tlog_says_what_it_needs(
     tlog.write_bytes(b"")
     assert main(["replay", str(tlog), "--rerun", "--no-plots"]) == 2
     assert "needs the flight's mission.yaml" in capsys.readouterr().err
+
+
+def test_rerun_with_a_bad_table_names_the_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = _record(tmp_path, ticks=5)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("fileversion: 1\nname: x\n")
+    assert main(["replay", str(folder), "--rerun", "--qtable", str(bad), "--no-plots"]) == 2
+    assert str(bad) in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "replay",
+                str(folder),
+                "--rerun",
+                "--qtable",
+                str(tmp_path / "none.yaml"),
+                "--no-plots",
+            ]
+        )
+        == 2
+    )
+    assert "no such Q-table file" in capsys.readouterr().err

@@ -86,6 +86,10 @@ def _rerun(fl: object, qtable: str | None) -> int:
         print(f"gcs replay --rerun: {exc}", file=sys.stderr)
         return 2
     assert fl.controller is not None
-    report = rerun(fl.controller.ticks, factory, fl.controller.vehicle_names)
+    try:
+        report = rerun(fl.controller.ticks, factory, fl.controller.vehicle_names)
+    except ValueError as exc:  # ConfigError (a bad --qtable file) is a ValueError too
+        print(f"gcs replay --rerun: {exc}", file=sys.stderr)
+        return 2
     print(report.describe())
     return 0 if report.identical or qtable else 1

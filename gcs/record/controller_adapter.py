@@ -30,6 +30,12 @@ def controller_factory(
         ctl_mod = importlib.import_module("gcs.mission.controller")
     except ImportError as exc:
         raise RecordingError(f"--rerun: the mission controller is not available ({exc})") from None
+    names = tuple(fl.mission.vehicles)
+    if fl.controller.vehicle_names != names:
+        raise RecordingError(
+            f"{fl.source}: controller.log vehicles {list(fl.controller.vehicle_names)} do not match "
+            f"the mission's {list(names)}"
+        )
     if qtable is not None and not Path(qtable).is_file():
         raise RecordingError(f"{qtable}: no such Q-table file")
     # Replay points the mission's qtable at the folder's copy (None: the flight used fixed gains).
