@@ -52,6 +52,8 @@ def _free_ports(n: int) -> list[int]:
 def _mission(tmp_path: Path, autopilot: str = "px4", **sim_params: dict[str, float]) -> Path:
     """The shipped indoor mission on free loopback ports, with optional per-vehicle params."""
     data: dict[str, Any] = yaml.safe_load(MISSION.read_text())
+    if data.get("qtable"):  # the copy lives elsewhere: keep the reference valid
+        data["qtable"] = str((MISSION.parent / data["qtable"]).resolve())
     ports = _free_ports(2 * len(data["vehicles"]))
     for i, (name, v) in enumerate(data["vehicles"].items()):
         v["autopilot"] = autopilot

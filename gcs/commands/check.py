@@ -48,7 +48,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     p.add_argument("--rc", action="store_true", help="a safety pilot's RC transmitter is bound")
     p.add_argument(
-        "--timeout", type=float, default=5.0, help="seconds to wait for each vehicle's HEARTBEAT"
+        "--timeout",
+        type=float,
+        default=None,
+        help="seconds to wait for each vehicle's HEARTBEAT (default: flight.connect_timeout_s)",
     )
     p.set_defaults(func=run)
 
@@ -95,7 +98,10 @@ async def _main(args: argparse.Namespace, console: Console) -> int:
         site=cast(Literal["indoor", "outdoor"] | None, args.site),
         rc=args.rc,
     )
-    policy = CheckPolicy(heartbeat_timeout=args.timeout)
+    timeout = args.timeout if args.timeout is not None else mission.flight.connect_timeout_s
+    if not timeout > 0:
+        raise ConfigError(f"--timeout must be > 0, got {timeout}")
+    policy = CheckPolicy(heartbeat_timeout=timeout)
     async with CheckSession(mission, RealClock(), context=ctx, policy=policy) as session:
         with param_progress(console, ctx.vehicles) as progress:
             report = await session.check(progress)
