@@ -22,6 +22,7 @@ from gcs.check.audit import (
     evaluate,
     firmware_string,
     fix_value,
+    fixes,
     holds,
     identity_checks,
     swarm_checks,
@@ -162,16 +163,17 @@ def test_applying_every_fix_leaves_nothing_to_fix(
     """Rules on one parameter never contradict each other: their fixes converge to ok."""
     ctx = _ctx(autopilot, pose_source=pose, site=site, rc=rc)
     params = _defaults(PX4_PARAMS if autopilot == "px4" else ARDUPILOT_PARAMS) | raw
-    first = evaluate(RULES, params, _info(), ctx)
-    fixed = dict(params)
-    for v in first:
-        if v.verdict != "ok" and v.value is not None:
-            assert v.fix is not None, v
-            fixed[v.parameter] = v.fix
+    fixed = dict(params) | fixes(RULES, params, "alpha", ctx)
     again = evaluate(RULES, fixed, _info(), ctx)
     assert all(v.verdict == "ok" for v in again if v.value is not None), [
         v for v in again if v.verdict != "ok"
     ]
+    broken = [
+        v
+        for v in evaluate(RULES, params, _info(), ctx)
+        if v.verdict != "ok" and v.value is not None
+    ]
+    assert all(v.fix is not None for v in broken)
 
 
 @given(st.floats(min_value=0.3, max_value=1.0))

@@ -432,6 +432,25 @@ def evaluate(
     return out
 
 
+def fixes(
+    rules: Sequence[Rule],
+    params: Mapping[str, float],
+    vehicle: str,
+    mission_context: MissionContext,
+) -> dict[str, float]:
+    """``{parameter: value}`` that ``--fix`` would write to ``vehicle`` given its ``params``.
+
+    Applied on top of ``params`` they leave no parameter rule broken (a simulated vehicle
+    configured with them starts as a correctly set-up real one would).
+    """
+    info = VehicleInfo(name=vehicle, link="", reachable=True)
+    return {
+        v.parameter: v.fix
+        for v in evaluate(rules, params, info, mission_context)
+        if v.verdict != "ok" and v.fix is not None
+    }
+
+
 # -- identity, per vehicle and across the swarm -----------------------------------------------
 
 
