@@ -82,12 +82,15 @@ def _tree(p: FloatArray, k: int, d_com: float) -> tuple[NDArray[np.intp], FloatA
     dist, idx = cKDTree(p).query(p, k=k + 1, distance_upper_bound=d_com)
     dist = np.asarray(dist, dtype=np.float64).reshape(n, k + 1)
     idx = np.asarray(idx, dtype=np.intp).reshape(n, k + 1)
-    # The agent itself is usually column 0, but with coincident agents it can be anywhere
-    # (or absent): a stable sort moves its column last, then the last column is dropped.
-    is_self = idx == np.arange(n)[:, None]
-    order = np.argsort(is_self, axis=1, kind="stable")[:, :k]
-    idx = np.take_along_axis(idx, order, axis=1)
-    dist = np.take_along_axis(dist, order, axis=1)
+    own = np.arange(n)
+    if (idx[:, 0] == own).all():
+        idx, dist = idx[:, 1:], dist[:, 1:]
+    else:
+        # With coincident agents the agent itself can be in any column (or absent): a stable
+        # sort moves its column last, then the last column is dropped.
+        order = np.argsort(idx == own[:, None], axis=1, kind="stable")[:, :k]
+        idx = np.take_along_axis(idx, order, axis=1)
+        dist = np.take_along_axis(dist, order, axis=1)
     far = ~(dist < d_com)
     idx[far] = n
     dist[far] = np.inf
