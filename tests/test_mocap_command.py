@@ -5,9 +5,11 @@ from __future__ import annotations
 import math
 import socket
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+import yaml
 
 from gcs.cli import main
 from gcs.clock import ManualClock
@@ -18,6 +20,25 @@ from gcs.pose.mock import MockPoseSource, ScriptPose
 MISSION = (
     Path(__file__).resolve().parent.parent / "mission_configs" / "missions" / "indoor-px4.yaml"
 )
+BODIES3 = {"alpha": "cf1", "bravo": "cf2", "charlie": "cf3"}
+
+
+def mission_copy(
+    tmp_path: Path, mocap: dict[str, Any], ports: list[int] | None = None, indoor: bool = False
+) -> Path:
+    """The indoor mission with a mocap section, written to ``tmp_path`` (paths made absolute)."""
+    data = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
+    if data.get("qtable"):
+        data["qtable"] = str((MISSION.parent / data["qtable"]).resolve())
+    for k, veh in enumerate(data["vehicles"].values()):
+        if ports is not None:
+            veh["link"] = f"udpin:127.0.0.1:{ports[k]}"
+        if indoor:
+            veh.setdefault("sim", {})["indoor"] = True
+    data["mocap"] = mocap
+    path = tmp_path / "mission.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return path
 
 
 def closed_port() -> int:
@@ -49,16 +70,15 @@ def test_simulated_session_shows_every_body_fresh(
 def test_mission_with_mocap_section_uses_the_start_positions(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    mission = tmp_path / "indoor.yaml"
-    mission.write_text(
-        MISSION.read_text(encoding="utf-8")
-        + "mocap:\n  system: qualisys\n  bodies: {alpha: cf1, bravo: cf2, charlie: cf3}\n",
-        encoding="utf-8",
-    )
+    mission = mission_copy(tmp_path, {"system": "qualisys", "bodies": BODIES3})
     status = main(["mocap", str(mission), "--simulate", "--duration", "0.4"])
     out = capsys.readouterr().out
     assert status == EXIT_OK
-    assert "-3.200" in out and "-2.400" in out  # alpha's and charlie's start north
+    from gcs.config.mission import load_mission
+
+    for vehicle in load_mission(mission).vehicles.values():
+        north, east = vehicle.start
+        assert f"{north:+.3f}" in out and f"{east:+.3f}" in out
 
 
 def test_unreachable_server_is_exit_2_naming_host_and_port(
@@ -81,12 +101,7 @@ def test_forward_without_mission_is_a_clear_error(
 def test_mission_body_for_unknown_vehicle_names_the_key(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    mission = tmp_path / "indoor.yaml"
-    mission.write_text(
-        MISSION.read_text(encoding="utf-8")
-        + "mocap:\n  system: qualisys\n  bodies: {delta: cf4}\n",
-        encoding="utf-8",
-    )
+    mission = mission_copy(tmp_path, {"system": "qualisys", "bodies": {"delta": "cf4"}})
     assert main(["mocap", str(mission), "--duration", "0.2"]) == EXIT_ERROR
     assert "mocap.bodies.delta" in capsys.readouterr().err
 
@@ -125,13 +140,8 @@ def test_forward_feeds_the_simulated_indoor_vehicles(
     from sitl.fleet import Fleet
     from sitl.testing import free_udp_ports
 
-    text = MISSION.read_text(encoding="utf-8")
-    for default, port in zip((14540, 14541, 14542), free_udp_ports(3), strict=True):
-        text = text.replace(f"udpin:127.0.0.1:{default}", f"udpin:127.0.0.1:{port}")
-    text = text.replace("start: [", "sim: {indoor: true}, start: [")
-    text += "mocap:\n  system: qualisys\n  bodies: {alpha: cf1, bravo: cf2, charlie: cf3}\n"
-    path = tmp_path / "indoor.yaml"
-    path.write_text(text, encoding="utf-8")
+    mocap = {"system": "qualisys", "bodies": BODIES3}
+    path = mission_copy(tmp_path, mocap, ports=free_udp_ports(3), indoor=True)
     with Fleet.from_mission(load_mission(path), clock=ScaledClock(1.0)) as fleet:
         for name in ("alpha", "bravo", "charlie"):
             fleet[name].set_param("EKF2_EV_CTRL", 11)

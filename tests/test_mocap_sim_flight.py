@@ -10,6 +10,9 @@ from __future__ import annotations
 import asyncio
 import time
 from pathlib import Path
+from typing import Any
+
+import yaml
 
 from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
@@ -24,20 +27,30 @@ MISSION = (
 )
 
 
-def indoor_mission(tmp_path: Path) -> Path:
-    ports = free_udp_ports(3)
-    text = MISSION.read_text(encoding="utf-8")
-    for default, port in zip((14540, 14541, 14542), ports, strict=True):
-        text = text.replace(f"udpin:127.0.0.1:{default}", f"udpin:127.0.0.1:{port}")
-    text = text.replace("start: [", "sim: {indoor: true}, start: [")
-    text += "mocap:\n  system: qualisys\n  bodies: {alpha: cf1, bravo: cf2, charlie: cf3}\n"
-    path = tmp_path / "indoor-mocap.yaml"
-    path.write_text(text, encoding="utf-8")
+def mission_copy(
+    tmp_path: Path, mocap: dict[str, Any], ports: list[int] | None = None, indoor: bool = False
+) -> Path:
+    """The indoor mission with a mocap section, written to ``tmp_path`` (paths made absolute)."""
+    data = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
+    if data.get("qtable"):
+        data["qtable"] = str((MISSION.parent / data["qtable"]).resolve())
+    for k, veh in enumerate(data["vehicles"].values()):
+        if ports is not None:
+            veh["link"] = f"udpin:127.0.0.1:{ports[k]}"
+        if indoor:
+            veh.setdefault("sim", {})["indoor"] = True
+    data["mocap"] = mocap
+    path = tmp_path / "mission.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
     return path
 
 
 def test_each_indoor_vehicle_gets_its_position_from_mocap(tmp_path: Path) -> None:
-    mission = load_mission(indoor_mission(tmp_path))
+    bodies = {"alpha": "cf1", "bravo": "cf2", "charlie": "cf3"}
+    path = mission_copy(
+        tmp_path, {"system": "qualisys", "bodies": bodies}, ports=free_udp_ports(3), indoor=True
+    )
+    mission = load_mission(path)
     assert mission.mocap is not None
     clock = ScaledClock(2.0)
     names = list(mission.vehicles)
