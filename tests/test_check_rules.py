@@ -13,21 +13,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink import mavutil
 
-from gcs.check.audit import (
-    MissionContext,
-    VehicleInfo,
-    VehiclePlan,
-    decode_version,
-    encode_version,
-    evaluate,
-    firmware_string,
-    fix_value,
-    fixes,
-    holds,
-    identity_checks,
-    swarm_checks,
-)
+from gcs.check.audit import evaluate, fix_value, fixes, holds
 from gcs.check.context import fence_refs, mission_context
+from gcs.check.identity import identity_checks, swarm_checks
+from gcs.check.model import MissionContext, VehicleInfo, VehiclePlan
+from gcs.check.names import decode_version, encode_version, firmware_string
 from gcs.check.report import CheckReport, VehicleReport, audit_passes, exit_status
 from gcs.check.rules import RULES, Autopilot, Ref, Rule, parameter_names, resolve, rules_for
 from gcs.config.mission import load_mission

@@ -19,10 +19,11 @@ from typing import Any
 import pytest
 import yaml
 
-from gcs.check.audit import Verdict
 from gcs.check.context import mission_context
+from gcs.check.fix import apply_fix
+from gcs.check.model import Verdict
 from gcs.check.report import CheckReport, audit_passes, exit_status, failure_rows
-from gcs.check.run import CheckPolicy, CheckSession, apply_fix, run_check
+from gcs.check.run import CheckPolicy, CheckSession, run_check
 from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.link import LinkManager

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from gcs.check.audit import MissionContext, VehiclePlan
+from gcs.check.model import MissionContext, VehiclePlan
 from gcs.config.mission import MissionConfig
 
 FENCE_MARGIN_M = 1.0  # beyond the farthest arena corner

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from gcs.check.audit import MissionContext, Outcome, VehicleInfo, Verdict, worst
+from gcs.check.model import MissionContext, Outcome, VehicleInfo, Verdict, worst
 
 EXIT_OK = 0
 EXIT_FAIL = 1

@@ -1,15 +1,12 @@
-"""Talk to the vehicles for the audit: identify each, read its parameters, and apply ``--fix``.
+"""Talk to the vehicles for the audit: identify each and read its parameters.
 
 ``run_check`` connects through ``gcs.link`` (a ``LinkManager`` of the mission's links, the
 caller's or its own), waits for every vehicle's HEARTBEAT, asks for AUTOPILOT_VERSION, notes
 from the raw packets whether the vehicle speaks MAVLink 2 and signs, reads the parameters the
 rules name (by name, with the link layer's retries), and judges it all with ``gcs.check.audit``.
 A vehicle heard on its link under another system id than the mission's is still identified
-(under the id it uses) so the report can say which id it has.
-
-``apply_fix`` writes the recommended values after showing the diff and asking, never to an
-armed vehicle (the armed flag of a fresh HEARTBEAT is checked right before each write), and
-reads each value back to confirm it.
+(under the id it uses) so the report can say which id it has. ``CheckSession`` keeps the
+links open between a check and ``gcs.check.fix.apply_fix``.
 """
 
 from __future__ import annotations
@@ -18,24 +15,15 @@ import asyncio
 import contextlib
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
 
 from pymavlink import mavutil
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-from rich.table import Table
 
-from gcs.check.audit import (
-    AUTOPILOT_IDS,
-    ROW_PARAMS,
-    MissionContext,
-    VehicleInfo,
-    Verdict,
-    evaluate,
-    identity_checks,
-    swarm_checks,
-)
+from gcs.check.audit import evaluate
 from gcs.check.context import mission_context
+from gcs.check.identity import AUTOPILOT_IDS, ROW_PARAMS, identity_checks, swarm_checks
+from gcs.check.model import MissionContext, VehicleInfo, Verdict
 from gcs.check.report import CheckReport, VehicleReport
 from gcs.check.rules import RULES, Rule, rules_for
 from gcs.clock import Clock
@@ -44,14 +32,12 @@ from gcs.link import (
     CommandDenied,
     CommandPolicy,
     CommandTimeout,
-    LinkError,
     LinkManager,
     ParamError,
     ParamPolicy,
     Vehicle,
     VehicleState,
     param_read,
-    param_set,
     request_message,
 )
 from gcs.link.connection import Link
@@ -339,151 +325,6 @@ async def run_check(
     """Audit every vehicle of ``mission`` once (the preflight entry point)."""
     async with CheckSession(mission, clock, manager=manager, context=context, policy=policy) as s:
         return await s.check(progress)
-
-
-# -- fixing --------------------------------------------------------------------------------------
-
-FixStatus = Literal["written", "refused", "failed", "skipped"]
-
-
-@dataclass(frozen=True)
-class FixOutcome:
-    vehicle: str
-    parameter: str
-    old: float | None
-    new: float
-    status: FixStatus
-    message: str
-
-
-@dataclass(frozen=True)
-class FixResult:
-    outcomes: tuple[FixOutcome, ...]
-    reboot: tuple[str, ...] = ()  # vehicles that need a reboot for a written value to apply
-
-    @property
-    def written(self) -> list[FixOutcome]:
-        return [o for o in self.outcomes if o.status == "written"]
-
-    @property
-    def ok(self) -> bool:
-        return all(o.status == "written" for o in self.outcomes)
-
-
-def planned_fixes(report: CheckReport) -> list[Verdict]:
-    """The rows ``--fix`` would write: parameters not ok that have a fix."""
-    return [
-        v
-        for r in report.vehicles.values()
-        if r.info.reachable
-        for v in r.verdicts
-        if v.verdict != "ok" and v.fix is not None and isinstance(v.value, float)
-    ]
-
-
-def diff_table(fixes: Sequence[Verdict]) -> Table:
-    t = Table(title="gcs check --fix: parameters to write")
-    for col in ("vehicle", "parameter", "now", "write", "verdict", "note"):
-        t.add_column(col)
-    for v in fixes:
-        note = "reboot to apply" if v.reboot else ""
-        t.add_row(v.vehicle, v.parameter, f"{v.value:g}", f"{v.fix:g}", v.verdict, note)
-    return t
-
-
-def _fresh_disarmed(state: VehicleState, clock: Clock, policy: CheckPolicy) -> str | None:
-    """None when the vehicle is known disarmed right now, else why not to write."""
-    hb = state.heartbeat
-    if hb is None or clock.now() - hb.received > policy.armed_fresh_s:
-        return f"vehicle {state.name!r}: no fresh HEARTBEAT, cannot tell it is disarmed"
-    if hb.armed:
-        return f"vehicle {state.name!r} is armed: refusing to write parameters (disarm it first)"
-    return None
-
-
-async def apply_fix(
-    report: CheckReport,
-    session: CheckSession,
-    *,
-    yes: bool = False,
-    confirm: Callable[[str], bool] | None = None,
-    console: Console | None = None,
-) -> FixResult:
-    """Write every planned fix of ``report`` after showing the diff and asking (unless ``yes``).
-
-    Never writes to an armed vehicle; each write is confirmed by the vehicle's PARAM_VALUE and
-    then read back. A vehicle that turns out armed keeps its remaining values unwritten.
-    """
-    con = console or Console()
-    fixes = planned_fixes(report)
-    if not fixes:
-        con.print("gcs check --fix: nothing to write")
-        return FixResult(())
-    con.print(diff_table(fixes))
-    if not yes:
-        ask = confirm or (lambda q: con.input(q + " [y/N] ").strip().lower() in ("y", "yes"))
-        if not ask(f"write {len(fixes)} parameter(s)?"):
-            con.print("gcs check --fix: nothing written")
-            return FixResult(
-                tuple(
-                    FixOutcome(
-                        v.vehicle,
-                        v.parameter,
-                        _f(v.value),
-                        float(v.fix or 0),
-                        "skipped",
-                        "declined",
-                    )
-                    for v in fixes
-                )
-            )
-    outcomes: list[FixOutcome] = []
-    reboot: list[str] = []
-    by_vehicle: dict[str, list[Verdict]] = {}
-    for v in fixes:
-        by_vehicle.setdefault(v.vehicle, []).append(v)
-    for name, rows in by_vehicle.items():
-        found = session.state_of(name)
-        stop: str | None = None if found else f"vehicle {name!r}: not connected"
-        for v in rows:
-            new = float(v.fix or 0.0)
-            if found is not None and stop is None:
-                link, state = found
-                stop = _fresh_disarmed(state, session.clock, session.policy)
-            if stop is not None:
-                outcomes.append(FixOutcome(name, v.parameter, _f(v.value), new, "refused", stop))
-                continue
-            assert found is not None
-            link, state = found
-            try:
-                await param_set(link, state, v.parameter, new, policy=session.policy.params)
-                back = await param_read(link, state, v.parameter, policy=session.policy.params)
-            except (ParamError, LinkError) as e:
-                outcomes.append(FixOutcome(name, v.parameter, _f(v.value), new, "failed", str(e)))
-                continue
-            if abs(float(back.value) - new) > 1e-5 * max(1.0, abs(new)):
-                msg = f"vehicle {name!r}: {v.parameter} reads back {back.value}, wrote {new:g}"
-                outcomes.append(FixOutcome(name, v.parameter, _f(v.value), new, "failed", msg))
-                continue
-            outcomes.append(
-                FixOutcome(name, v.parameter, _f(v.value), new, "written", "written and read back")
-            )
-            if v.reboot and name not in reboot:
-                reboot.append(name)
-    result = FixResult(tuple(outcomes), tuple(reboot))
-    for o in outcomes:
-        if o.status != "written":
-            con.print(
-                f"{o.vehicle}: {o.parameter} not written: {o.message}", style="red", markup=False
-            )
-    con.print(f"gcs check --fix: {len(result.written)} of {len(outcomes)} written and read back")
-    for name in reboot:
-        con.print(f"{name}: reboot the vehicle for the new values to take effect", style="yellow")
-    return result
-
-
-def _f(v: float | str | None) -> float | None:
-    return v if isinstance(v, float) else None
 
 
 # -- the progress bar ----------------------------------------------------------------------------

@@ -20,8 +20,9 @@ from rich.markup import escape
 from rich.table import Table
 
 from gcs.check.context import mission_context
+from gcs.check.fix import apply_fix
 from gcs.check.report import EXIT_ERROR, CheckReport, exit_status
-from gcs.check.run import CheckPolicy, CheckSession, apply_fix, param_progress
+from gcs.check.run import CheckPolicy, CheckSession, param_progress
 from gcs.clock import RealClock
 from gcs.config import ConfigError
 from gcs.config.mission import load_mission
