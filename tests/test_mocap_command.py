@@ -76,9 +76,10 @@ def test_mission_with_mocap_section_uses_the_start_positions(
     assert status == EXIT_OK
     from gcs.config.mission import load_mission
 
-    for vehicle in load_mission(mission).vehicles.values():
-        north, east = vehicle.start
-        assert f"{north:+.3f}" in out and f"{east:+.3f}" in out
+    rows = {line.split()[1]: line.split() for line in out.splitlines() if line.startswith("cf")}
+    for name, vehicle in load_mission(mission).vehicles.items():
+        north, east, down = (float(v) for v in rows[name][2:5])
+        assert (north, east, down) == pytest.approx((*vehicle.start, 0.0), abs=2e-3)
 
 
 def test_unreachable_server_is_exit_2_naming_host_and_port(
