@@ -53,6 +53,7 @@ _6D_HEADER = struct.Struct("<ihh")
 _6D_BODY = struct.Struct("<12f")
 _NAN_BODY = _6D_BODY.pack(*([math.nan] * 12))
 MAX_PACKET = 1 << 20  # a command larger than this is a broken client
+MAX_BACKLOG = 1 << 20  # bytes queued for one client before its frames are dropped
 
 
 def packet(kind: int, payload: bytes) -> bytes:
@@ -211,7 +212,9 @@ class QtmServer:
                     if not c.stream_every:
                         continue
                     c.counter += 1
-                    if c.counter % c.stream_every == 0:
+                    # A client that stops reading gets frames dropped, not an unbounded queue.
+                    backlog = c.writer.transport.get_write_buffer_size()
+                    if c.counter % c.stream_every == 0 and backlog < MAX_BACKLOG:
                         c.writer.write(data)
                 if self._on_frame_sent is not None:
                     self._on_frame_sent(self.frame_number, sent_at)
