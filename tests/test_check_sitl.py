@@ -187,7 +187,9 @@ def test_cli_exit_status_and_json_report(tmp_path: Path) -> None:
     out = tmp_path / "report.json"
     with _fleet(mission, ScaledClock(SPEED)):
         status = main(["check", str(path), "--pose-source", "mocap", "--json", str(out)])
+        fixed = main(["check", str(path), "--pose-source", "mocap", "--fix", "--yes"])
     assert status == 1
+    assert fixed == 0  # the second audit, after --fix, passes
     report = json.loads(out.read_text())
     assert report["passes"] is False
     rows = {v["parameter"]: v for v in report["vehicles"]["alpha"]["verdicts"]}

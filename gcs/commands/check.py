@@ -20,7 +20,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from gcs.check.context import mission_context
-from gcs.check.fix import apply_fix
+from gcs.check.fix import apply_fix, planned_fixes
 from gcs.check.report import EXIT_ERROR, CheckReport, exit_status
 from gcs.check.run import CheckPolicy, CheckSession, param_progress
 from gcs.clock import RealClock
@@ -81,7 +81,7 @@ def vehicle_table(report: CheckReport, name: str) -> Table:
     return t
 
 
-def print_report(report: CheckReport, console: Console) -> None:
+def print_report(report: CheckReport, console: Console, hint_fix: bool = True) -> None:
     console.print(f"mission {report.context.mission}: {report.context.describe()}", markup=False)
     for name in report.vehicles:
         console.print(vehicle_table(report, name))
@@ -89,6 +89,12 @@ def print_report(report: CheckReport, console: Console) -> None:
     warns = sum(1 for v in report.verdicts if v.verdict == "warn")
     verdict = "FAIL" if fails else "PASS"
     console.print(f"gcs check: {verdict} ({fails} fail, {warns} warn)")
+    fixable = planned_fixes(report)
+    if fixable and hint_fix:
+        console.print(
+            f"{len(fixable)} value(s) can be written with `gcs check MISSION.yaml --fix`",
+            markup=False,
+        )
 
 
 async def _main(args: argparse.Namespace, console: Console) -> int:
@@ -106,13 +112,13 @@ async def _main(args: argparse.Namespace, console: Console) -> int:
     async with CheckSession(mission, RealClock(), context=ctx, policy=policy) as session:
         with param_progress(console, ctx.vehicles) as progress:
             report = await session.check(progress)
-        print_report(report, console)
+        print_report(report, console, hint_fix=not args.fix)
         if args.fix:
             await apply_fix(report, session, yes=args.yes, console=console)
             console.print("gcs check: checking again after --fix")
             with param_progress(console, ctx.vehicles) as progress:
                 report = await session.check(progress)
-            print_report(report, console)
+            print_report(report, console, hint_fix=False)
     if args.json:
         Path(args.json).write_text(json.dumps(report.to_json(), indent=2), encoding="utf-8")
         console.print(f"report written to {args.json}")
