@@ -57,7 +57,7 @@ def mocap_file(tmp_path: Path, extra: str = "") -> Path:
     return p
 
 
-def test_simulated_session_shows_every_body_fresh(
+def test_simulated_server_shows_every_body_fresh(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     status = main(["mocap", str(mocap_file(tmp_path)), "--simulate", "--duration", "0.4"])

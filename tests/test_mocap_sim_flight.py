@@ -17,7 +17,7 @@ import yaml
 from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
 from gcs.link.manager import LinkManager
-from gcs.mocap.session import ForwardingPoseSource, mocap_pose_source
+from gcs.mocap.mission_source import ForwardingPoseSource, mocap_pose_source
 from sitl.fleet import Fleet
 from sitl.mocap_bridge import serve_mission_mocap
 from sitl.testing import free_udp_ports

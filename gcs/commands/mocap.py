@@ -136,7 +136,7 @@ def _start_poses(config: MocapConfig, mission: Any) -> dict[str, tuple[Any, Any,
     return poses
 
 
-async def session(
+async def monitor(
     config: MocapConfig,
     mission: Any,
     *,
@@ -221,7 +221,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         config, mission = load(args.config)
         return asyncio.run(
-            session(
+            monitor(
                 config,
                 mission,
                 forward=args.forward,

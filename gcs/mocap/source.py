@@ -40,7 +40,7 @@ class ServerClockMap:
 
     The offset may creep up by ``drift`` (s/s) between frames so that a server clock running
     slower than ours (crystal drift, tens of ppm) does not make capture times fall further
-    and further behind over a long session.
+    and further behind over a long flight day.
     """
 
     def __init__(self, drift: float = 2e-4) -> None:
