@@ -110,6 +110,7 @@ def synthetic_flight(
     for k in range(steps):
         t = k / rate_hz
         tw = t_wall0 + t
+        pct = max(0, int(100 - 2 * t))
         leader = np.array([-3.0 + 0.3 * t, 0.0, -1.2])
         ang = 0.2 * t + 2 * np.pi * np.arange(n) / n
         radius = 0.7 + 0.2 * np.sin(0.3 * t)
@@ -141,7 +142,7 @@ def synthetic_flight(
         for i, mav in enumerate(vehicles):
             if k % int(rate_hz) == 0:
                 tlog.write(heartbeat(mav), tw)
-                tlog.write(sys_status(mav, int(16800 - 40 * t - 100 * i), int(100 - 2 * t)), tw)
+                tlog.write(sys_status(mav, max(0, int(16800 - 40 * t - 100 * i)), pct), tw)
             tlog.write(local_position(mav, int(1000 * t), pos[i], vel[i]), tw + 0.004)
             tlog.write(setpoint(gcs, sysids[i], int(1000 * t), sent[i]), tw + 0.001)
         if k == steps // 3:
@@ -151,3 +152,16 @@ def synthetic_flight(
     ctl.close()
     ff.close()
     return ticks
+
+
+def replay_cli(argv: list[str]) -> int:
+    """``gcs replay ...`` through its own parser only (other subcommands are not imported)."""
+    import argparse
+
+    from gcs.commands import replay
+
+    parser = argparse.ArgumentParser(prog="gcs")
+    replay.register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(argv)
+    status: int = args.func(args)
+    return status

@@ -19,6 +19,7 @@ from tests.test_record_helpers import (
     encoder,
     heartbeat,
     local_position,
+    replay_cli,
     statustext,
     synthetic_flight,
     sys_status,
@@ -114,7 +115,7 @@ def test_flight_folder_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     folder = tmp_path / "20251206T054640Z-indoor-px4"
     folder.mkdir()
     ticks = synthetic_flight(folder, MISSION)
-    assert main(["replay", str(folder), "--hard-min", "0.9"]) == 0
+    assert replay_cli(["replay", str(folder), "--hard-min", "0.9"]) == 0
     out = capsys.readouterr().out
     m = json.loads((folder / "replay" / "metrics.json").read_text())
     assert set(m["vehicles"]) == {"alpha", "bravo", "charlie"}
@@ -184,8 +185,8 @@ def test_pair_distances_do_not_bridge_a_lost_link() -> None:
 
 
 def test_not_a_flight_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["replay", str(tmp_path / "nope")]) == 2
+    assert replay_cli(["replay", str(tmp_path / "nope")]) == 2
     assert "no such flight folder or tlog file" in capsys.readouterr().err
     (tmp_path / "empty").mkdir()
-    assert main(["replay", str(tmp_path / "empty")]) == 2
+    assert replay_cli(["replay", str(tmp_path / "empty")]) == 2
     assert "neither mavlink.tlog nor controller.log" in capsys.readouterr().err

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs.cli import main
 from gcs.config.mission import load_mission
 from gcs.mission.controller import Controller
 from gcs.record.flight_folder import FlightFolder
+from tests.test_record_helpers import replay_cli
 
 ROOT = Path(__file__).parent.parent / "mission_configs"
 TABLE = ROOT / "qtables" / "paper-table-a1.yaml"
@@ -49,7 +49,7 @@ def test_rerun_reproduces_the_recorded_flight(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     folder = _record(tmp_path)
-    assert main(["replay", str(folder), "--rerun", "--no-plots"]) == 0
+    assert replay_cli(["replay", str(folder), "--rerun", "--no-plots"]) == 0
     out = capsys.readouterr().out
     assert "rerun: 250 ticks, every decision and setpoint identical (bit for bit)" in out
 
@@ -63,7 +63,7 @@ def test_rerun_with_another_table_lists_the_differences(
     data["values"] = {s: list(reversed(row)) for s, row in data["values"].items()}
     other = tmp_path / "reversed.yaml"
     other.write_text(yaml.safe_dump(data))
-    assert main(["replay", str(folder), "--rerun", "--qtable", str(other), "--no-plots"]) == 0
+    assert replay_cli(["replay", str(folder), "--rerun", "--qtable", str(other), "--no-plots"]) == 0
     out = capsys.readouterr().out
     assert "ticks differ" in out
     assert "action: recorded A" in out and "tick 0 t=0.000" in out
@@ -75,7 +75,7 @@ def test_rerun_of_a_bare_tlog_says_what_it_needs(
 ) -> None:
     tlog = tmp_path / "x.tlog"
     tlog.write_bytes(b"")
-    assert main(["replay", str(tlog), "--rerun", "--no-plots"]) == 2
+    assert replay_cli(["replay", str(tlog), "--rerun", "--no-plots"]) == 2
     assert "needs the flight's mission.yaml" in capsys.readouterr().err
 
 
@@ -85,10 +85,10 @@ def test_rerun_with_a_bad_table_names_the_file(
     folder = _record(tmp_path, ticks=5)
     bad = tmp_path / "bad.yaml"
     bad.write_text("fileversion: 1\nname: x\n")
-    assert main(["replay", str(folder), "--rerun", "--qtable", str(bad), "--no-plots"]) == 2
+    assert replay_cli(["replay", str(folder), "--rerun", "--qtable", str(bad), "--no-plots"]) == 2
     assert str(bad) in capsys.readouterr().err
     assert (
-        main(
+        replay_cli(
             [
                 "replay",
                 str(folder),

@@ -83,14 +83,17 @@ def pair_series(ticks: list[TickRecord]) -> tuple[np.ndarray, list[tuple[int, in
 
 
 def world_contacts(pos: np.ndarray, world: World, body_radius: float) -> dict[str, np.ndarray]:
-    """Boolean (N,) per kind: overlaps an obstacle, crosses a wall or the ceiling."""
-    north, east, alt = pos[:, 0], pos[:, 1], -pos[:, 2]
-    obstacle = np.zeros(len(pos), dtype=bool)
+    """Boolean ``pos.shape[:-1]`` per kind: overlaps an obstacle, crosses a wall or the ceiling.
+
+    ``pos`` is ``(..., 3)`` NED: one tick's ``(N, 3)`` or a whole log's ``(T, N, 3)``.
+    """
+    north, east, alt = pos[..., 0], pos[..., 1], -pos[..., 2]
+    obstacle = np.zeros(pos.shape[:-1], dtype=bool)
     for c in world.cylinders():
         horiz = np.hypot(north - c.center[0], east - c.center[1])
         obstacle |= (horiz < c.radius + body_radius) & (alt < c.height + body_radius)
     for s in world.spheres():
-        obstacle |= np.linalg.norm(pos - s.center_ned(), axis=1) < s.radius + body_radius
+        obstacle |= np.linalg.norm(pos - s.center_ned(), axis=-1) < s.radius + body_radius
     ar = world.arena
     wall = (
         (north < ar.north[0] + body_radius)
@@ -159,19 +162,20 @@ def controller_metrics(
     else:
         min_sep, min_t, min_pair = float("inf"), float("nan"), None
     collisions = {"too_close": _onsets(np.nan_to_num(d, nan=np.inf) < params.hard_min)}
+    pos = np.array([r.positions for r in ticks])  # (T, N, 3)
+    act = np.array([r.active for r in ticks])  # (T, N)
     cov = None
     if world is not None:
-        per_kind: dict[str, list[np.ndarray]] = {"obstacle": [], "wall": []}
-        for r in ticks:
-            for kind, flags in world_contacts(r.positions, world, params.body_radius).items():
-                per_kind[kind].append(flags & r.active)
-        for kind, rows in per_kind.items():
-            collisions[kind] = _onsets(np.array(rows))
+        for kind, flags in world_contacts(pos, world, params.body_radius).items():
+            collisions[kind] = _onsets(flags & act)
         cov = coverage(ticks, world, params.coverage_radius, params.coverage_cell)
+    changed = np.any(
+        np.array([r.commanded for r in ticks]) != np.array([r.sent for r in ticks]), axis=-1
+    )
     limited = {}
     for i, name in enumerate(names):
-        diff = [not np.array_equal(r.commanded[i], r.sent[i]) for r in ticks if r.active[i]]
-        limited[name] = float(np.mean(diff)) if diff else 0.0
+        n_active = int(act[:, i].sum())
+        limited[name] = float(changed[act[:, i], i].sum() / n_active) if n_active else 0.0
     duration = float(t[-1] - t[0])
     return ControllerMetrics(
         ticks=len(ticks),
