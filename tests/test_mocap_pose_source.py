@@ -141,3 +141,17 @@ def test_server_clock_map_tracks_drift_and_never_reports_negative_latency(
         worst = max(worst, t_rx - t_cap)
     # Latency estimate stays within jitter plus one inter-frame creep, however long it runs.
     assert worst < 0.004 + 2e-4 * 30.0 + 1e-6
+
+
+def test_a_failing_callback_neither_stops_the_others_nor_the_source() -> None:
+    buf = PoseBuffer(["alpha"])
+    seen: list[int] = []
+
+    def broken(_v: str, _s: PoseSample) -> None:
+        raise RuntimeError("consumer bug")
+
+    buf.on_pose(broken)
+    buf.on_pose(lambda _v, s: seen.append(s.frame_number))
+    assert buf.publish("alpha", sample(1.0, frame=7))
+    assert seen == [7]
+    assert buf.callback_errors == 1

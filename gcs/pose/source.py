@@ -23,6 +23,7 @@ to the event loop first.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections import deque
 from collections.abc import Callable, Iterable
@@ -34,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
+LOG = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, slots=True)
@@ -161,6 +163,7 @@ class PoseBuffer:
         self._tracks: dict[str, _Track] = {n: _Track() for n in names}
         self._callbacks: list[PoseCallback] = []
         self._counts: dict[str, int] = dict.fromkeys(names, 0)
+        self.callback_errors = 0
 
     @property
     def vehicles(self) -> tuple[str, ...]:
@@ -193,7 +196,13 @@ class PoseBuffer:
         tr.latencies.append(sample.latency)
         self._counts[vehicle] += 1
         for cb in tuple(self._callbacks):
-            cb(vehicle, sample)
+            try:
+                cb(vehicle, sample)
+            except Exception:
+                # A failing consumer must not take the source down with it (the call comes
+                # from inside the mocap client's receive path) nor starve the others.
+                self.callback_errors += 1
+                LOG.exception("pose callback %r failed for %s", cb, vehicle)
         return True
 
     def latest(self, vehicle: str) -> PoseSample | None:
