@@ -50,7 +50,10 @@ def statustext(mav: Mav, severity: int, text: str) -> bytes:
 
 
 def setpoint(mav: Mav, target: int, t_ms: int, vel: np.ndarray) -> bytes:
-    mask = 0b0000_1111_1100_0111  # use velocity only
+    ignore = ("X", "Y", "Z", "AX", "AY", "AZ", "YAW", "YAW_RATE")  # velocity only
+    mask = 0
+    for name in ignore:
+        mask |= getattr(ML, f"POSITION_TARGET_TYPEMASK_{name}_IGNORE")
     msg = mav.set_position_target_local_ned_encode(
         t_ms, target, 1, ML.MAV_FRAME_LOCAL_NED, mask, 0, 0, 0, *map(float, vel), 0, 0, 0, 0, 0
     )

@@ -190,3 +190,19 @@ def test_not_a_flight_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFix
     (tmp_path / "empty").mkdir()
     assert replay_cli(["replay", str(tmp_path / "empty")]) == 2
     assert "neither mavlink.tlog nor controller.log" in capsys.readouterr().err
+
+
+def test_replay_of_a_crashed_flight_notes_the_cut(tmp_path: Path) -> None:
+    folder = tmp_path / "crashed"
+    folder.mkdir()
+    ticks = synthetic_flight(folder, MISSION, duration=5.0)
+    for name, cut in (("mavlink.tlog", 37), ("controller.log", 101)):
+        p = folder / name
+        p.write_bytes(p.read_bytes()[:-cut])
+    fl = rp_mod.load_flight(folder)
+    rp = rp_mod.analyse(fl, ReplayParams())
+    m = rp_mod.metrics_dict(rp)
+    assert m["controller"]["ticks"] == len(ticks) - 1
+    assert m["tlog"]["truncated_bytes"] > 0
+    assert any("controller.log: last" in n for n in m["notes"])
+    assert any("tlog: last" in n for n in m["notes"])

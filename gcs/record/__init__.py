@@ -6,9 +6,9 @@ loop (``records.TickRecord``); ``replay``, ``rerun``, ``plots`` and the ``*_metr
 those files back into numbers, figures and what-if comparisons.
 """
 
-from gcs.record.controller_log import ControllerLogWriter, read_controller_log
+from gcs.record.controller_log import ControllerLogWriter, load_controller_log, read_controller_log
 from gcs.record.errors import RecordingError
-from gcs.record.flight_folder import FlightFolder, check_writable
+from gcs.record.flight_folder import FlightFolder, check_writable, required_bytes
 from gcs.record.records import TickRecord
 from gcs.record.tlog import TlogWriter, read_tlog, read_tlog_raw
 
@@ -19,7 +19,9 @@ __all__ = [
     "TickRecord",
     "TlogWriter",
     "check_writable",
+    "load_controller_log",
     "read_controller_log",
     "read_tlog",
     "read_tlog_raw",
+    "required_bytes",
 ]
