@@ -85,3 +85,15 @@ def test_blocking_library_connect_is_bounded_and_names_host_and_port(kind: str) 
         assert not backend.connected
 
     asyncio.run(body())
+
+
+def test_junk_attitudes_are_dropped_not_raised() -> None:
+    frame = frame_from_bodies(
+        1,
+        [
+            ("lost", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)),
+            ("nan", (0.0, 0.0, 0.0), (float("nan"), 0.0, 0.0, 0.0)),
+            ("ok", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)),
+        ],
+    )
+    assert [b.name for b in frame.bodies] == ["ok"]

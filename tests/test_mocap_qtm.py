@@ -210,3 +210,26 @@ def test_source_reconnects_after_the_server_restarts() -> None:
                 await second.stop()
 
     run(body())
+
+
+def test_corrupt_bodies_are_skipped_and_counted() -> None:
+    from gcs.mocap.backends import BodyFrame, MocapFrame
+
+    src = MocapPoseSource(config(1), RealClock())
+    nan_rot = np.full((3, 3), np.nan)
+    src.handle_frame(
+        MocapFrame(
+            1,
+            None,
+            (
+                BodyFrame("cf1", np.array([np.nan, 0.0, 0.0]), np.eye(3)),
+                BodyFrame("cf2", np.zeros(3), nan_rot),
+                BodyFrame("cf3", np.array([1.0, 2.0, 3.0]), np.eye(3)),
+            ),
+        )
+    )
+    assert src.bad_bodies == 2
+    assert src.latest("alpha") is None and src.latest("bravo") is None
+    s = src.latest("charlie")
+    assert s is not None
+    np.testing.assert_allclose(s.position_ned, [1.0, -2.0, -3.0])

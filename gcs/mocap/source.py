@@ -74,6 +74,7 @@ class MocapPoseSource(BufferedPoseSource):
         self._vehicle_of_body = config.vehicle_of_body
         self._clock_map = ServerClockMap()
         self.frames_received = 0
+        self.bad_bodies = 0
         self.server_bodies: list[str] | None = None
         self._started = False
         self._watchdog: asyncio.Task[None] | None = None
@@ -144,10 +145,13 @@ class MocapPoseSource(BufferedPoseSource):
             vehicle = self._vehicle_of_body.get(body.name)
             if vehicle is None:
                 continue  # a rigid body that is not one of ours
+            if not np.all(np.isfinite(body.position_m)) or (
+                body.rotation is not None and not np.all(np.isfinite(body.rotation))
+            ):
+                self.bad_bodies += 1
+                continue  # an untracked or corrupt body: skip it, it goes stale
             pos = self._conv.position_to_ned(body.position_m)
             quat = None if body.rotation is None else self._conv.rotation_to_ned(body.rotation)
-            if not np.all(np.isfinite(pos)):
-                continue
             self.buffer.publish(vehicle, PoseSample(pos, quat, t_cap, t_rx, frame.frame_number))
 
 

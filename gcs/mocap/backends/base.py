@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol, TypeVar
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+
+from gcs.mocap.frames import quat_to_matrix
 
 T = TypeVar("T")
 
@@ -43,6 +46,15 @@ class MocapFrame:
 
 
 FrameHandler = Callable[[MocapFrame], None]
+
+
+def rotation_from_wxyz(q_wxyz: ArrayLike) -> NDArray[np.float64] | None:
+    """Rotation matrix of a library's quaternion, or None when it is not a rotation (zero/NaN)."""
+    q = np.asarray(q_wxyz, dtype=np.float64)
+    n = float(q @ q) if q.shape == (4,) else math.nan
+    if not (math.isfinite(n) and n > 1e-12):
+        return None
+    return quat_to_matrix(q)
 
 
 class MocapBackend(Protocol):

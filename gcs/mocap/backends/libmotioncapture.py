@@ -24,22 +24,25 @@ from typing import Any
 import numpy as np
 
 from gcs.mocap.backends import _mc_worker
-from gcs.mocap.backends.base import BodyFrame, FrameHandler, MocapConnectError, MocapFrame
-from gcs.mocap.frames import quat_to_matrix
+from gcs.mocap.backends.base import (
+    BodyFrame,
+    FrameHandler,
+    MocapConnectError,
+    MocapFrame,
+    rotation_from_wxyz,
+)
 
 POLL_S = 0.1
 
 
 def frame_from_bodies(frame_number: int, bodies: list[Any]) -> MocapFrame:
     """A frame from the worker's ``[(name, (x, y, z), (w, x, y, z)), ...]``."""
-    return MocapFrame(
-        frame_number,
-        None,
-        tuple(
-            BodyFrame(str(name), np.asarray(pos, dtype=np.float64), quat_to_matrix(quat))
-            for name, pos, quat in bodies
-        ),
-    )
+    out = []
+    for name, pos, quat in bodies:
+        rotation = rotation_from_wxyz(quat)
+        if rotation is not None:  # libmotioncapture reports lost bodies with junk attitude
+            out.append(BodyFrame(str(name), np.asarray(pos, dtype=np.float64), rotation))
+    return MocapFrame(frame_number, None, tuple(out))
 
 
 class LibMotionCaptureBackend:

@@ -20,9 +20,10 @@ from gcs.mocap.backends.base import (
     FrameHandler,
     MocapConnectError,
     MocapFrame,
+    rotation_from_wxyz,
     run_blocking,
 )
-from gcs.mocap.frames import quat_from_xyzw, quat_to_matrix
+from gcs.mocap.frames import quat_from_xyzw
 
 
 def local_address_towards(host: str, port: int) -> str:
@@ -92,13 +93,10 @@ class NatNetBackend:
             name = self._names.get(int(rb.id_num))
             if name is None or rb.tracking_valid is False:
                 continue
-            bodies.append(
-                BodyFrame(
-                    name,
-                    np.asarray(rb.pos, dtype=np.float64),
-                    quat_to_matrix(quat_from_xyzw(rb.rot)),
-                )
-            )
+            rotation = rotation_from_wxyz(quat_from_xyzw(rb.rot))
+            if rotation is None:
+                continue  # not a measurement
+            bodies.append(BodyFrame(name, np.asarray(rb.pos, dtype=np.float64), rotation))
         ts = frame.suffix.timestamp if frame.suffix is not None else None
         return MocapFrame(int(frame.prefix.frame_number), ts, tuple(bodies))
 
