@@ -80,3 +80,38 @@ def test_bad_arguments_are_named() -> None:
         QtmServer(lambda: {}, ["a"], rate_hz=0)
     with pytest.raises(KeyError, match="cf9"):
         server().set_dropout("cf9")
+
+
+@pytest.mark.parametrize(("up", "forward"), [("z", "x"), ("z", "y"), ("y", "x"), ("y", "-z")])
+def test_random_poses_survive_the_wire_in_every_convention(up: str, forward: str) -> None:
+    """NED -> server (mocap axes, mm, float32, column-wise matrix) -> qtm-rt -> NED."""
+    from gcs.mocap.backends.qualisys import QualisysBackend
+    from gcs.mocap.frames import FrameConverter
+
+    rng = np.random.default_rng(6)
+    current: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
+    conv = FrameConverter(up, forward)
+
+    async def body() -> None:
+        srv = QtmServer(lambda: current, ["cf1"], up_axis=up, forward_axis=forward, noise_mm=0.0)
+        async with srv:
+            backend = QualisysBackend("127.0.0.1", srv.port)
+            await backend.connect(timeout=2.0)
+            try:
+                for _ in range(25):
+                    pos = rng.uniform(-10.0, 10.0, 3)
+                    q = rng.normal(size=4)
+                    q /= np.linalg.norm(q)
+                    current["cf1"] = (pos, q, 0.0)
+                    packet = await backend._conn.get_current_frame(components=["6d"])
+                    frame = backend.frame_from_packet(packet)
+                    assert frame is not None
+                    (b,) = frame.bodies
+                    np.testing.assert_allclose(conv.position_to_ned(b.position_m), pos, atol=1e-5)
+                    assert b.rotation is not None
+                    q_back = conv.rotation_to_ned(b.rotation)
+                    assert abs(float(q_back @ q)) > 1 - 1e-6
+            finally:
+                await backend.close()
+
+    asyncio.run(asyncio.wait_for(body(), 20))
