@@ -35,6 +35,7 @@ class Row:
     decision_seconds: list[float] = field(default_factory=list)
     tuning_seconds: float = 0.0
     gains: str = ""
+    adaptive: bool = False  # chooses gains per situation online (a Q-table), or one fixed pair
 
     def mean(self, f: Callable[[RunMetrics], float]) -> float:
         return float(np.mean([f(m) for m in self.runs]))
@@ -142,7 +143,13 @@ def evaluate(
         for make, gains, tuning in methods:
             policy = make(sc)
             note(f"{policy.name} on {sc.name}")
-            row = Row(policy.name, sc.name, tuning_seconds=tuning, gains=gains)
+            row = Row(
+                policy.name,
+                sc.name,
+                tuning_seconds=tuning,
+                gains=gains,
+                adaptive=isinstance(policy, TablePolicy),
+            )
             _fly(sc, policy, eval_seeds, row)
             rows.append(row)
     return Report(
@@ -176,8 +183,8 @@ def results_markdown(report: Report, command: str, context: str = "") -> str:
         f"Training scenario: `{report.train_scenario}` (the trained table and all baselines were "
         f"made on it). Held out: {', '.join(f'`{h}`' for h in report.held_out)} (used by nothing "
         f"but this evaluation). Evaluation seeds (spawn jitter): {seeds}; baselines were tuned on "
-        f"seeds {', '.join(map(str, report.tuning_seeds))}. Tuning budget in episode evaluations "
-        f"per seed: "
+        f"seeds {', '.join(map(str, report.tuning_seeds))}. Tuning budget (gain pairs tried, each "
+        f"flown on every tuning seed): "
         + ", ".join(f"{k} {v}" for k, v in report.tuning_evaluations.items())
         + f". Total wall time {report.seconds:.0f} s.",
         "",
@@ -186,8 +193,11 @@ def results_markdown(report: Report, command: str, context: str = "") -> str:
         "with at least one collision with an obstacle, a wall or another agent) and collisions per "
         "run; completed (share of runs where the swarm reached the goal in the time limit); time to "
         "complete (mean over completed runs); return (the training reward summed over the run); "
-        "online compute per decision (state classification plus the policy's choice, measured on "
-        "this machine); offline tuning time (what re-planning the gains once would cost).",
+        "compute per decision (online: state classification plus the table lookup, measured on "
+        "this machine; fixed gains make no decision); offline (s): tuning time of the baseline, "
+        "which is also what re-planning its gains for a new situation would cost. The Q-tables "
+        "were trained offline once (`bench/bench_rl.py`: about 20 s for 100 sessions) and adapt "
+        "per situation online at the cost of one lookup.",
         "",
     ]
     for sc in [report.train_scenario, *report.held_out]:
@@ -200,17 +210,19 @@ def results_markdown(report: Report, command: str, context: str = "") -> str:
             f"## {sc} ({tag})",
             "",
             "| method | gains | coverage | collision rate | collisions/run | completed | time (s) "
-            "| min dist (m) | return | compute/decision (us) | offline tuning (s) |",
+            "| min dist (m) | return | compute/decision (us) | offline (s) |",
             "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for r in report.rows:
             if r.scenario != sc:
                 continue
             t = f"{r.mean_time:.1f}" if r.mean_time is not None else "-"
+            us = f"{r.us_per_decision:.0f}" if r.adaptive else "none (fixed)"
+            offline = "trained once" if r.adaptive else f"{r.tuning_seconds:.1f}"
             lines.append(
                 f"| {r.method} | {r.gains} | {r.coverage:.1%} | {r.collision_rate:.0%} | "
                 f"{r.collisions_per_run:.1f} | {r.completion_rate:.0%} | {t} | {r.min_distance:.2f} | "
-                f"{r.mean_return:.0f} | {r.us_per_decision:.0f} | {r.tuning_seconds:.1f} |"
+                f"{r.mean_return:.0f} | {us} | {offline} |"
             )
         lines.append("")
     return "\n".join(lines)

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
 from gcs.rl.geometry import Geometry
 
@@ -83,24 +84,20 @@ def contacts(positions: np.ndarray, geometry: Geometry, radius: float) -> Contac
     if p.ndim != 2 or p.shape[1] not in (2, 3):
         raise ValueError(f"positions: expected shape (N, 2) or (N, 3), got {p.shape}")
     ne = p[:, :2]
-    # Squared distances throughout: this runs at every control step of every training session.
-    g = p @ p.T
-    sq = np.diag(g)
-    d2 = sq[:, None] + sq[None, :] - 2.0 * g
-    np.fill_diagonal(d2, np.inf)
-    nearest2 = d2.min(axis=1)
+    # cdist: this runs at every control step of every training session.
+    d = cdist(p, p)
+    np.fill_diagonal(d, np.inf)
+    nearest = d.min(axis=1)
     if len(geometry.discs):
-        dn = ne[:, None, :] - geometry.discs[None, :, :2]
-        reach = geometry.discs[:, 2] + radius
-        obstacle = ((dn[..., 0] ** 2 + dn[..., 1] ** 2) < reach * reach).any(axis=1)
+        obstacle = (cdist(ne, geometry.discs[:, :2]) < geometry.discs[:, 2] + radius).any(axis=1)
     else:
         obstacle = np.zeros(len(p), dtype=bool)
     wall = ((ne - geometry.lo).min(axis=1) < radius) | ((geometry.hi - ne).min(axis=1) < radius)
     return Contacts(
         obstacle=obstacle,
         wall=wall,
-        agent=nearest2 < 4.0 * radius * radius,
-        min_distance=float(np.sqrt(max(nearest2.min(), 0.0))) if len(p) > 1 else float("inf"),
+        agent=nearest < 2.0 * radius,
+        min_distance=float(nearest.min()) if len(p) > 1 else float("inf"),
     )
 
 

@@ -49,7 +49,10 @@ class QLearningParams:
     """
 
     alpha: float = 0.1
-    gamma: float = 0.9
+    # The next state follows mostly from the leader's path, not from the action, so a long
+    # horizon mostly adds noise; 0.5 still credits an action for the situation it leads into
+    # (contracting before a doorway). Preliminary runs on paper-32: 0.9 < 0.5 <~ 0.0 in return.
+    gamma: float = 0.5
     sessions: int = 100
     max_decisions: int = 10_000
 

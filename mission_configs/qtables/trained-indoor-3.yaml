@@ -1,4 +1,4 @@
-# Trained by: gcs train mission_configs/scenarios/indoor-3.yaml --out mission_configs/qtables/trained-indoor-3.yaml --sessions 100 --alpha 0.1 --gamma 0.9 --seed 0
+# Trained by: gcs train mission_configs/scenarios/indoor-3.yaml --out mission_configs/qtables/trained-indoor-3.yaml --sessions 100 --alpha 0.1 --gamma 0.5 --seed 0
 fileversion: 1
 name: "trained-indoor-3"
 base_gain: 1
@@ -73,7 +73,7 @@ actions:
 values:  # columns A1..A11
   S1: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
   S2: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-  S3: [24.585312, 25.319071, 24.569623, 24.812659, 23.94025, 25.104603, 25.640917, 24.856087, 25.997979, 24.658925, 26.752463]
-  S4: [26.113618, 26.048231, 24.953641, 25.281972, 25.926637, 27.0937, 25.898854, 26.241485, 25.633067, 25.978014, 26.027589]
-  S5: [26.151552, 25.846431, 26.427031, 26.462379, 25.390926, 26.534915, 26.596647, 26.425497, 26.111363, 27.227456, 26.685206]
-provenance: {"source": "trained by gcs train (tabular Q-learning, Algorithm 1, eq 24)", "scenario": "indoor-3", "seed": 0, "sessions": 100, "alpha": 0.1, "gamma": 0.9, "date": "2026-12-13"}
+  S3: [4.927516, 4.961851, 4.906354, 4.920699, 4.857941, 5.261302, 5.203593, 5.216947, 5.176388, 5.220874, 5.207565]
+  S4: [5.121218, 5.038675, 5.081744, 5.068561, 5.08825, 5.433676, 5.46658, 5.481323, 5.457152, 5.474465, 5.237856]
+  S5: [5.467154, 5.447943, 5.399103, 5.4158, 5.361709, 5.505611, 5.522431, 5.492348, 5.512262, 5.491623, 5.511653]
+provenance: {"source": "trained by gcs train (tabular Q-learning, Algorithm 1, eq 24)", "scenario": "indoor-3", "seed": 0, "sessions": 100, "alpha": 0.1, "gamma": 0.5, "date": "2026-12-13"}
