@@ -204,3 +204,48 @@ def test_dense_and_tree_neighbour_paths_give_the_same_command(
     monkeypatch.setattr(boids_mod, "DENSE_MAX", 0)
     tree = velocity_command(*args)
     np.testing.assert_allclose(dense, tree, atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [3, 20, 70])
+def test_command_is_boids_plus_leader_term_plus_obstacles_then_limits(n: int) -> None:
+    # With the pull saturation out of reach, the fused computation equals the documented sum
+    # of the public terms: eq 3 + leader_gain * eq 11 + obstacle field, then the limits.
+    import dataclasses
+
+    from gcs.swarm import boids_velocity, direction_term, obstacle_velocity
+
+    params = dataclasses.replace(PARAMS, leader_max_speed=1e6)
+    rng = np.random.default_rng(n)
+    p = rng.uniform([-2.5, -2.5, -2.5], [2.5, 2.5, -0.5], size=(n, 3))
+    prev = limit_velocity(rng.normal(0.0, 0.5, size=(n, 3)), None, params.limits)
+    leader = np.array([1.0, 0.5, -1.5])
+    expected = limit_velocity(
+        boids_velocity(p, params.boids, 0.6, 1.4)
+        + params.leader_gain * direction_term(p, leader, params.leader, params.boids)
+        + obstacle_velocity(p, ARENA, params.obstacles),
+        prev,
+        params.limits,
+        DT,
+    )
+    got = velocity_command(p, prev, leader, ARENA, 0.6, 1.4, params, DT)
+    np.testing.assert_allclose(got, expected, atol=1e-12)
+
+
+def test_leader_pull_is_saturated() -> None:
+    import dataclasses
+
+    params = dataclasses.replace(
+        PARAMS, leader_gain=5.0, leader_max_speed=0.3, limits=LimitParams(max_speed=10.0)
+    )
+    p = np.array([[0.0, 0.0, -1.0]])
+    v = velocity_command(
+        p,
+        np.zeros((1, 3)),
+        np.array([50.0, 0.0, -1.0]),
+        ObstacleSet.empty(),
+        1.0,
+        1.0,
+        params,
+        10.0,
+    )
+    np.testing.assert_allclose(v, [[0.3, 0.0, 0.0]])

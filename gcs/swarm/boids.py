@@ -155,7 +155,7 @@ class Pairs:
     """
 
     dist: FloatArray
-    positions: FloatArray
+    positions: FloatArray  # any translate of the agents' positions
     inv: FloatArray | None = None  # dense: 1/d_ij on neighbour pairs, else 0
     north: FloatArray | None = None  # dense: sign(j - i) on coincident pairs, else 0
     unit: FloatArray | None = None  # lists: unit vectors (N, k, 3)
@@ -192,7 +192,10 @@ def pairs(p: FloatArray, params: BoidsParams, fill: float) -> Pairs:
         own = np.arange(n)
         north = np.where(mask & ~apart, np.sign(own[None, :] - own[:, None]), 0.0)
     inv = np.divide(1.0, d, out=np.zeros_like(d), where=apart)
-    return Pairs(dist=np.where(mask, d, fill), positions=p, inv=inv, north=north)
+    # The sums only use differences p_j - p_i; centring keeps the matrix products free of
+    # cancellation far from the origin.
+    centred = p - p.mean(axis=0)
+    return Pairs(dist=np.where(mask, d, fill), positions=centred, inv=inv, north=north)
 
 
 def _boids_from(pr: Pairs, d0: float, k_coh: float, k_rep: float) -> FloatArray:

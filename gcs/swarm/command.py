@@ -8,11 +8,12 @@ where the pull part of ``leader_gain * D_i``, ``leader_gain * w1 * D_vl``, is sa
 ``leader_max_speed`` (it already saturates at ``leader_gain * w1`` beyond ``soft_radius``);
 the neighbour part ``leader_gain * w2 * R`` is not (it is bounded through
 ``repulsion_floor``, and limiting a push apart would not make flying safer). It is summed
-over the neighbourhood together with the Boids term, in one pass. This is
-followed by ``limit_velocity``: the horizontal speed is scaled down to ``max_speed``, the
-vertical speed clipped to ``max_vertical_speed``, and the change from the previous command
-limited to ``max_accel * dt`` (3-D norm). Eq 4's ``p(k+1) = p(k) + u(k)`` becomes, on a real
-vehicle, ``p(k+1) = p(k) + T * u(k)`` with ``u`` a velocity setpoint held for one period ``T``.
+over the neighbourhood together with the Boids term, in one pass. Then ``limit_velocity``:
+the change from the previous command is limited to ``max_accel * dt`` (3-D norm), and the
+result is projected onto the speed box (horizontal speed scaled down to ``max_speed``,
+vertical speed clipped to ``max_vertical_speed``). Eq 4's ``p(k+1) = p(k) + u(k)`` becomes,
+on a real vehicle, ``p(k+1) = p(k) + T * u(k)`` with ``u`` a velocity setpoint held for one
+period ``T``.
 """
 
 from __future__ import annotations
