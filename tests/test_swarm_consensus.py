@@ -116,7 +116,7 @@ def test_adjacency_from_positions_matches_pairwise_distances(seed: int, d_com: f
         (lambda: uniform_weights(np.zeros((2, 3), dtype=bool)), "adjacency must have shape"),
         (lambda: uniform_weights(np.zeros((2, 2))), "adjacency must be a bool"),
         (lambda: uniform_weights(np.triu(np.ones((3, 3), dtype=bool))), "symmetric"),
-        (lambda: distance_weights(ring(4), np.zeros((3, 3))), "positions must have shape"),
+        (lambda: distance_weights(ring(4), np.zeros((3, 3)), 1.0), "positions must have shape"),
         (lambda: run_consensus(np.zeros(3), uniform_weights(ring(4)), 0.1, 5), "x must have"),
         (lambda: run_consensus(np.zeros(4), uniform_weights(ring(4)), 0.0, 5), "eps"),
         (lambda: run_consensus(np.zeros(4), uniform_weights(ring(4)), 0.1, -1), "steps"),

@@ -60,7 +60,7 @@ def uniform_weights(adjacency: ArrayLike) -> FloatArray:
     return _adjacency(adjacency).astype(np.float64)
 
 
-def distance_weights(adjacency: ArrayLike, positions: ArrayLike, scale: float = 1.0) -> FloatArray:
+def distance_weights(adjacency: ArrayLike, positions: ArrayLike, scale: float) -> FloatArray:
     """``w_ij = scale / (scale + d_ij)`` on every edge; ``scale`` in m, positions ``(N, 3)``."""
     a = _adjacency(adjacency)
     p = points("positions", positions, count=a.shape[0])
