@@ -8,11 +8,13 @@ the real qtm-rt client through ``gcs.mocap.source.make_pose_source``. A vehicle 
 ``visible(name)`` is False (a simulated mocap dropout) is sent as untracked.
 
 The server produces frames at ``rate_hz`` on the *simulation* clock: with a sped-up clock the
-wall rate is ``rate_hz * speed``.
+wall rate is ``rate_hz * speed``; by default the rate is chosen so that a sped-up dry run
+does not flood two cores with frames.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 
 import numpy as np
@@ -21,6 +23,9 @@ from numpy.typing import NDArray
 from gcs.clock import Clock
 from gcs.mocap.config import MocapConfig
 from sitl.mocap_server import PoseFeed, PoseTriple, QtmServer
+
+WALL_RATE_HZ = 100.0
+MIN_SIM_RATE_HZ = 30.0
 
 VehiclePoses = Callable[[], Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64], float]]]
 
@@ -51,9 +56,16 @@ async def serve_mission_mocap(
     clock: Clock,
     *,
     visible: Callable[[str], bool] | None = None,
-    rate_hz: float = 100.0,
+    rate_hz: float | None = None,
 ) -> tuple[QtmServer, MocapConfig]:
-    """Start a loopback QTM server for ``config``'s bodies; returns it and the GCS config."""
+    """Start a loopback QTM server for ``config``'s bodies; returns it and the GCS config.
+
+    ``rate_hz`` (simulation Hz) defaults to 100 wall-Hz worth of frames, and never fewer
+    than 30 simulation-Hz (the slowest rate PX4 fuses): a sped-up dry run is not flooded.
+    """
+    if rate_hz is None:
+        speed = clock.speed if math.isfinite(clock.speed) else 1.0
+        rate_hz = max(MIN_SIM_RATE_HZ, WALL_RATE_HZ / speed)
     server = QtmServer(
         fleet_feed(true_poses, config.bodies, visible),
         list(config.bodies.values()),

@@ -34,6 +34,8 @@ def test_dry_run_path_with_sim_clock_and_dropout() -> None:
             mission_mocap, true_poses, clock, visible=lambda v: v not in hidden
         )
         assert (cfg.system, cfg.host, cfg.port) == ("qualisys", "127.0.0.1", server.port)
+        # Sped up 4x: 30 simulation-Hz (PX4's fusion floor), 120 frames per wall second.
+        assert server.rate_hz == 30.0
         source = make_pose_source(cfg, clock)
         try:
             async with source:
