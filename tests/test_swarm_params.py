@@ -41,3 +41,35 @@ def test_params_are_frozen_and_defaults_suit_three_indoor_drones() -> None:
     assert p.boids.d0 < p.boids.d_com
     big = dataclasses.replace(p, boids=BoidsParams(d0=2.0, d_com=8.0, neighbours=7))
     assert big.boids.neighbours == 7 and big.limits == p.limits
+
+
+def test_defaults_table_in_the_docs_matches_the_dataclasses() -> None:
+    # docs/swarm.md lists the defaults; the dataclasses own them, so the table must follow.
+    from pathlib import Path
+
+    classes = {
+        c.__name__: c
+        for c in (BoidsParams, ObstacleParams, LeaderParams, LimitParams, ControllerParams)
+    }
+    text = (Path(__file__).parents[1] / "docs/swarm.md").read_text()
+    section = text.split("## Defaults", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in section.splitlines() if line.startswith("| `")]
+    checked = set()
+    for row in rows:
+        names_cell, values_cell = (cell.strip() for cell in row.strip("|").split("|")[:2])
+        names = [n.strip(" `") for n in names_cell.split(",")]
+        cls_name, first = names[0].split(".")
+        fields = [first, *names[1:]]
+        values = [float(v) for v in values_cell.split(",")]
+        assert len(fields) == len(values), row
+        defaults = classes[cls_name]()
+        for name, value in zip(fields, values, strict=True):
+            assert getattr(defaults, name) == value, f"{cls_name}.{name}"
+            checked.add(f"{cls_name}.{name}")
+    scalar_fields = {
+        f"{name}.{f.name}"
+        for name, cls in classes.items()
+        for f in dataclasses.fields(cls)
+        if not dataclasses.is_dataclass(getattr(cls(), f.name))
+    }
+    assert checked == scalar_fields
