@@ -36,9 +36,9 @@ agents:
   spawn: {center: [8.0, 0.0], spacing: 2.0, jitter: 0.3}
 swarm:
   boids: {d0: 2.0, d_com: 8.0, neighbours: 7}
-  obstacles: {influence: 1.5, wall_influence: 1.5, gain: 0.1, min_distance: 0.1}
+  obstacles: {influence: 2.0, wall_influence: 1.5, gain: 0.3, min_distance: 0.1}
   leader: {max_lag: 5.0, arrive_tolerance: 2.5, soft_radius: 3.0, w1: 1.0, w2: 0.2}
-  limits: {max_speed: 3.5, max_vertical_speed: 1.0, max_accel: 3.0}
+  limits: {max_speed: 3.5, max_vertical_speed: 1.0, max_accel: 5.0}
   leader_gain: 2.0
   leader_max_speed: 2.5
 states: {lookahead: 8.0, samples: 4, narrow_width: 8.0, field_radius: 4.0, wall_distance: 4.0}
