@@ -206,3 +206,49 @@ def test_replay_of_a_crashed_flight_notes_the_cut(tmp_path: Path) -> None:
     assert m["tlog"]["truncated_bytes"] > 0
     assert any("controller.log: last" in n for n in m["notes"])
     assert any("tlog: last" in n for n in m["notes"])
+
+
+def _pose_raw(mav: object, boot_ms: int, pos: np.ndarray) -> bytes:
+    return local_position(mav, boot_ms, pos, np.zeros(3))
+
+
+def test_two_vehicles_sharing_a_sysid_are_told_apart_by_their_boot_clocks(tmp_path: Path) -> None:
+    """A real vehicle (clock at log rate) and an intruder on the same sysid whose clock runs at a
+    tenth of the rate and crosses the real one's mid-log: the intruder's poses are left out."""
+    from gcs.record.tlog import TlogWriter
+
+    real, intruder, other = encoder(1), encoder(1), encoder(2)
+    path = tmp_path / "dup.tlog"
+    with TlogWriter(path) as w:
+        for k in range(600):
+            t = T0 + 0.05 * k
+            w.write(_pose_raw(real, 2_000 + 50 * k, np.array([0.01 * k, 1.0, -1.0])), t)
+            w.write(_pose_raw(other, 9_000 + 50 * k, np.array([0.01 * k, 3.0, -1.0])), t + 0.001)
+            if k % 3 == 0:  # crosses the real clock at k ~ 460
+                w.write(_pose_raw(intruder, 25_000 + 5 * k, np.zeros(3)), t + 0.002)
+    rp = rp_mod.analyse(rp_mod.load_flight(path), ReplayParams())
+    tr = rp.tlog.sources[1] if rp.tlog else None
+    assert tr is not None and len(tr.sources()) == 2
+    pose_t, pos, _ = tr.poses()
+    assert len(pose_t) == 600 and np.all(pos[:, 1] == 1.0)  # every real pose, no intruder pose
+    m = rp_mod.metrics_dict(rp)
+    assert m["vehicles"]["sys1"]["duplicate_sysid_sources"] == 2
+    assert "sys2" in m["vehicles"] and "duplicate_sysid_sources" not in m["vehicles"]["sys2"]
+    assert m["telemetry_min_separation"]["m"] == pytest.approx(2.0, abs=1e-6)
+    assert any("share this system id" in n for n in m["notes"])
+
+
+def test_a_reboot_is_one_source(tmp_path: Path) -> None:
+    from gcs.record.tlog import TlogWriter
+
+    mav = encoder(4)
+    path = tmp_path / "reboot.tlog"
+    with TlogWriter(path) as w:
+        for k in range(200):
+            boot = 60_000 + 100 * k if k < 100 else 100 * (k - 100)  # rebooted at k = 100
+            w.write(_pose_raw(mav, boot, np.array([0.0, 0.1 * k, -1.0])), T0 + 0.1 * k)
+    rp = rp_mod.analyse(rp_mod.load_flight(path), ReplayParams())
+    tr = rp.tlog.sources[4] if rp.tlog else None
+    assert tr is not None and len(tr.streams) == 2 and len(tr.sources()) == 1
+    assert len(tr.poses()[0]) == 200
+    assert "duplicate_sysid_sources" not in rp_mod.metrics_dict(rp)["vehicles"]["sys4"]

@@ -307,6 +307,14 @@ def metrics_dict(rp: Replay) -> dict[str, Any]:
                     "min_v": _round(np.nanmin(volts)) if not np.all(np.isnan(volts)) else None,
                     "end_pct": _round(pct[-1]),
                 }
+            sources = tr.sources()
+            if len(sources) > 1:
+                v["duplicate_sysid_sources"] = len(sources)
+                rp.flight.notes.append(
+                    f"{rp.name(sysid)}: {len(sources)} sources send as sysid {sysid} at the same "
+                    "time (their boot clocks differ): two vehicles share this system id, or "
+                    "another process talks on this link; poses of the main one are used"
+                )
             if tr.texts:
                 v["statustext"] = [
                     {"t_s": round(t - a.t0, 3), "severity": sev, "text": text}

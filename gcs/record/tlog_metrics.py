@@ -5,6 +5,12 @@ does not record direction, so sources are told apart by what they send: a sysid 
 is not a ground station's (or that reports poses/status without a HEARTBEAT) is a vehicle;
 setpoints are attributed to the vehicle they target. Link loss counts gaps in each
 (sysid, compid) sequence number, the standard MAVLink loss measure.
+
+Two vehicles configured with the same system id (a real swarm failure) interleave in one sysid.
+Their ``time_boot_ms`` clocks tell them apart: each message with a boot time is assigned to the
+stream whose clock it continues. Streams that overlap in time are separate sources; one that
+starts after another ends is a reboot. Poses come from the main stream (the most samples)
+and the streams that do not overlap it.
 """
 
 from __future__ import annotations
@@ -27,12 +33,58 @@ _VEHICLE_TELEMETRY = frozenset(
 )
 _SETPOINT = "SET_POSITION_TARGET_LOCAL_NED"
 _SEQ_MOD = 256
+_BOOT_TOLERANCE_MS = 3000  # link and logging delays seen under load reach ~2 s
+_RATE_MIN_DT_S = 0.05  # closer samples say more about jitter than about clock rate
 _UNKNOWN_VOLTAGE = 0xFFFF
 _SEVERITY = {
     getattr(_ML, n): n.removeprefix("MAV_SEVERITY_")
     for n in dir(_ML)
     if n.startswith("MAV_SEVERITY_")
 }
+
+
+@dataclass
+class BootStream:
+    """Messages of one sysid whose ``time_boot_ms`` runs on one clock (one autopilot boot)."""
+
+    compid: int
+    first_t: float
+    last_t: float
+    last_boot_ms: int
+    count: int = 0
+    rate: float = 1.0  # boot ms per log ms, learnt: a simulator may run its clock at any speed
+
+    def overlaps(self, other: BootStream) -> bool:
+        return self.first_t < other.last_t and other.first_t < self.last_t
+
+
+def _stream_for(streams: list[BootStream], compid: int, boot_ms: int, t: float) -> int:
+    """Index of the stream whose clock ``boot_ms`` continues, or of a new one.
+
+    A stream's boot clock is expected at ``last_boot + rate * elapsed``; the message joins the
+    stream it is closest to, within ``_BOOT_TOLERANCE_MS`` plus 10% of the expected advance
+    (delays, drift). Nothing close: another source, or a reboot.
+    """
+    best, best_err = -1, float("inf")
+    for i, s in enumerate(streams):
+        if s.compid != compid:
+            continue
+        advance = max(0.0, t - s.last_t) * 1000.0 * s.rate
+        err = abs(boot_ms - (s.last_boot_ms + advance))
+        if err <= _BOOT_TOLERANCE_MS + 0.1 * advance and err < best_err:
+            best, best_err = i, err
+    if best < 0:
+        streams.append(BootStream(compid, t, t, boot_ms, count=1))
+        return len(streams) - 1
+    s = streams[best]
+    dt = t - s.last_t
+    if dt > _RATE_MIN_DT_S:
+        inst = (boot_ms - s.last_boot_ms) / (dt * 1000.0)
+        s.rate = float(np.clip(0.9 * s.rate + 0.1 * inst, 0.01, 100.0))
+    s.last_boot_ms = boot_ms
+    s.last_t = t
+    s.count += 1
+    return best
 
 
 @dataclass
@@ -47,6 +99,8 @@ class SourceTrack:
     lost: int = 0
     heartbeat_types: set[int] = field(default_factory=set)
     pose_t: list[float] = field(default_factory=list)
+    pose_stream: list[int] = field(default_factory=list)
+    streams: list[BootStream] = field(default_factory=list)
     pose: list[tuple[float, float, float, float, float, float]] = field(default_factory=list)
     battery_t: list[float] = field(default_factory=list)
     battery_v: list[float] = field(default_factory=list)
@@ -70,10 +124,30 @@ class SourceTrack:
         total = self.received + self.lost
         return self.lost / total if total else 0.0
 
+    def sources(self) -> list[BootStream]:
+        """Boot-time streams that overlap the main one in time: other vehicles on this sysid."""
+        main = self._main_stream()
+        if main is None:
+            return []
+        return [s for s in self.streams if s is main or s.overlaps(main)]
+
+    def _main_stream(self) -> BootStream | None:
+        return max(self.streams, key=lambda s: s.count) if self.streams else None
+
     def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Times (K,), NED positions (K,3) and velocities (K,3) from LOCAL_POSITION_NED."""
+        """Times (K,), NED positions (K,3) and velocities (K,3) from LOCAL_POSITION_NED.
+
+        Only samples of the main boot-time stream and of streams that follow or precede it
+        (reboots); another vehicle sharing the sysid is left out.
+        """
         arr = np.array(self.pose, dtype=float).reshape(-1, 6)
-        return np.array(self.pose_t, dtype=float), arr[:, :3], arr[:, 3:]
+        t = np.array(self.pose_t, dtype=float)
+        main = self._main_stream()
+        if main is not None and len(self.pose_stream) == len(t):
+            keep_ids = [i for i, s in enumerate(self.streams) if s is main or not s.overlaps(main)]
+            keep = np.isin(np.array(self.pose_stream, dtype=int), keep_ids)
+            t, arr = t[keep], arr[keep]
+        return t, arr[:, :3], arr[:, 3:]
 
     def setpoint_rate(self) -> float:
         """Setpoints per second the ground sent this vehicle, over the span it sent them."""
@@ -150,10 +224,13 @@ def _account(tr: SourceTrack, msg: Any, t: float) -> None:
         if gap != _SEQ_MOD - 1:  # 255 means a repeated sequence number, not 255 losses
             tr.lost += gap
     tr._last_seq[comp] = seq
+    boot = getattr(msg, "time_boot_ms", None)
+    stream = _stream_for(tr.streams, comp, int(boot), t) if isinstance(boot, int) else -1
     if kind == "HEARTBEAT":
         tr.heartbeat_types.add(int(msg.type))
     elif kind == "LOCAL_POSITION_NED":
         tr.pose_t.append(t)
+        tr.pose_stream.append(stream)
         tr.pose.append((msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz))
     elif kind == "SYS_STATUS" or (kind == "BATTERY_STATUS" and not tr.counts["SYS_STATUS"]):
         if kind == "SYS_STATUS":
