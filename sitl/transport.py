@@ -87,9 +87,14 @@ class Link:
             srv.setblocking(False)
             self.server = srv
         else:
+            # No SO_REUSEADDR: on UDP it would let two simulators share a port and steal
+            # each other's packets; a port in use must fail loudly instead.
             udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            udp.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            udp.bind(endpoint.local)
+            try:
+                udp.bind(endpoint.local)
+            except OSError:
+                udp.close()
+                raise
             udp.setblocking(False)
             self.udp = udp
             if endpoint.remote is not None:

@@ -60,7 +60,7 @@ def test_mavsdk_arms_takes_off_flies_offboard_lands(client: Mavsdk) -> None:
     with Fleet([spec], clock=ScaledClock(SPEED)) as fleet:
         client.add_any_connection(f"udpin://127.0.0.1:{gcs_port}")
         (system,) = _systems(client, 1)
-        assert system.autopilot_type() == Autopilot.PX4
+        assert wait_until(_is_px4(system), 2.0)
         action, tel, off = Action(system), Telemetry(system), Offboard(system)
         assert wait_until(lambda: tel.flight_mode() == FlightMode.HOLD, 3.0)
         action.arm()
