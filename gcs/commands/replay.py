@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
 
 from gcs.record.errors import RecordingError
+
+if TYPE_CHECKING:
+    from gcs.record.replay import Flight
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -44,6 +48,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    # Imported on use: every `gcs` command registers at start-up, and replay's analysis and
+    # figures should not slow the others down.
     from gcs.record import replay as rp_mod
 
     if args.qtable and not args.rerun:
@@ -74,12 +80,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _rerun(fl: object, qtable: str | None) -> int:
+def _rerun(fl: Flight, qtable: str | None) -> int:
     from gcs.record.controller_adapter import controller_factory
-    from gcs.record.replay import Flight
     from gcs.record.rerun import rerun
 
-    assert isinstance(fl, Flight)
     try:
         factory = controller_factory(fl, qtable)
     except RecordingError as exc:
