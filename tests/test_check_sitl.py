@@ -26,7 +26,7 @@ from gcs.check.report import CheckReport, audit_passes, exit_status, failure_row
 from gcs.check.run import CheckPolicy, CheckSession, run_check
 from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig, load_mission
-from gcs.link import LinkManager
+from gcs.link import LinkManager, ParamPolicy
 from sitl.fleet import Fleet, VehicleSpec
 
 pytestmark = pytest.mark.slow
@@ -258,3 +258,20 @@ def test_fix_writes_nothing_when_declined_or_when_a_vehicle_goes_quiet(tmp_path:
     assert questions and all(o.status == "skipped" for o in declined.outcomes)
     alpha = [o for o in quiet.outcomes if o.vehicle == "alpha"]
     assert alpha and all(o.status == "refused" and "no fresh HEARTBEAT" in o.message for o in alpha)
+
+
+def test_a_vehicle_that_signs_for_an_unsigned_mission_is_named(tmp_path: Path) -> None:
+    data = yaml.safe_load(_mission(tmp_path).read_text())
+    data["vehicles"]["alpha"]["sim"]["signing_key"] = "hex:" + "ab" * 32
+    path = tmp_path / "signed.yaml"
+    path.write_text(yaml.safe_dump(data))
+    mission = load_mission(path)
+    ctx = mission_context(mission, pose_source="mocap", site="indoor")
+    clock = ScaledClock(SPEED)
+    policy = CheckPolicy(heartbeat_timeout=4.0, params=ParamPolicy(timeout=0.5, attempts=1))
+    with _fleet(mission, clock):
+        report = asyncio.run(run_check(mission, clock, context=ctx, policy=policy))
+    alpha = _rows(report, "alpha")
+    assert alpha["signing"][0].verdict == "fail" and "signs" in alpha["signing"][0].why
+    assert alpha["parameters"][0].verdict == "fail"  # it ignores our unsigned requests
+    assert _rows(report, "bravo")["signing"][0].verdict == "ok"
