@@ -26,7 +26,7 @@ from gcs.check.report import CheckReport, audit_passes, exit_status, failure_row
 from gcs.check.run import CheckPolicy, CheckSession, run_check
 from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig, load_mission
-from gcs.link import LinkManager, ParamPolicy
+from gcs.link import LinkManager, ParamPolicy, SigningKey
 from sitl.fleet import Fleet, VehicleSpec
 
 pytestmark = pytest.mark.slow
@@ -275,3 +275,25 @@ def test_a_vehicle_that_signs_for_an_unsigned_mission_is_named(tmp_path: Path) -
     assert alpha["signing"][0].verdict == "fail" and "signs" in alpha["signing"][0].why
     assert alpha["parameters"][0].verdict == "fail"  # it ignores our unsigned requests
     assert _rows(report, "bravo")["signing"][0].verdict == "ok"
+
+
+def test_a_signing_mission_names_the_vehicle_that_does_not_sign(tmp_path: Path) -> None:
+    data = yaml.safe_load(_mission(tmp_path).read_text())
+    data["vehicles"]["alpha"]["sim"]["signing_key"] = "hex:" + "cd" * 32
+    path = tmp_path / "signed.yaml"
+    path.write_text(yaml.safe_dump(data))
+    mission = load_mission(path)
+    ctx = mission_context(mission, pose_source="mocap", site="indoor", signing=True)
+    clock = ScaledClock(SPEED)
+
+    async def scenario() -> CheckReport:
+        async with LinkManager.from_mission(mission, clock) as manager:
+            manager.enable_signing(SigningKey(bytes([0xCD] * 32)), 0, accept_unsigned=True)
+            return await run_check(mission, clock, manager=manager, context=ctx, policy=POLICY)
+
+    with _fleet(mission, clock):
+        report = asyncio.run(scenario())
+    alpha, bravo = _rows(report, "alpha"), _rows(report, "bravo")
+    assert alpha["signing"][0].verdict == "ok"
+    assert alpha["COM_RCL_EXCEPT"][0].verdict == "fail"  # signed requests answered
+    assert bravo["signing"][0].verdict == "fail" and "does not" in bravo["signing"][0].why
