@@ -6,6 +6,7 @@ uses it to step from record to record and to stop at a frame cut short by a cras
 
 from __future__ import annotations
 
+import mmap
 from dataclasses import dataclass
 
 from pymavlink import mavutil
@@ -14,6 +15,8 @@ _ML = mavutil.mavlink
 MARKER_V1: int = _ML.PROTOCOL_MARKER_V1
 MARKER_V2: int = _ML.PROTOCOL_MARKER_V2
 _CRC_LEN = 2
+
+Bytes = bytes | bytearray | memoryview | mmap.mmap
 
 
 @dataclass(frozen=True)
@@ -28,7 +31,7 @@ class FrameHeader:
     msgid: int
 
 
-def parse_header(buf: bytes | bytearray | memoryview, offset: int = 0) -> FrameHeader | None:
+def parse_header(buf: Bytes, offset: int = 0) -> FrameHeader | None:
     """Header of the frame starting at ``buf[offset]``, or None if the bytes there are not one.
 
     None also when too few bytes remain to read the header; callers compare ``length`` with what
@@ -69,7 +72,7 @@ def parse_header(buf: bytes | bytearray | memoryview, offset: int = 0) -> FrameH
     return None
 
 
-def split_frames(buf: bytes | bytearray | memoryview) -> list[FrameHeader] | None:
+def split_frames(buf: Bytes) -> list[FrameHeader] | None:
     """Headers of the frames that exactly tile ``buf``, or None if it is not whole frames."""
     out: list[FrameHeader] = []
     off = 0

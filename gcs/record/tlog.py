@@ -10,6 +10,8 @@ tolerant reader that stops cleanly at a record cut short by a crash.
 from __future__ import annotations
 
 import contextlib
+import mmap
+import os
 import struct
 import threading
 import time
@@ -22,7 +24,7 @@ from pymavlink import mavutil
 
 from gcs.record.durable import FLUSH_PERIOD_S, DurableAppender
 from gcs.record.errors import RecordingError
-from gcs.record.mavframe import MARKER_V1, MARKER_V2, parse_header, split_frames
+from gcs.record.mavframe import MARKER_V1, MARKER_V2, Bytes, parse_header, split_frames
 
 _STAMP = struct.Struct(">Q")
 _SETUP_SIGNING: int = mavutil.mavlink.MAVLINK_MSG_ID_SETUP_SIGNING
@@ -128,8 +130,12 @@ def read_tlog_raw(path: str | Path, scan: TlogScan | None = None) -> Iterator[Ra
     A record whose checksum fails is skipped by searching forward for the next plausible
     record (the timestamp within three days of the last good one), as pymavlink does.
     """
-    data = _read_bytes(path)
     scan = scan if scan is not None else TlogScan()
+    with _mapped(path) as data:
+        yield from _records(data, scan)
+
+
+def _records(data: Bytes, scan: TlogScan) -> Iterator[RawRecord]:
     mav = mavutil.mavlink.MAVLink(None)
     mav.robust_parsing = True
     off = 0
@@ -172,15 +178,23 @@ def read_tlog_raw(path: str | Path, scan: TlogScan | None = None) -> Iterator[Ra
         scan.truncated_bytes = n - off
 
 
-def _header_cut_short(data: bytes, off: int) -> bool:
+def _header_cut_short(data: Bytes, off: int) -> bool:
     """True when the bytes at ``off`` start a MAVLink header that the file ends inside."""
     if off >= len(data):
         return True
     return data[off] in (MARKER_V1, MARKER_V2) and parse_header(data, off) is None
 
 
-def _read_bytes(path: str | Path) -> bytes:
+@contextlib.contextmanager
+def _mapped(path: str | Path) -> Iterator[bytes | mmap.mmap]:
+    """The file's bytes, memory-mapped (a long flight's log need not fit in memory)."""
     try:
-        return Path(path).read_bytes()
+        f = open(path, "rb")  # noqa: SIM115 - closed below, after the map
     except OSError as exc:
         raise RecordingError(f"{path}: cannot read ({exc.strerror or exc})") from exc
+    with f:
+        if os.fstat(f.fileno()).st_size == 0:
+            yield b""
+            return
+        with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
+            yield m
