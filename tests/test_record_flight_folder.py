@@ -137,3 +137,24 @@ def test_redaction_leaves_other_keys_alone() -> None:
 def test_a_read_only_filesystem_is_reported_even_to_root() -> None:
     with pytest.raises(RecordingError, match="/proc: flight log folder is not writable"):
         check_writable("/proc")
+
+
+def test_vehicle_statustext_is_copied_to_events_log(tmp_path: Path) -> None:
+    from tests.test_record_helpers import ML, statustext
+
+    with FlightFolder.create(tmp_path, "indoor") as ff:
+        ff.copy_mission(MISSION)  # alpha is sysid 1
+        tap = ff.open_tlog().tap
+        tap(
+            "in",
+            statustext(encoder(1), ML.MAV_SEVERITY_CRITICAL, "Failsafe enabled: no RC"),
+            1_765_000_000.5,
+        )
+        tap("in", heartbeat(encoder(2)), 1_765_000_001.0)
+        tap("in", statustext(encoder(42), ML.MAV_SEVERITY_INFO, "hello"), 1_765_000_002.0)
+    lines = (ff.path / "events.log").read_text().splitlines()
+    assert lines == [
+        "1765000000.500000 alpha STATUSTEXT CRITICAL: Failsafe enabled: no RC",
+        "1765000002.000000 sys42 STATUSTEXT INFO: hello",
+    ]
+    assert ff.tlog is not None and ff.tlog.records == 3 and ff.tlog.listener_errors == 0

@@ -18,10 +18,17 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import yaml
+from pymavlink import mavutil
+
 from gcs.record.controller_log import ControllerLogWriter
 from gcs.record.errors import RecordingError
+from gcs.record.mavframe import FrameHeader, severity_name
 from gcs.record.redact import redact_signing
 from gcs.record.tlog import TlogWriter
+
+_ML = mavutil.mavlink
+_STATUSTEXT: int = _ML.MAVLINK_MSG_ID_STATUSTEXT
 
 DEFAULT_ROOT = "flights"
 # Measured (docs/recording.md): 3 vehicles at 50 Hz write ~0.12 GB/h (controller log + tlog),
@@ -125,9 +132,12 @@ class FlightFolder:
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self.sysid_names: dict[int, str] = {}  # from the mission copy, for events.log lines
         self.tlog: TlogWriter | None = None
         self.controller_log: ControllerLogWriter | None = None
         self.events = EventLog(path / EVENTS_NAME)
+        self._decoder = _ML.MAVLink(None)
+        self._decoder_lock = threading.Lock()
         self._closed = False
 
     @classmethod
@@ -215,8 +225,20 @@ class FlightFolder:
     def open_tlog(self) -> TlogWriter:
         """The tlog writer (``folder.tlog.tap`` goes to ``link.add_tap``)."""
         if self.tlog is None:
-            self.tlog = TlogWriter(self.tlog_path)
+            self.tlog = TlogWriter(self.tlog_path, listeners={_STATUSTEXT: self._statustext})
         return self.tlog
+
+    def _statustext(self, header: FrameHeader, frame: bytes, t_wall: float) -> None:
+        """A vehicle's STATUSTEXT goes to ``events.log`` too (the operator reads it there)."""
+        try:
+            with self._decoder_lock:  # taps run on every link's thread
+                msg = self._decoder.decode(bytearray(frame))
+        except mavutil.mavlink.MAVError:
+            return
+        text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode(errors="replace")
+        severity = severity_name(msg.severity)
+        who = self.sysid_names.get(header.sysid, f"sys{header.sysid}")
+        self.events.write(who, f"STATUSTEXT {severity}: {text.rstrip(chr(0))}", t_wall)
 
     def open_controller_log(self, vehicle_names: Sequence[str]) -> ControllerLogWriter:
         if self.controller_log is None:
@@ -234,6 +256,7 @@ class FlightFolder:
             ) from exc
         dst = self.path / MISSION_NAME
         _write_text(dst, redact_signing(text))
+        self.sysid_names.update(_sysid_names(text))
         return dst
 
     def copy_qtable(self, qtable_path: str | Path) -> Path:
@@ -270,6 +293,22 @@ class FlightFolder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _sysid_names(mission_text: str) -> dict[int, str]:
+    """sysid -> vehicle name from a mission file's ``vehicles:`` (empty if it has none)."""
+    try:
+        data = yaml.safe_load(mission_text)
+    except yaml.YAMLError:
+        return {}
+    vehicles = data.get("vehicles") if isinstance(data, dict) else None
+    if not isinstance(vehicles, dict):
+        return {}
+    return {
+        v["sysid"]: str(name)
+        for name, v in vehicles.items()
+        if isinstance(v, dict) and isinstance(v.get("sysid"), int)
+    }
 
 
 def format_summary(summary: Mapping[str, Any], indent: int = 0) -> str:

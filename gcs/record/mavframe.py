@@ -19,6 +19,18 @@ _CRC_LEN = 2
 Bytes = bytes | bytearray | memoryview | mmap.mmap
 
 
+def severity_name(severity: int) -> str:
+    """``MAV_SEVERITY_WARNING`` -> ``WARNING`` (the number itself if unknown)."""
+    return _SEVERITY.get(int(severity), str(severity))
+
+
+_SEVERITY = {
+    getattr(_ML, n): n.removeprefix("MAV_SEVERITY_")
+    for n in dir(_ML)
+    if n.startswith("MAV_SEVERITY_")
+}
+
+
 @dataclass(frozen=True)
 class FrameHeader:
     """What the first bytes of a MAVLink frame say about it."""

@@ -15,7 +15,7 @@ import os
 import struct
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,22 +24,44 @@ from pymavlink import mavutil
 
 from gcs.record.durable import FLUSH_PERIOD_S, DurableAppender
 from gcs.record.errors import RecordingError
-from gcs.record.mavframe import MARKER_V1, MARKER_V2, Bytes, parse_header, split_frames
+from gcs.record.mavframe import (
+    MARKER_V1,
+    MARKER_V2,
+    Bytes,
+    FrameHeader,
+    parse_header,
+    split_frames,
+)
 
 _STAMP = struct.Struct(">Q")
 _SETUP_SIGNING: int = mavutil.mavlink.MAVLINK_MSG_ID_SETUP_SIGNING
 
 
-class TlogWriter:
-    """Thread-safe appender of tlog records; pass ``writer.tap`` to ``link.add_tap``."""
+FrameListener = Callable[[FrameHeader, bytes, float], None]
+"""Called with (header, frame, t_wall) for each frame written; must be quick and not raise."""
 
-    def __init__(self, path: str | Path, flush_period: float = FLUSH_PERIOD_S) -> None:
+
+class TlogWriter:
+    """Thread-safe appender of tlog records; pass ``writer.tap`` to ``link.add_tap``.
+
+    ``listeners`` maps message ids to callbacks run after a frame of that id is written (the
+    flight folder copies STATUSTEXT to ``events.log`` this way).
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        flush_period: float = FLUSH_PERIOD_S,
+        listeners: Mapping[int, FrameListener] | None = None,
+    ) -> None:
         self._out = DurableAppender(path, flush_period)
         self.path = self._out.path
         self._lock = threading.Lock()
+        self._listeners = dict(listeners or {})
         self.records = 0
         self.refused_signing = 0
         self.refused_malformed = 0
+        self.listener_errors = 0
 
     def write(self, raw: bytes | bytearray, t_wall: float | None = None) -> bool:
         """Append one packet (or whole frames back to back) stamped ``t_wall`` UNIX seconds.
@@ -56,9 +78,20 @@ class TlogWriter:
                 self.refused_signing += 1
                 return False
             t = time.time() if t_wall is None else t_wall
-            self._out.append(_STAMP.pack(max(0, round(t * 1e6))) + bytes(raw))
+            data = bytes(raw)
+            self._out.append(_STAMP.pack(max(0, round(t * 1e6))) + data)
             self.records += 1
-            return True
+        if self._listeners:
+            off = 0
+            for f in frames:
+                listener = self._listeners.get(f.msgid)
+                if listener is not None:
+                    try:
+                        listener(f, data[off : off + f.length], t)
+                    except Exception:  # the packet is logged; a side channel must not break that
+                        self.listener_errors += 1
+                off += f.length
+        return True
 
     def tap(self, direction: str, raw_bytes: bytes, t_wall: float) -> None:
         """The link-layer tap: ``direction`` is 'in' or 'out'; a tlog does not record it."""

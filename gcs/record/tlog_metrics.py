@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from pymavlink import mavutil
 
+from gcs.record.mavframe import severity_name
 from gcs.record.tlog import RawRecord
 
 _ML = mavutil.mavlink
@@ -36,11 +37,6 @@ _SEQ_MOD = 256
 _BOOT_TOLERANCE_MS = 3000  # link and logging delays seen under load reach ~2 s
 _RATE_MIN_DT_S = 0.05  # closer samples say more about jitter than about clock rate
 _UNKNOWN_VOLTAGE = 0xFFFF
-_SEVERITY = {
-    getattr(_ML, n): n.removeprefix("MAV_SEVERITY_")
-    for n in dir(_ML)
-    if n.startswith("MAV_SEVERITY_")
-}
 
 
 @dataclass
@@ -245,9 +241,7 @@ def _account(tr: SourceTrack, msg: Any, t: float) -> None:
         tr.battery_pct.append(pct)
     elif kind == "STATUSTEXT":
         text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode(errors="replace")
-        tr.texts.append(
-            (t, _SEVERITY.get(int(msg.severity), str(msg.severity)), text.rstrip("\x00"))
-        )
+        tr.texts.append((t, severity_name(msg.severity), text.rstrip("\x00")))
 
 
 @dataclass(frozen=True)
