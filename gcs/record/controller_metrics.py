@@ -6,8 +6,9 @@ Definitions (also in docs/recording.md):
 - Collisions with the world: a vehicle (a sphere of ``body_radius``) overlapping an obstacle
   or crossing a wall/the ceiling; too close: two vehicles nearer than ``hard_min``. Each is
   counted once when it starts, per vehicle (per pair for ``too_close``).
-- Coverage: the fraction of the arena's free floor area (outside cylinders) that came within
-  ``coverage_radius`` of an active vehicle at some tick, on a ``coverage_cell`` square grid.
+- Coverage: ``gcs.rl.metrics`` coverage efficiency: the fraction of the arena's free area at the
+  mission altitude that came within ``coverage_radius`` of an active vehicle at some tick, on a
+  ``coverage_cell`` square grid.
 - Decisions: the (state, action) segments of the Q-table policy over time.
 """
 
@@ -20,6 +21,8 @@ import numpy as np
 
 from gcs.config.world import World
 from gcs.record.records import TickRecord
+from gcs.rl.geometry import Geometry
+from gcs.rl.metrics import CoverageGrid
 
 
 @dataclass(frozen=True)
@@ -113,29 +116,18 @@ def _onsets(flags: np.ndarray) -> int:
     return int((flags & ~prev).sum())
 
 
-def coverage(ticks: list[TickRecord], world: World, radius: float, cell: float) -> float:
-    """Fraction of the free arena floor within ``radius`` of an active vehicle at some tick."""
-    ar = world.arena
-    ns = np.arange(ar.north[0] + cell / 2, ar.north[1], cell)
-    es = np.arange(ar.east[0] + cell / 2, ar.east[1], cell)
-    gn, ge = np.meshgrid(ns, es, indexing="ij")
-    free = np.ones(gn.shape, dtype=bool)
-    for c in world.cylinders():
-        free &= np.hypot(gn - c.center[0], ge - c.center[1]) > c.radius
-    covered = np.zeros(gn.shape, dtype=bool)
-    r_cells = int(np.ceil(radius / cell))
+def coverage(
+    ticks: list[TickRecord], world: World, radius: float, cell: float, altitude: float
+) -> float:
+    """Fraction of the free arena (sliced at ``altitude``) within ``radius`` of an active vehicle.
+
+    The same measure as ``gcs.rl.metrics`` (simulation and training), so numbers compare.
+    """
+    grid = CoverageGrid(Geometry.from_world(world, altitude), radius, cell)
     for rec in ticks:
-        for p in rec.positions[rec.active]:
-            i = int(np.floor((p[0] - ar.north[0]) / cell))
-            j = int(np.floor((p[1] - ar.east[0]) / cell))
-            i0, i1 = max(0, i - r_cells), min(len(ns), i + r_cells + 1)
-            j0, j1 = max(0, j - r_cells), min(len(es), j + r_cells + 1)
-            if i0 >= i1 or j0 >= j1:
-                continue
-            sub = np.hypot(gn[i0:i1, j0:j1] - p[0], ge[i0:i1, j0:j1] - p[1]) <= radius
-            covered[i0:i1, j0:j1] |= sub
-    n_free = int(free.sum())
-    return float((covered & free).sum() / n_free) if n_free else 0.0
+        if rec.active.any():
+            grid.mark(rec.positions[rec.active])
+    return grid.efficiency()
 
 
 def segments(ticks: list[TickRecord]) -> tuple[Segment, ...]:
@@ -149,7 +141,11 @@ def segments(ticks: list[TickRecord]) -> tuple[Segment, ...]:
 
 
 def controller_metrics(
-    ticks: list[TickRecord], names: tuple[str, ...], world: World | None, params: ReplayParams
+    ticks: list[TickRecord],
+    names: tuple[str, ...],
+    world: World | None,
+    params: ReplayParams,
+    altitude: float | None = None,
 ) -> ControllerMetrics:
     """Headline numbers of ``ticks`` (vehicles ``names``) against ``world`` if known."""
     if not ticks:
@@ -168,7 +164,14 @@ def controller_metrics(
     if world is not None:
         for kind, flags in world_contacts(pos, world, params.body_radius).items():
             collisions[kind] = _onsets(flags & act)
-        cov = coverage(ticks, world, params.coverage_radius, params.coverage_cell)
+        alt = (
+            altitude
+            if altitude is not None
+            else float(np.median(-pos[..., 2][act]))
+            if act.any()
+            else 1.0
+        )
+        cov = coverage(ticks, world, params.coverage_radius, params.coverage_cell, alt)
     changed = np.any(
         np.array([r.commanded for r in ticks]) != np.array([r.sent for r in ticks]), axis=-1
     )

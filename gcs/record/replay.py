@@ -204,7 +204,8 @@ def analyse(fl: Flight, params: ReplayParams) -> Replay:
     cm = None
     ctl = fl.controller
     if ctl is not None and ctl.ticks:
-        cm = controller_metrics(list(ctl.ticks), ctl.vehicle_names, fl.world, params)
+        alt = fl.mission.flight.altitude if fl.mission is not None else None
+        cm = controller_metrics(list(ctl.ticks), ctl.vehicle_names, fl.world, params, alt)
     rp = Replay(fl, params, analysis, scan, names, pairs, cm, FlightData(title=fl.title))
     rp.data = build_flight_data(rp)
     return rp
