@@ -164,13 +164,9 @@ def controller_metrics(
     if world is not None:
         for kind, flags in world_contacts(pos, world, params.body_radius).items():
             collisions[kind] = _onsets(flags & act)
-        alt = (
-            altitude
-            if altitude is not None
-            else float(np.median(-pos[..., 2][act]))
-            if act.any()
-            else 1.0
-        )
+        alt = altitude
+        if alt is None:  # no mission: slice the world where the vehicles flew
+            alt = float(np.median(-pos[..., 2][act])) if act.any() else 1.0
         cov = coverage(ticks, world, params.coverage_radius, params.coverage_cell, alt)
     changed = np.any(
         np.array([r.commanded for r in ticks]) != np.array([r.sent for r in ticks]), axis=-1
