@@ -33,9 +33,10 @@ def main() -> int:
     args = ap.parse_args()
     sc = load_scenario(ROOT / "scenarios" / "paper-32.yaml")
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     trained = train_scenario(sc, QLearningParams(sessions=args.sessions), seed=0)
     train_s = time.perf_counter() - t0
+    train_cpu = time.process_time() - c0
     steps = trained.result.decisions * sc.steps_per_decision
     ok = "met" if train_s < TRAIN_TARGET_S or args.sessions != 100 else "MISSED"
     print(
@@ -46,22 +47,27 @@ def main() -> int:
         f"          {train_s:6.1f} s wall  ({train_s / args.sessions * 1e3:.0f} ms/session, "
         f"{train_s / max(steps, 1) * 1e6:.0f} us/control step)  target < {TRAIN_TARGET_S:.0f} s: {ok}"
     )
+    print(
+        f"          {train_cpu:6.1f} s CPU   (wall minus CPU: waiting for a core on a busy machine)"
+    )
 
     table = load_qtable(ROOT / "qtables" / "trained-paper-32.yaml")
     policy = TablePolicy(table, sc.base_gain)
-    best = np.inf
+    best = best_cpu = np.inf
     sim_t = 0.0
     decision_us: list[float] = []
     for r in range(args.repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ep = run_episode(sc, policy, np.random.default_rng(r), coverage=True)
         best = min(best, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
         sim_t = ep.metrics.sim_time
         decision_us.append(ep.mean_decision_seconds * 1e6)
     speedup = sim_t / best
     ok = "met" if speedup > SPEEDUP_TARGET else "MISSED"
     print(
-        f"simulate  paper-32, {sim_t:.1f} s simulated in {best:.2f} s wall (best of {args.repeats})"
+        f"simulate  paper-32, {sim_t:.1f} s simulated in {best:.2f} s wall, {best_cpu:.2f} s CPU "
+        f"(best of {args.repeats})"
     )
     print(
         f"          {speedup:6.0f}x real time  target > {SPEEDUP_TARGET:.0f}x: {ok}; "

@@ -51,7 +51,7 @@ def test_candidate_ratios_cover_the_action_table() -> None:
     assert {"k_coh = 50 k_rep", "k_rep = 50 k_coh", "k_rep = 2 k_coh", "k_rep = k_coh"} <= rules
     assert len(rules) == len({r for r, _, _ in candidate_ratios(0.1)})
     lo, hi = 10.0 ** gain_bounds(2.0)[0]
-    assert lo < 2.0 / 50 and hi > 2.0
+    assert lo < 2.0 / 50 and hi == pytest.approx(2.0)
 
 
 def _metrics(coverage: float, collisions: int, t: float | None) -> RunMetrics:

@@ -129,8 +129,12 @@ def episode_return(
 
 
 def gain_bounds(base_gain: float) -> np.ndarray:
-    """Log10 box for ``(k_coh, k_rep)``: from 1/60 of the base gain to 1.5 times it."""
-    return np.log10(np.array([[base_gain / 60.0, base_gain * 1.5]] * 2))
+    """Log10 box for ``(k_coh, k_rep)``: from 1/60 of the base gain up to the base gain.
+
+    The same magnitudes the actions span (their dominant gain is the base gain), so the
+    comparison is about choosing per situation, not about a stiffer controller.
+    """
+    return np.log10(np.array([[base_gain / 60.0, base_gain]] * 2))
 
 
 def tune_ga(

@@ -158,8 +158,13 @@ class SwarmEnv:
                 self.dt,
             )
             self.positions = self.positions + self.dt * self.velocity
+            # Eqs 5-6 with uniform weights; the mean directly, this loop is the training cost.
             self.leader = leader_step(
-                self.leader, self.waypoints, centroid(self.positions), self.dt, self.params.leader
+                self.leader,
+                self.waypoints,
+                self.positions.mean(axis=0),
+                self.dt,
+                self.params.leader,
             )
             self.t += self.dt
             self.steps += 1

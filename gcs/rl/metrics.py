@@ -66,16 +66,30 @@ class CoverageGrid:
 
 @dataclass(frozen=True)
 class Contacts:
-    """Which agents touch what at one instant (boolean ``(N,)`` arrays) and the closest pair."""
+    """Which agents touch what at one instant, and the closest pair.
 
-    obstacle: np.ndarray
-    wall: np.ndarray
-    agent: np.ndarray
+    ``flags`` is ``(3, N)`` boolean: rows obstacle, wall, agent (one array, because this is built
+    at every control step of every training session).
+    """
+
+    flags: np.ndarray
     min_distance: float
 
     @property
+    def obstacle(self) -> np.ndarray:
+        return np.asarray(self.flags[0])
+
+    @property
+    def wall(self) -> np.ndarray:
+        return np.asarray(self.flags[1])
+
+    @property
+    def agent(self) -> np.ndarray:
+        return np.asarray(self.flags[2])
+
+    @property
     def any(self) -> bool:
-        return bool(self.obstacle.any() or self.wall.any() or self.agent.any())
+        return bool(self.flags.any())
 
 
 def contacts(positions: np.ndarray, geometry: Geometry, radius: float) -> Contacts:
@@ -84,46 +98,46 @@ def contacts(positions: np.ndarray, geometry: Geometry, radius: float) -> Contac
     if p.ndim != 2 or p.shape[1] not in (2, 3):
         raise ValueError(f"positions: expected shape (N, 2) or (N, 3), got {p.shape}")
     ne = p[:, :2]
-    # cdist: this runs at every control step of every training session.
+    flags = np.empty((3, len(p)), dtype=bool)
     d = cdist(p, p)
     np.fill_diagonal(d, np.inf)
     nearest = d.min(axis=1)
     if len(geometry.discs):
-        obstacle = (cdist(ne, geometry.discs[:, :2]) < geometry.discs[:, 2] + radius).any(axis=1)
+        reach = geometry.discs[:, 2] + radius
+        np.any(cdist(ne, geometry.discs[:, :2]) < reach, axis=1, out=flags[0])
     else:
-        obstacle = np.zeros(len(p), dtype=bool)
-    wall = ((ne - geometry.lo).min(axis=1) < radius) | ((geometry.hi - ne).min(axis=1) < radius)
-    return Contacts(
-        obstacle=obstacle,
-        wall=wall,
-        agent=nearest < 2.0 * radius,
-        min_distance=float(nearest.min()) if len(p) > 1 else float("inf"),
-    )
+        flags[0] = False
+    flags[1] = ((ne - geometry.lo).min(axis=1) < radius) | ((geometry.hi - ne).min(axis=1) < radius)
+    np.less(nearest, 2.0 * radius, out=flags[2])
+    return Contacts(flags, float(nearest.min()) if len(p) > 1 else float("inf"))
 
 
 class CollisionCounter:
     """Counts collision onsets per kind across the steps of a run."""
 
+    KINDS = ("obstacle", "wall", "agent")
+
     def __init__(self, n_agents: int) -> None:
-        self._prev = {k: np.zeros(n_agents, dtype=bool) for k in ("obstacle", "wall", "agent")}
-        self.counts = dict.fromkeys(self._prev, 0)
+        self._prev = np.zeros((3, n_agents), dtype=bool)
+        self._counts = np.zeros(3, dtype=int)
         self.min_distance = float("inf")
 
     def update(self, c: Contacts) -> int:
         """Add the onsets in ``c``; return how many started at this step."""
-        new = 0
-        for kind, prev in self._prev.items():
-            now: np.ndarray = getattr(c, kind)
-            started = int((now & ~prev).sum())
-            self.counts[kind] += started
-            new += started
-            self._prev[kind] = now
+        now = c.flags
+        started = (now & ~self._prev).sum(axis=1)
+        self._counts += started
+        self._prev = now
         self.min_distance = min(self.min_distance, c.min_distance)
-        return new
+        return int(started.sum())
+
+    @property
+    def counts(self) -> dict[str, int]:
+        return {k: int(v) for k, v in zip(self.KINDS, self._counts, strict=True)}
 
     @property
     def total(self) -> int:
-        return sum(self.counts.values())
+        return int(self._counts.sum())
 
 
 @dataclass(frozen=True)

@@ -115,25 +115,26 @@ def features(
 ) -> StateFeatures:
     pts = window(leader_pos, heading, params)
     h = _unit_heading(heading)
-    left = np.broadcast_to(np.array([-h[1], h[0]]), pts.shape)
-    cap = 2.0 * params.narrow_width
-    free = geometry.obstacle_clearance(pts) > 0
-    free &= geometry.wall_clearance(pts) > 0
-    if np.any(free):
+    walls = geometry.wall_clearance(pts)
+    if len(geometry.discs):
+        dist = geometry.obstacle_distances(pts)
+        free = (dist.min(axis=1) > 0) & (walls > 0)
+        n_obstacles = int((dist < params.field_radius).any(axis=0).sum())
+    else:
+        free = walls > 0
+        n_obstacles = 0
+    k = int(free.sum())
+    if k:
+        # Both rays of every free window point in one call: left half, then right half.
         p_free = pts[free]
-        w = geometry.ray_free_length(p_free, left[free], cap) + geometry.ray_free_length(
-            p_free, -left[free], cap
-        )
-        width = float(w.min())
+        left = np.array([-h[1], h[0]])
+        origins = np.concatenate([p_free, p_free])
+        dirs = np.concatenate([np.tile(left, (k, 1)), np.tile(-left, (k, 1))])
+        t = geometry.ray_free_length(origins, dirs, 2.0 * params.narrow_width)
+        width = float((t[:k] + t[k:]).min())
     else:
         width = 0.0
-    if len(geometry.discs):
-        near = (geometry.obstacle_distances(pts) < params.field_radius).any(axis=0)
-        n_obstacles = int(near.sum())
-    else:
-        n_obstacles = 0
-    wall = float(geometry.wall_clearance(pts).min())
-    return StateFeatures(width=width, obstacles=n_obstacles, wall=wall)
+    return StateFeatures(width=width, obstacles=n_obstacles, wall=float(walls.min()))
 
 
 def state_from_features(f: StateFeatures, params: StateParams) -> int:
