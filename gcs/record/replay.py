@@ -376,9 +376,8 @@ def render_text(rp: Replay, metrics: dict[str, Any]) -> str:
     lines = [f"flight: {metrics['mission']}  ({metrics['source']})"]
     if rp.flight.summary:
         lines.append("recorded summary:")
-        lines += [
-            "  " + ln for ln in ff.format_summary(rp.flight.summary).rstrip("\n").splitlines()
-        ]
+        shown = ff.format_summary(_shorten(rp.flight.summary))
+        lines += ["  " + ln for ln in shown.rstrip("\n").splitlines()]
     th = metrics["thresholds"]
     lines.append(f"thresholds: d0 {th['d0_m']:g} m, hard minimum {th['hard_min_m']:g} m")
     tl = metrics.get("tlog")
@@ -440,6 +439,16 @@ def render_text(rp: Replay, metrics: dict[str, Any]) -> str:
     for note in metrics.get("notes", []):
         lines.append(f"note: {note}")
     return "\n".join(lines)
+
+
+def _shorten(value: Any, limit: int = 12) -> Any:
+    """``value`` with every list cut to ``limit`` items (the full lists stay in summary.json)."""
+    if isinstance(value, dict):
+        return {k: _shorten(v, limit) for k, v in value.items()}
+    if isinstance(value, list):
+        more = [f"... {len(value) - limit} more"] if len(value) > limit else []
+        return [_shorten(v, limit) for v in value[:limit]] + more
+    return value
 
 
 def _event_line(line: str) -> str:
