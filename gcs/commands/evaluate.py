@@ -17,6 +17,14 @@ from gcs.rl.qtable import load_qtable
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = ROOT / "mission_configs"
+# What the evaluation's figures depend on; local edits elsewhere do not change them.
+_INPUTS = (
+    "gcs/rl",
+    "gcs/swarm",
+    "gcs/config",
+    "mission_configs/scenarios",
+    "mission_configs/qtables",
+)
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -52,7 +60,15 @@ def _commit() -> str:
         )  # fmt: skip
     except (OSError, subprocess.SubprocessError):
         return "unknown"
-    return out.stdout.strip()
+    commit = out.stdout.strip()
+    try:
+        dirty = subprocess.run(
+            ["git", "-C", str(ROOT), "status", "--porcelain", "--", *_INPUTS],
+            capture_output=True, text=True, timeout=5, check=True,
+        ).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        dirty = ""
+    return f"{commit} plus uncommitted changes" if dirty else commit
 
 
 def evaluate_command(args: argparse.Namespace, console: Console, argv: list[str]) -> Report:
