@@ -3,16 +3,22 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gcs.config.scenario import ScenarioConfig
 from gcs.rl.baselines import candidate_ratios, gain_bounds, genetic_algorithm, particle_swarm
-from gcs.rl.evaluation import Report, Row, results_markdown
+from gcs.rl.evaluation import Report, Row, evaluate, results_markdown
 from gcs.rl.metrics import RunMetrics
+from gcs.rl.qtable import load_qtable
 
+ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
+SCENARIOS, QTABLES = ROOT / "scenarios", ROOT / "qtables"
 BOUNDS = np.array([[-2.0, 2.0], [-2.0, 2.0]])
 
 
@@ -68,3 +74,27 @@ def test_results_markdown_has_one_row_per_method_and_the_command() -> None:
     md = results_markdown(Report(rows, "s1", ["s2"], [7], [0], {"GA": 3}, 1.0), "gcs evaluate --x")
     assert "gcs evaluate --x" in md and "## s1" in md and "## s2 (held-out scenario)" in md
     assert md.count("| A |") == 1 and md.count("| B |") == 1
+
+
+def _short(name: str, duration: float) -> ScenarioConfig:
+    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    data["duration"] = duration
+    return ScenarioConfig.model_validate(data)
+
+
+def test_evaluate_end_to_end_on_cut_down_scenarios() -> None:
+    train, held = _short("paper-32", 3.0), _short("forest-32", 3.0)
+    paper = load_qtable(QTABLES / "paper-table-a1.yaml")
+    trained = load_qtable(QTABLES / "trained-paper-32.yaml")
+    report = evaluate(
+        train, [held], trained, paper, eval_seeds=[5], tuning_seeds=[0], seed=1,
+        ga={"population": 2, "generations": 1, "elite": 1}, pso={"particles": 2, "iterations": 1},
+    )  # fmt: skip
+    assert len(report.rows) == 10 and {r.scenario for r in report.rows} == {"paper-32", "forest-32"}
+    assert report.tuning_evaluations == {"best fixed ratio": 33, "GA": 2, "PSO": 2}
+    for r in report.rows:
+        assert len(r.runs) == 1 and 0 < r.coverage <= 1
+        assert r.adaptive == r.method.startswith("RL-Boids")
+        assert (r.us_per_decision > 0) if r.adaptive else (r.tuning_seconds > 0)
+    md = results_markdown(report, "gcs evaluate")
+    assert md.count("| RL-Boids, paper Table A1 |") == 2
