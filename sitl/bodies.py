@@ -55,6 +55,7 @@ class Bodies:
         self.rng = rng
         self.time = 0.0
         self.impact = np.zeros(n)
+        self._attitude: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def step(self, dt: float) -> None:
         wind = self.wind
@@ -66,8 +67,21 @@ class Bodies:
         before = self.state
         self.state = physics.step(before, self.cmd, self.limits, wind, dt, noise)
         touched = (before.pos[:, 2] < 0.0) & (self.state.pos[:, 2] >= 0.0)
-        self.impact = np.where(touched, np.maximum(before.vel[:, 2], 0.0), 0.0)
+        self.impact = np.maximum(
+            self.impact, np.where(touched, np.maximum(before.vel[:, 2], 0.0), 0.0)
+        )
+        self._attitude = None
         self.time += dt
+
+    def attitude(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(roll (N,), pitch (N,), quaternion wxyz (N, 4)) of the current state, cached."""
+        if self._attitude is None:
+            s = self.state
+            roll, pitch = physics.tilt_from_accel(s.acc, s.yaw)
+            att = (roll, pitch, physics.euler_to_quat(roll, pitch, s.yaw))
+            self._attitude = att
+            return att
+        return self._attitude
 
     def body(self, index: int) -> Body:
         return Body(self, index)
@@ -101,6 +115,21 @@ class Body:
     @property
     def yaw_rate(self) -> float:
         return float(self._b.state.yaw_rate[self.index])
+
+    def resting_near_ground(self, max_alt: float, max_speed: float) -> bool:
+        """Below ``max_alt`` and slower than ``max_speed`` (the land detector's test)."""
+        s = self._b.state
+        i = self.index
+        if -s.pos[i, 2] >= max_alt:
+            return False
+        vx, vy, vz = s.vel[i]
+        return bool(vx * vx + vy * vy + vz * vz < max_speed * max_speed)
+
+    def attitude(self) -> tuple[float, float, np.ndarray]:
+        """(roll, pitch, quaternion wxyz) the airframe holds now."""
+        roll, pitch, quat = self._b.attitude()
+        i = self.index
+        return float(roll[i]), float(pitch[i]), quat[i]
 
     @property
     def radius(self) -> float:

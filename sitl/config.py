@@ -184,7 +184,9 @@ class SimSection(FrozenModel):
     )
     gust_std_m_s: NonNeg = Field(default=0.0, description="random gusts around the wind, m/s")
     physics_hz: Annotated[float, Field(ge=10, le=1000)] = Field(
-        default=100.0, description="physics integration rate, Hz of sim time"
+        default=50.0,
+        description="physics and autopilot-logic rate, Hz of sim time (also the highest "
+        "telemetry rate a stream reaches)",
     )
     max_tick_hz: Annotated[float, Field(ge=10, le=5000)] = Field(
         default=1000.0, description="upper bound on the simulator loop's wall-clock rate"

@@ -27,7 +27,6 @@ from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
 from gcs.clock import Clock, ManualClock, ScaledClock
 from gcs.config.world import World
-from sitl import physics
 from sitl.bodies import Bodies
 from sitl.config import SimSection, VehicleSim, resolve_signing_key
 from sitl.faults import LinkFaults
@@ -43,6 +42,9 @@ _M = mavutil.mavlink
 _UNSIGNED_OK = frozenset({"HEARTBEAT", "RADIO_STATUS"})
 _MAX_SUBSTEPS = 200
 _SIGNING_EPOCH = 1_420_070_400
+# Collision checks at 20 Hz of sim time: 5 cm of travel at 1 m/s between checks.
+_CONTACT_PERIOD = 0.05 - 1e-9
+_DATAGRAM_MAX = 1200
 
 PERSONALITIES: dict[str, type[Personality]] = {
     "px4": PX4Personality,
@@ -144,6 +146,7 @@ class Fleet:
         self._delayed: list[tuple[float, int, str, str, Any]] = []
         self._seq = itertools.count()
         self._contacts: set[tuple[int, str, str]] = set()
+        self._last_contact_check = -1e9
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self.ticks = 0
@@ -250,8 +253,7 @@ class Fleet:
         """Every vehicle's true (position NED (3,), quaternion wxyz (4,), sim time)."""
         with self._lock:
             s = self.bodies.state
-            roll, pitch = physics.tilt_from_accel(s.acc, s.yaw)
-            quats = physics.euler_to_quat(roll, pitch, s.yaw)
+            _, _, quats = self.bodies.attitude()
             t = self._t_phys
             return {
                 name: (s.pos[m.vehicle.body.index].copy(), quats[m.vehicle.body.index].copy(), t)
@@ -410,23 +412,32 @@ class Fleet:
                 heapq.heappush(self._delayed, (t, next(self._seq), m.spec.name, "in", msg))
 
     def _tick(self, now: float) -> None:
+        """Bring the world up to ``now`` in physics steps; vehicles run at every step so
+        that failsafe timers and telemetry keep their sim-time rates at any speed-up."""
         phys_dt = 1.0 / self.sim.physics_hz
         steps = 0
         while self._t_phys + phys_dt <= now and steps < _MAX_SUBSTEPS:
             self.bodies.step(phys_dt)
             self._t_phys += phys_dt
             steps += 1
+            self._run_vehicles(self._t_phys)
         if steps == _MAX_SUBSTEPS:
             # Far behind (a stalled process): drop the backlog instead of spiralling.
             self._t_phys = now
+        if steps == 0 or steps == _MAX_SUBSTEPS:
+            self._run_vehicles(now)
         self.ticks += 1
-        self._release_delayed(now)
+
+    def _run_vehicles(self, t: float) -> None:
+        self._release_delayed(t)
         for m in self._members.values():
-            self._scheduled_faults(m, now)
-            m.vehicle.update(now)
-        self._check_contacts()
+            self._scheduled_faults(m, t)
+            m.vehicle.update(t)
+        if t - self._last_contact_check >= _CONTACT_PERIOD:
+            self._last_contact_check = t
+            self._check_contacts()
         for m in self._members.values():
-            self._flush(m, now)
+            self._flush(m, t)
 
     def _scheduled_faults(self, m: _Member, now: float) -> None:
         f = m.spec.sim.faults
@@ -455,6 +466,7 @@ class Fleet:
     def _check_contacts(self) -> None:
         s = self.bodies.state
         found = contacts(s.pos, self.bodies.impact, self.world, self.bodies.radius)
+        self.bodies.impact[:] = 0.0
         keys = {c.key for c in found}
         by_index = {m.vehicle.body.index: m for m in self._members.values()}
         for c in found:
@@ -475,9 +487,20 @@ class Fleet:
         if not self.network or m.link is None:
             m.sent.extend(msgs)
             return
-        clean = m.faults.clean
+        # Like PX4's MAVLink module, a tick's messages leave in as few datagrams as fit.
+        datagrams: list[bytes] = []
+        buf = bytearray()
         for msg in msgs:
-            data = bytes(msg.pack(m.encoder))
+            packed = msg.pack(m.encoder)
+            m.encoder.seq = (m.encoder.seq + 1) % 256
+            if buf and len(buf) + len(packed) > _DATAGRAM_MAX:
+                datagrams.append(bytes(buf))
+                buf = bytearray()
+            buf += packed
+        if buf:
+            datagrams.append(bytes(buf))
+        clean = m.faults.clean
+        for data in datagrams:
             if clean:
                 m.faults.sent.passed += 1
                 m.link.send(data)

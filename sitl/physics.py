@@ -92,7 +92,7 @@ def step(
     pos_set = ~np.isnan(cmd.pos)
     vel_set = ~np.isnan(cmd.vel)
     acc_set = ~np.isnan(cmd.acc)
-    pos_term = np.where(pos_set, limits.kp[:, None] * (np.nan_to_num(cmd.pos) - state.pos), 0.0)
+    pos_term = np.where(pos_set, limits.kp[:, None] * (cmd.pos - state.pos), 0.0)
     vel_cmd = pos_term + np.where(vel_set, cmd.vel, 0.0)
     # Horizontal speed bound keeps the direction; vertical is bounded separately (up != down).
     hspeed = np.hypot(vel_cmd[:, 0], vel_cmd[:, 1])
@@ -130,11 +130,12 @@ def step(
     vel = np.where(resting[:, None], 0.0, vel)
     acc = np.where(resting[:, None], 0.0, acc)
 
+    yaw_set = ~np.isnan(cmd.yaw)
     yaw_target_rate = np.where(
-        ~np.isnan(cmd.yaw),
-        2.0 * wrap_pi(np.nan_to_num(cmd.yaw) - state.yaw),
-        np.nan_to_num(cmd.yaw_rate),
+        yaw_set, 2.0 * wrap_pi(np.where(yaw_set, cmd.yaw, 0.0) - state.yaw), 0.0
     )
+    rate_set = ~yaw_set & ~np.isnan(cmd.yaw_rate)
+    yaw_target_rate = np.where(rate_set, cmd.yaw_rate, yaw_target_rate)
     yaw_rate = np.where(motors & ~resting, yaw_target_rate, 0.0)
     yaw_rate = np.clip(yaw_rate, -limits.max_yaw_rate, limits.max_yaw_rate)
     yaw = wrap_pi(state.yaw + yaw_rate * dt)

@@ -11,11 +11,9 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
-from sitl import physics
 from sitl.config import TelemetryRates
 
 if TYPE_CHECKING:
@@ -176,22 +174,15 @@ def local_position_ned(v: Vehicle) -> Message | None:
     )
 
 
-def _tilt(v: Vehicle) -> tuple[float, float]:
-    acc = v.body.acc.reshape(1, 3)
-    roll, pitch = physics.tilt_from_accel(acc, np.array([v.body.yaw]))
-    return float(roll[0]), float(pitch[0])
-
-
 def attitude(v: Vehicle) -> Message:
-    roll, pitch = _tilt(v)
+    roll, pitch, _ = v.body.attitude()
     return _M.MAVLink_attitude_message(
         v.time_boot_ms(), roll, pitch, v.body.yaw, 0.0, 0.0, v.body.yaw_rate
     )
 
 
 def attitude_quaternion(v: Vehicle) -> Message:
-    roll, pitch = _tilt(v)
-    q = physics.euler_to_quat(np.array([roll]), np.array([pitch]), np.array([v.body.yaw]))[0]
+    _, _, q = v.body.attitude()
     return _M.MAVLink_attitude_quaternion_message(
         v.time_boot_ms(),
         float(q[0]),

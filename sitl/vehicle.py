@@ -253,8 +253,7 @@ class Vehicle:
         return self.origin.alt_m - float(home[2])
 
     def landed(self) -> bool:
-        pos, vel = self.body.pos, self.body.vel
-        return -pos[2] < _LANDED_ALT and float(np.linalg.norm(vel)) < _LANDED_SPEED
+        return self.body.resting_near_ground(_LANDED_ALT, _LANDED_SPEED)
 
     def landed_state(self) -> int:
         if not self.armed:
