@@ -122,3 +122,36 @@ def test_disk_estimate_matches_the_record_size(n: int, k: int) -> None:
         - n * (ff._TLOG_TELEMETRY_BYTES_S + 50 * ff._TLOG_SETPOINT_BYTES) * k
     )
     assert ctl_only == 50 * k * len(encode_tick(rec))
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+def test_a_disk_that_fills_mid_flight_drops_ticks_without_raising(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    import os
+
+    with pytest.raises(RecordingError, match="/dev/full: cannot write"):
+        ControllerLogWriter("/dev/full", NAMES)  # full before takeoff: refused
+    rng = np.random.default_rng(3)
+    recs = [random_tick(rng, 0.02 * k, 3) for k in range(10)]
+    path = tmp_path / "controller.log"
+    w = ControllerLogWriter(path, NAMES)
+    for r in recs[:4]:
+        assert w.write_tick(r)
+    w.flush()
+    full = os.open("/dev/full", os.O_WRONLY)
+    saved = os.dup(w._out._fd)
+    os.dup2(full, w._out._fd)  # from now on every write hits a full disk
+    try:
+        assert w.write_tick(recs[4])  # buffered
+        w.flush()  # the kernel says ENOSPC
+        assert w.error is not None
+        assert [w.write_tick(r) for r in recs[5:]] == [False] * 5
+        assert w.dropped == 5
+        assert "write failed" in caplog.text and str(path) in caplog.text
+    finally:
+        os.dup2(saved, w._out._fd)
+        os.close(saved)
+        os.close(full)
+        w.close()
+    assert read_controller_log(path) == recs[:4]

@@ -102,15 +102,23 @@ class ControllerLogWriter:
         self.path = self._out.path
         self._lock = threading.Lock()
         self.ticks = 0
+        self.dropped = 0
         header = {
             "vehicles": names,
             "created_wall": time.time() if created_wall is None else created_wall,
         }
         self._out.append(MAGIC_LINE + json.dumps(header).encode("utf-8") + b"\n")
         self._out.flush()
+        if self._out.failing:  # before takeoff: refuse, rather than fly unrecorded
+            err = self._out.error
+            self._out.close()
+            raise RecordingError(f"{self.path}: cannot write ({err})")
 
-    def write_tick(self, rec: TickRecord) -> None:
-        """Append one tick; its vehicle count must match the header."""
+    def write_tick(self, rec: TickRecord) -> bool:
+        """Append one tick; False (nothing raised) once the disk is failing, see ``error``.
+
+        The tick's vehicle count must match the header (ValueError otherwise).
+        """
         if rec.n != len(self.vehicle_names):
             raise ValueError(
                 f"TickRecord has {rec.n} vehicles, the log was opened for "
@@ -118,8 +126,14 @@ class ControllerLogWriter:
             )
         data = encode_tick(rec)
         with self._lock:
+            if self._out.failing and not self._out.closed:
+                # Logging must never stop the control loop: a failing disk drops ticks (and
+                # was reported once, by the appender) instead of raising mid-flight.
+                self.dropped += 1
+                return False
             self._out.append(data)
             self.ticks += 1
+            return True
 
     @property
     def error(self) -> OSError | None:

@@ -8,6 +8,8 @@ real seconds, whatever speed the mission clock runs at.
 
 from __future__ import annotations
 
+import atexit
+import logging
 import os
 import threading
 import weakref
@@ -17,6 +19,16 @@ from gcs.record.errors import RecordingError
 
 FLUSH_PERIOD_S = 0.5  # half the one-second loss budget, so a slow fsync still meets it
 _MAX_BUFFER = 1 << 16  # flush early when this many bytes wait, bounding memory
+
+log = logging.getLogger(__name__)
+_OPEN: weakref.WeakSet[DurableAppender] = weakref.WeakSet()
+
+
+@atexit.register
+def _flush_all_at_exit() -> None:
+    # A normal exit that skipped close() (an exception path) still keeps the last half second.
+    for appender in list(_OPEN):
+        appender.close()
 
 
 class DurableAppender:
@@ -45,6 +57,12 @@ class DurableAppender:
             daemon=True,
         )
         self._thread.start()
+        _OPEN.add(self)
+
+    @property
+    def failing(self) -> bool:
+        """A write failed (disk full, I/O error): nothing more reaches this file."""
+        return self.error is not None
 
     @property
     def closed(self) -> bool:
@@ -102,6 +120,7 @@ class DurableAppender:
                 self.bytes_written += n
         except OSError as exc:
             self.error = exc
+            log.error("%s: write failed (%s); the rest of this log is lost", self.path, exc)
         finally:
             view.release()
             self._buf.clear()

@@ -62,12 +62,13 @@ class TlogWriter:
         self.refused_signing = 0
         self.refused_malformed = 0
         self.listener_errors = 0
+        self.dropped = 0  # packets lost to a failing disk
 
     def write(self, raw: bytes | bytearray, t_wall: float | None = None) -> bool:
         """Append one packet (or whole frames back to back) stamped ``t_wall`` UNIX seconds.
 
-        Returns False, and writes nothing, for SETUP_SIGNING or bytes that are not whole
-        MAVLink frames. Time defaults to the system wall clock.
+        Returns False, and writes nothing, for SETUP_SIGNING, bytes that are not whole MAVLink
+        frames, or once the disk is failing (``error``). Time defaults to the system wall clock.
         """
         frames = split_frames(raw)
         with self._lock:
@@ -76,6 +77,9 @@ class TlogWriter:
                 return False
             if any(f.msgid == _SETUP_SIGNING for f in frames):
                 self.refused_signing += 1
+                return False
+            if self._out.failing and not self._out.closed:
+                self.dropped += 1
                 return False
             t = time.time() if t_wall is None else t_wall
             data = bytes(raw)
