@@ -91,6 +91,8 @@ def test_flight_tlog_from_the_link_layer(tmp_path: Path) -> None:
     signed = [r for r in read_tlog_raw(folder.tlog_path) if r.raw[2] & ML.MAVLINK_IFLAG_SIGNED]
     assert signed and all(r.msg.get_srcSystem() == GCS_SYSID for r in signed)
     assert all(parse_header(r.raw).length == len(r.raw) for r in signed)  # type: ignore[union-attr]
+    assert summary["recording"]["tlog_dropped"] == 0 and "errors" not in summary["recording"]
+    assert summary["recording"]["tlog_records"] == sum(types.values())
     for name in ("alpha", "bravo", "charlie"):
         # The loop sleeps 1/SETPOINT_HZ between setpoints, so it can only be slower than that.
         assert 0.3 * SETPOINT_HZ < summary["link"][name]["setpoint_rate_hz"] <= 1.05 * SETPOINT_HZ

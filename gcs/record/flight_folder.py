@@ -200,11 +200,21 @@ class FlightFolder:
         """
         self.close()
         summary: dict[str, Any] = {"folder": str(self.path), **(outcome or {})}
+        recording: dict[str, Any] = {}
         if self.tlog is not None:
-            summary["tlog_refused"] = {
+            recording["tlog_records"] = self.tlog.records
+            recording["tlog_refused"] = {
                 "setup_signing": self.tlog.refused_signing,
                 "malformed": self.tlog.refused_malformed,
             }
+            recording["tlog_dropped"] = self.tlog.dropped
+        if self.controller_log is not None:
+            recording["controller_ticks"] = self.controller_log.ticks
+            recording["controller_dropped"] = self.controller_log.dropped
+        errors = [w.error for w in (self.tlog, self.controller_log) if w is not None and w.error]
+        if errors:
+            recording["errors"] = [str(e) for e in errors]
+        summary["recording"] = recording
         try:
             from gcs.record.replay import headline
 
