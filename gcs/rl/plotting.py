@@ -119,8 +119,9 @@ def top_view(env: SwarmEnv, path: str | Path, title: str, snapshots: int = 7) ->
             bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": colour, "alpha": 0.85},
             zorder=5,
         )
-    ax.legend(loc="upper left", fontsize=7, ncol=4, framealpha=0.9)
-    ax.set_title(title, fontsize=10)
+    # Above the map, so it never hides a snapshot label.
+    ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=7, ncol=4, framealpha=0.9)
+    fig.suptitle(title, fontsize=10)
     _timeline(ax_t, env.timeline, float(times[-1]))
     fig.tight_layout()
     out = Path(path)
