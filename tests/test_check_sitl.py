@@ -33,8 +33,11 @@ pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "mission_configs" / "missions" / "indoor-px4.yaml"
-SPEED = 10.0
-POLICY = CheckPolicy(heartbeat_timeout=4.0)
+SPEED = 5.0
+# Clock-second timeouts shrink with SPEED: keep them loose enough for a loaded 2-core machine.
+POLICY = CheckPolicy(
+    heartbeat_timeout=4.0, params=ParamPolicy(timeout=3.0, attempts=3), armed_fresh_s=10.0
+)
 
 
 def _free_ports(n: int) -> list[int]:
@@ -175,8 +178,9 @@ def test_no_parameter_is_written_to_an_armed_vehicle(tmp_path: Path) -> None:
         assert fleet["bravo"].param("COM_RCL_EXCEPT") == 4
     assert after == before
     alpha = [o for o in result.outcomes if o.vehicle == "alpha"]
-    assert alpha and all(o.status == "refused" and "armed" in o.message for o in alpha)
-    assert all(o.status == "written" for o in result.outcomes if o.vehicle == "bravo")
+    assert alpha and all(o.status == "refused" and "is armed" in o.message for o in alpha), alpha
+    bravo = [o for o in result.outcomes if o.vehicle == "bravo"]
+    assert bravo and all(o.status == "written" for o in bravo), bravo
 
 
 def test_cli_exit_status_and_json_report(tmp_path: Path) -> None:
