@@ -252,3 +252,22 @@ def test_a_reboot_is_one_source(tmp_path: Path) -> None:
     assert tr is not None and len(tr.streams) == 2 and len(tr.sources()) == 1
     assert len(tr.poses()[0]) == 200
     assert "duplicate_sysid_sources" not in rp_mod.metrics_dict(rp)["vehicles"]["sys4"]
+
+
+def test_a_swarm_replays_with_summarised_pairs(tmp_path: Path) -> None:
+    """12 vehicles (66 pairs): the distance figure is written, the closest pair is the minimum."""
+    from gcs.record.plots import plot_distances
+
+    n = 12
+    folder = tmp_path / "swarm"
+    folder.mkdir()
+    names = tuple(f"v{i}" for i in range(n))
+    sysids = tuple(range(1, n + 1))
+    ticks = synthetic_flight(folder, MISSION, names=names, sysids=sysids, duration=1.0)
+    rp = rp_mod.analyse(rp_mod.load_flight(folder), ReplayParams())
+    assert len(rp.data.distances) == n * (n - 1) // 2
+    assert plot_distances(rp.data, folder / "distances.png").stat().st_size > 10_000
+    pos = np.array([r.positions for r in ticks])
+    d = np.linalg.norm(pos[:, :, None] - pos[:, None, :], axis=-1)
+    d[:, np.arange(n), np.arange(n)] = np.inf
+    assert rp.controller is not None and rp.controller.min_separation == pytest.approx(d.min())

@@ -5,6 +5,7 @@ Top views use map axes: east to the right, north up, metres in the mission's loc
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -12,6 +13,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.ticker import MaxNLocator
@@ -20,6 +22,7 @@ from gcs.config.world import World
 from gcs.record.flight_data import FlightData
 
 DPI = 110
+MAX_PAIR_LINES = 10  # more pairs than this are summarised (closest pair, percentiles)
 
 
 def draw_world(ax: Axes, world: World | None, altitude: float | None) -> None:
@@ -82,10 +85,13 @@ def plot_top_view(data: FlightData, path: Path) -> Path:
             alpha=0.8,
             label="leader (flown)",
         )
+    many = len(data.trajectories) > MAX_PAIR_LINES
     for name, s in data.trajectories.items():
         if not len(s):
             continue
-        (line,) = ax.plot(s.v[:, 1], s.v[:, 0], lw=1.2, label=name)
+        (line,) = ax.plot(
+            s.v[:, 1], s.v[:, 0], lw=0.8 if many else 1.2, label=None if many else name
+        )
         ax.plot(s.v[0, 1], s.v[0, 0], "o", color=line.get_color(), ms=5)
         ax.plot(s.v[-1, 1], s.v[-1, 0], "s", color=line.get_color(), ms=5)
     _finish_top(ax, data.world)
@@ -96,8 +102,21 @@ def plot_top_view(data: FlightData, path: Path) -> Path:
 
 def plot_distances(data: FlightData, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(9, 4.5))
-    for label, s in data.distances.items():
-        ax.plot(s.t - data.t0, s.v, lw=1, label=label)
+    series = list(data.distances.items())
+    same_grid = len({len(s.t) for _, s in series}) == 1
+    if len(series) <= MAX_PAIR_LINES or not same_grid:
+        for label, s in series:
+            ax.plot(s.t - data.t0, s.v, lw=1, label=label)
+    else:
+        # A large swarm has hundreds of pairs: show the closest pair and the spread instead.
+        t = series[0][1].t - data.t0
+        d = np.column_stack([s.v for _, s in series])
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN ticks: nothing known
+            lo, med = np.nanmin(d, axis=1), np.nanmedian(d, axis=1)
+            q10 = np.nanpercentile(d, 10, axis=1)
+        ax.fill_between(t, q10, med, color="tab:blue", alpha=0.25, label="10th-50th percentile")
+        ax.plot(t, lo, color="tab:blue", lw=1.2, label=f"closest of {len(series)} pairs")
     ax.axhline(data.d0, color="tab:green", ls="--", lw=1.2, label=f"d0 = {data.d0:g} m")
     ax.axhline(
         data.hard_min, color="tab:red", ls="-", lw=1.5, label=f"hard minimum = {data.hard_min:g} m"
@@ -158,7 +177,7 @@ def plot_speed_battery(data: FlightData, path: Path) -> Path:
     axes[1].set_xlabel("time (s)")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    if data.speeds:
+    if data.speeds and len(data.speeds) <= MAX_PAIR_LINES:  # a swarm's legend would hide the plot
         axes[0].legend(fontsize=8, loc="upper right")
     if not data.battery_v:
         axes[1].text(
