@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import subprocess
 import sys
@@ -82,7 +83,12 @@ def evaluate_command(args: argparse.Namespace, console: Console, argv: list[str]
             on_step=lambda msg: status.update(f"evaluating: {msg}"),
         )  # fmt: skip
     command = "gcs evaluate " + " ".join(shlex.quote(a) for a in argv)
-    md = results_markdown(report, command.strip(), context=f"Code at commit `{_commit()}`.\n")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    context = (
+        f"Code at commit `{_commit()}`. Load average at the end of the run {load:.1f} on "
+        f"{os.cpu_count()} cores: the timing columns grow with it, the others do not.\n"
+    )
+    md = results_markdown(report, command.strip(), context=context)
     console.print(md, markup=False, highlight=False)
     if args.out:
         Path(args.out).write_text(md, encoding="utf-8")
