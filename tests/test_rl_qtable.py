@@ -24,8 +24,9 @@ TABLE_A1 = [
 ]
 
 
-def test_paper_table_holds_appendix_a() -> None:
-    t = load_qtable(QTABLES / "paper-table-a1.yaml")
+@pytest.mark.parametrize("name", ["paper-table-a1.yaml", "paper-table-a1-indoor.yaml"])
+def test_paper_table_holds_appendix_a(name: str) -> None:
+    t = load_qtable(QTABLES / name)
     assert np.array_equal(t.values, np.array(TABLE_A1, dtype=float))
     assert [t.greedy_action(s) + 1 for s in range(5)] == [9, 7, 10, 6, 10]
     assert t.rule(0, 8) == "k_rep = 40 k_coh"

@@ -12,6 +12,7 @@ import yaml
 from gcs.config import ConfigError
 from gcs.config.mission import load_mission
 from gcs.config.scenario import hex_lattice, load_scenario
+from gcs.rl.qtable import load_qtable
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 
@@ -76,3 +77,9 @@ def test_bad_scenario_names_the_problem(tmp_path: Path, mutate: Any, expected: s
     with pytest.raises(ConfigError) as info:
         load_scenario(path)
     assert expected in str(info.value)
+
+
+def test_indoor_tables_classify_with_the_indoor_thresholds() -> None:
+    sc = load_scenario(ROOT / "scenarios" / "indoor-3.yaml")
+    for name in ("paper-table-a1-indoor.yaml", "trained-indoor-3.yaml"):
+        assert load_qtable(ROOT / "qtables" / name).state_params == sc.state_params()
