@@ -4,8 +4,9 @@ Which rules apply depends on how the mission flies. The mission file states some
 directly and the rest is inferred, in this order (an explicit argument always wins):
 
 - pose source: ``mocap`` when the mission has a ``mocap`` section, else ``gps``;
-- site: ``indoor`` when the pose source is mocap or any vehicle's simulator runs in indoor
-  mode (``vehicles.NAME.sim.indoor``), else ``outdoor``;
+- site: ``indoor`` when the pose source is mocap, any vehicle's simulator runs in indoor
+  mode (``vehicles.NAME.sim.indoor``), or the arena's ceiling is at most ``INDOOR_CEILING_M``
+  (a room; the stricter indoor rules are the safe guess), else ``outdoor``;
 - RC: no safety pilot's transmitter unless told (``gcs check --rc``);
 - signing: on when the mission has a ``signing`` section.
 
@@ -25,6 +26,7 @@ from gcs.config.mission import MissionConfig
 FENCE_MARGIN_M = 1.0  # beyond the farthest arena corner
 ALT_MARGIN_M = 0.5  # above the arena ceiling
 LOOSE_FACTOR = 2.0  # a fence more than this times the needed size is "far beyond"
+INDOOR_CEILING_M = 10.0  # an arena no higher than this is taken for a room
 
 
 def _round_up(x: float, step: float = 0.5) -> float:
@@ -64,8 +66,9 @@ def mission_context(
         "mocap" if _has_section(mission, "mocap") else "gps"
     )
     sim_indoor = any(bool(getattr(v.sim, "indoor", False)) for v in mission.vehicles.values())
+    low = mission.world.arena.ceiling <= INDOOR_CEILING_M
     where: Literal["indoor", "outdoor"] = site or (
-        "indoor" if src == "mocap" or sim_indoor else "outdoor"
+        "indoor" if src == "mocap" or sim_indoor or low else "outdoor"
     )
     vehicles = {
         name: VehiclePlan(
