@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from pymavlink import mavutil
 
@@ -298,3 +299,143 @@ def test_collision_with_obstacle_is_reported_once() -> None:
     fly_offboard(f, 4.0)
     hits = [e for e in f.events if e.kind == "collision"]
     assert len(hits) == 1 and "cylinder" in hits[0].text
+
+
+def sent(fleet: Fleet, msg_type: str) -> list:
+    return [m for m in fleet.take_sent("v") if m.get_type() == msg_type]
+
+
+def test_command_int_and_global_position_target() -> None:
+    from sitl.geo import ned_to_geodetic
+
+    f = lockstep("px4")
+    take_off(f)
+    # DO_SET_HOME through COMMAND_INT (x, y are degE7 in a global frame).
+    lat, lon, _ = ned_to_geodetic(5.0, -3.0, 0.0, 47.397742, 8.545594, 488.0)
+    msg = M.MAVLink_command_int_message(
+        1,
+        1,
+        M.MAV_FRAME_GLOBAL_INT,
+        M.MAV_CMD_DO_SET_HOME,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        488.0,
+    )
+    f.deliver("v", as_received(msg))
+    (ack,) = sent(f, "COMMAND_ACK") or [None]
+    assert ack is not None and ack.result == 0
+    home = f["v"].vehicle.home
+    np.testing.assert_allclose(home, [5.0, -3.0, 0.0], atol=0.05)
+    # A global position target 4 m north of home at 3 m above home.
+    lat, lon, _ = ned_to_geodetic(9.0, -3.0, 0.0, 47.397742, 8.545594, 488.0)
+    target = M.MAVLink_set_position_target_global_int_message(
+        0,
+        1,
+        1,
+        M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        0x0DF8,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        3.0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+    )
+    f.deliver("v", as_received(target))
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_CUSTOM_MAIN_MODE_OFFBOARD) == 0
+    for _ in range(100):
+        f.deliver("v", as_received(target))
+        run_for(f, 0.1)
+    np.testing.assert_allclose(f["v"].state().position, [9.0, -3.0, -3.0], atol=0.1)
+
+
+def test_timesync_reply_and_battery_drains_in_flight() -> None:
+    f = lockstep("ardupilot")
+    f.deliver("v", as_received(M.MAVLink_timesync_message(0, 123456)))
+    (ts,) = sent(f, "TIMESYNC")
+    assert ts.ts1 == 123456 and ts.tc1 > 0
+    start = f["v"].state().battery_fraction
+    run_for(f, 10.0)
+    idle = start - f["v"].state().battery_fraction
+    take_off(f)
+    before = f["v"].state().battery_fraction
+    run_for(f, 10.0)
+    flying = before - f["v"].state().battery_fraction
+    assert 0 < idle < flying, "flying drains faster than idling"
+    (bs,) = sent(f, "BATTERY_STATUS")[-1:]
+    assert bs.battery_remaining == round(f["v"].state().battery_fraction * 100)
+
+
+def test_reboot_goes_silent_then_boots_fresh() -> None:
+    f = lockstep("px4")
+    assert command(f, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
+    assert (
+        command(f, M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1)
+        == f["v"].vehicle.personality.refuse_result
+    )
+    assert command(f, M.MAV_CMD_COMPONENT_ARM_DISARM, 0) == 0
+    f["v"].set_param("COM_OF_LOSS_T", 2.5)
+    assert command(f, M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1) == 0
+    run_for(f, 1.0)
+    assert not sent(f, "HEARTBEAT"), "silent while booting"
+    run_for(f, 2.0)
+    assert sent(f, "HEARTBEAT")
+    st = f["v"].state()
+    assert not st.armed and st.mode == "AUTO_LOITER"
+    assert f["v"].param("COM_OF_LOSS_T") == 2.5, "parameters survive a reboot"
+
+
+def test_scheduled_faults_from_config() -> None:
+    faults = {
+        "battery_fail_at_s": 1.0,
+        "mocap_dropout": {"at_s": 2.0, "duration_s": 1.0},
+        "link_cut_at_s": 4.0,
+    }
+    f = lockstep("px4", faults=faults)
+    run_for(f, 1.5)
+    assert f["v"].state().battery_fraction < 0.05
+    run_for(f, 1.0)
+    assert not f.mocap_visible("v")
+    run_for(f, 1.0)
+    assert f.mocap_visible("v")
+    run_for(f, 1.0)
+    assert f["v"].link_stats.cut
+    kinds = [e.text for e in f.events if e.kind == "fault"]
+    assert kinds[:4] == ["Battery failure", "mocap dropout", "mocap back", "link cut"]
+
+
+def test_odometry_counts_as_external_vision() -> None:
+    f = lockstep("ardupilot", indoor=True, params={"VISO_TYPE": 1, "EK3_SRC1_POSXY": 6})
+    assert not f["v"].state().position_valid
+    odo = M.MAVLink_odometry_message(
+        0,
+        M.MAV_FRAME_LOCAL_FRD,
+        M.MAV_FRAME_BODY_FRD,
+        0,
+        0,
+        0,
+        [1, 0, 0, 0],
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        [float("nan")] * 21,
+        [float("nan")] * 21,
+    )
+    f.deliver("v", as_received(odo))
+    assert f["v"].state().position_valid
+    run_for(f, 0.6)
+    assert not f["v"].state().position_valid
