@@ -331,7 +331,8 @@ def test_command_int_and_global_position_target() -> None:
     (ack,) = sent(f, "COMMAND_ACK") or [None]
     assert ack is not None and ack.result == 0
     home = f["v"].vehicle.home
-    np.testing.assert_allclose(home, [5.0, -3.0, 0.0], atol=0.05)
+    assert home is not None
+    np.testing.assert_allclose(home, np.array([5.0, -3.0, 0.0]), atol=0.05)
     # A global position target 4 m north of home at 3 m above home.
     lat, lon, _ = ned_to_geodetic(9.0, -3.0, 0.0, 47.397742, 8.545594, 488.0)
     target = M.MAVLink_set_position_target_global_int_message(
