@@ -322,7 +322,12 @@ class Fleet:
             start = time.monotonic()
             now = self.clock.now()
             with self._lock:
-                self._tick(now)
+                try:
+                    self._tick(now)
+                except Exception as exc:
+                    # Keep simulating (a real autopilot does not stop for a GCS); say so.
+                    self._t_phys = max(self._t_phys, now)
+                    self._record("fleet", "error", f"tick: {exc!r}", _M.MAV_SEVERITY_ERROR)
                 horizon = now + phys_dt
                 for m in self._members.values():
                     horizon = min(horizon, m.vehicle.streams.next_time())

@@ -107,7 +107,11 @@ _INT_RANGES = {INT8: (-128, 127), INT16: (-32768, 32767), INT32: (-(2**31), 2**3
 
 
 def encode_bytewise(value: float, ptype: int) -> float:
-    """PX4's wire form of an integer parameter: its int32 bits read as a float32."""
+    """PX4's wire form of an integer parameter: its int32 bits read as a float32.
+
+    Integers whose bits form a signalling NaN do not survive Python's float (it quietens
+    them); PX4 parameters never take those values.
+    """
     if ptype == REAL32:
         return float(value)
     result: float = struct.unpack("<f", struct.pack("<i", int(value)))[0]

@@ -92,6 +92,12 @@ class ArduPilotPersonality(Personality):
     def takeoff_mode(self) -> Mode | None:
         return None
 
+    def mode_for_failsafe(self, action: Failsafe) -> Mode | None:
+        # ArduPilot's "position" fallback without a position estimate is ALT_HOLD.
+        if action is Failsafe.POSITION:
+            return _BY_NAME["ALT_HOLD"]
+        return super().mode_for_failsafe(action)
+
     def decode_mode(self, base_mode: int, custom_mode: int, custom_sub_mode: int) -> Mode | None:
         if not base_mode & _M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return None

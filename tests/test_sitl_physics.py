@@ -157,8 +157,16 @@ def test_no_contact_in_free_space_and_vehicles_touch_each_other() -> None:
     assert [c.kind for c in hard] == ["ground"]
 
 
-@given(st.integers(-(2**31), 2**31 - 1))
+def _signalling_nan_bits(v: int) -> bool:
+    bits = v & 0xFFFFFFFF
+    return (bits & 0x7F800000) == 0x7F800000 and bits & 0x7FFFFF != 0 and not bits & 0x400000
+
+
+@given(st.integers(-(2**31), 2**31 - 1).filter(lambda v: not _signalling_nan_bits(v)))
 def test_px4_bytewise_integer_encoding_round_trips(v: int) -> None:
+    # Python floats quieten signalling NaNs, so int32s with those bit patterns
+    # (-8388607..-4194305 and 2139095041..2143289343) cannot cross any Python MAVLink
+    # stack byte-wise; no PX4 parameter takes such values.
     assert decode_bytewise(encode_bytewise(v, INT32), INT32) == v
 
 
