@@ -149,6 +149,10 @@ class Personality(ABC):
         """What happens when the external-vision position goes stale in flight."""
         return Failsafe.LAND
 
+    def geofence(self, params: dict[str, float]) -> tuple[float, float, Failsafe]:
+        """(max horizontal distance from home, max height above home, breach action); 0 = off."""
+        return (0.0, 0.0, Failsafe.NONE)
+
     def gcs_loss(self, params: dict[str, float]) -> tuple[float, Failsafe]:
         """(timeout, action) of the data-link-loss failsafe; NONE = disabled."""
         return (0.0, Failsafe.NONE)

@@ -133,6 +133,19 @@ class ArduPilotPersonality(Personality):
         # FS_EKF_ACTION: 1 Land, 2 AltHold, 3 Land even in Stabilize.
         return Failsafe.POSITION if int(params["FS_EKF_ACTION"]) == 2 else Failsafe.LAND
 
+    def geofence(self, params: dict[str, float]) -> tuple[float, float, Failsafe]:
+        if int(params["FENCE_ENABLE"]) == 0:
+            return (0.0, 0.0, Failsafe.NONE)
+        kinds = int(params["FENCE_TYPE"])  # bit 0 max altitude, bit 1 circle
+        # FENCE_ACTION: 0 report, 1 RTL or Land, 2 Land, 3 SmartRTL/RTL, 4 Brake, 5 SmartRTL/Land.
+        act = {1: Failsafe.RTL, 2: Failsafe.LAND, 3: Failsafe.RTL, 4: Failsafe.HOLD}
+        act[5] = Failsafe.RTL
+        return (
+            params["FENCE_RADIUS"] if kinds & 2 else 0.0,
+            params["FENCE_ALT_MAX"] if kinds & 1 else 0.0,
+            act.get(int(params["FENCE_ACTION"]), Failsafe.NONE),
+        )
+
     def gcs_loss(self, params: dict[str, float]) -> tuple[float, Failsafe]:
         # FS_GCS_ENABLE: 0 disabled, 1 RTL, 2 continue mission else RTL, 3 SmartRTL, 5 Land.
         act = {1: Failsafe.RTL, 2: Failsafe.RTL, 3: Failsafe.RTL, 4: Failsafe.RTL}

@@ -158,6 +158,12 @@ class PX4Personality(Personality):
     def disarm_after_land_s(self, params: dict[str, float], landing_mode: bool) -> float:
         return params["COM_DISARM_LAND"]
 
+    def geofence(self, params: dict[str, float]) -> tuple[float, float, Failsafe]:
+        # GF_ACTION: 0 none, 1 warning, 2 Hold, 3 Return, 4 Terminate, 5 Land.
+        act = {2: Failsafe.HOLD, 3: Failsafe.RTL, 4: Failsafe.TERMINATE, 5: Failsafe.LAND}
+        action = act.get(int(params["GF_ACTION"]), Failsafe.NONE)
+        return (params["GF_MAX_HOR_DIST"], params["GF_MAX_VER_DIST"], action)
+
     def gcs_loss(self, params: dict[str, float]) -> tuple[float, Failsafe]:
         # NAV_DLL_ACT: 0 disabled, 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Lockdown.
         act = {1: Failsafe.HOLD, 2: Failsafe.RTL, 3: Failsafe.LAND, 5: Failsafe.TERMINATE}

@@ -203,6 +203,7 @@ class Vehicle:
         self._ev_lost_reported = False
         self.gcs_heartbeat = -math.inf
         self._gcs_lost = False
+        self._fence_breached = False
         self.home: np.ndarray | None = self.body.pos
         self.streams = telemetry.StreamSchedule(self.rates, now)
         self._last_update = now
@@ -744,6 +745,7 @@ class Vehicle:
             self._check_setpoint_loss(now, pd)
             self._check_vision(now, pd)
             self._check_gcs(now, pd)
+            self._check_fence(now, pd)
             self._check_landed(now, pd)
         self._control(now, pd)
         for msg_id in self.streams.due(now):
@@ -788,6 +790,20 @@ class Vehicle:
         if now - self.gcs_heartbeat > timeout:
             self._gcs_lost = True
             self.failsafe(action, now, "data link lost")
+
+    def _check_fence(self, now: float, pd: _ParamView) -> None:
+        max_hor, max_ver, action = self.personality.geofence(pd)
+        if (max_hor <= 0 and max_ver <= 0) or self.home is None:
+            return
+        pos = self.body.pos
+        dist = math.hypot(pos[0] - self.home[0], pos[1] - self.home[1])
+        height = float(self.home[2] - pos[2])
+        breach = (max_hor > 0 and dist > max_hor) or (max_ver > 0 and height > max_ver)
+        if breach and not self._fence_breached:
+            self._fence_breached = True
+            self.failsafe(action, now, "geofence breached")
+        elif not breach:
+            self._fence_breached = False
 
     def _check_landed(self, now: float, pd: _ParamView) -> None:
         behaviour = self.behaviour()

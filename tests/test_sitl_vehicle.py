@@ -440,3 +440,35 @@ def test_odometry_counts_as_external_vision() -> None:
     assert f["v"].state().position_valid
     run_for(f, 0.6)
     assert not f["v"].state().position_valid
+
+
+@pytest.mark.parametrize(
+    ("autopilot", "params", "mode"),
+    [
+        ("px4", {"GF_MAX_HOR_DIST": 3.0, "GF_ACTION": 5}, "AUTO_LAND"),
+        ("ardupilot", {"FENCE_ENABLE": 1, "FENCE_RADIUS": 3.0, "FENCE_ACTION": 2}, "LAND"),
+    ],
+)
+def test_geofence_breach_runs_the_fence_action(autopilot: str, params: dict, mode: str) -> None:
+    f = lockstep(autopilot, params=params)
+    take_off(f)
+    if autopilot == "px4":
+        velocity(f, 1.0, 0.0, 0.0)
+        assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_CUSTOM_MAIN_MODE_OFFBOARD) == 0
+    fly_offboard(f, 1.0, 2.0)
+    assert f["v"].state().position[0] < 3.0
+    assert not failsafe_events(f), "inside the fence"
+    fly_offboard(f, 2.0, 2.0)
+    assert f["v"].state().mode == mode
+    assert any("geofence" in e.text for e in failsafe_events(f))
+
+
+def test_default_fence_parameters_leave_the_fence_off() -> None:
+    for autopilot in ("px4", "ardupilot"):
+        f = lockstep(autopilot)
+        take_off(f)
+        if autopilot == "px4":
+            velocity(f, 1.0, 0.0, 0.0)
+            assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_CUSTOM_MAIN_MODE_OFFBOARD) == 0
+        fly_offboard(f, 3.0, 4.0)
+        assert not failsafe_events(f)
