@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import contextlib
-import math
 import socket
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
@@ -103,15 +103,10 @@ class Gcs:
         )
 
 
-NAN = math.nan
-
-
 class VelocityStream:
     """Streams a velocity setpoint from a background thread until stopped (a GCS's 20 Hz loop)."""
 
     def __init__(self, gcs: Gcs, sysid: int, vel: tuple[float, float, float], hz: float = 20.0):
-        import threading
-
         self._gcs = gcs
         self.sysid = sysid
         self.vel = vel
