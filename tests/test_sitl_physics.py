@@ -216,3 +216,42 @@ def test_true_poses_report_every_vehicle() -> None:
     np.testing.assert_allclose(pos, [1.0, 0.0, 0.0])
     np.testing.assert_allclose(quat, [1.0, 0.0, 0.0, 0.0], atol=1e-12)
     assert t == pytest.approx(0.02)
+
+
+def test_mission_yaml_sim_sections_reach_the_fleet(tmp_path: Path) -> None:
+    from gcs.config.loader import ConfigError
+    from gcs.config.mission import load_mission
+
+    text = """
+fileversion: 1
+name: sim-sections
+world:
+  arena: {north: [-5, 5], east: [-5, 5], ceiling: 3}
+  path: {waypoints: [[0, 0]]}
+sim:
+  seed: 7
+  physics_hz: 100
+  rates: {local_position_ned: 50}
+  wind_ned_m_s: [1.0, 0.0, 0.0]
+vehicles:
+  alpha:
+    autopilot: ardupilot
+    link: "udpin:127.0.0.1:14540"
+    sysid: 3
+    start: [0, 0]
+    sim:
+      indoor: true
+      params: {VISO_TYPE: 1, EK3_SRC1_POSXY: 6, GUID_TIMEOUT: 1.5}
+      faults: {loss_pct: 10, mocap_dropout: {at_s: 5, duration_s: 1}}
+"""
+    path = tmp_path / "m.yaml"
+    path.write_text(text)
+    fleet = Fleet.from_mission(load_mission(path), clock=ManualClock(), network=False)
+    h = fleet["alpha"]
+    assert h.param("GUID_TIMEOUT") == 1.5 and h.param("SYSID_THISMAV") == 3
+    assert h.link_stats.loss_pct == 10
+    assert fleet.sim.physics_hz == 100 and fleet.sim.seed == 7
+    assert not h.state().position_valid, "indoor without vision yet"
+    path.write_text(text.replace("loss_pct: 10", "loss_pct: 140"))
+    with pytest.raises(ConfigError, match=r"vehicles\.alpha\.sim\.faults\.loss_pct"):
+        load_mission(path)
