@@ -412,6 +412,7 @@ class ArduPilotStrategy(AutopilotStrategy):
         )
 
     async def start_offboard(self, link: Link, state: VehicleState) -> None:
+        self.require(state)
         if state.mode != "GUIDED":
             await self.set_mode(link, state, "GUIDED")
 
