@@ -34,6 +34,7 @@ def test_every_config_loads(path: Path) -> None:
 
 def _mission_with(tmp_path: Path, mutate) -> Path:  # type: ignore[no-untyped-def]
     data = yaml.safe_load((ROOT / "missions" / "indoor-px4.yaml").read_text())
+    data["qtable"] = str((ROOT / "missions" / data["qtable"]).resolve())
     mutate(data)
     p = tmp_path / "m.yaml"
     p.write_text(yaml.safe_dump(data))

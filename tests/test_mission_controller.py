@@ -17,7 +17,7 @@ from gcs.swarm import ObstacleSet, clearance
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 MISSION = load_mission(ROOT / "missions" / "indoor-px4.yaml")
-PAPER = ROOT / "qtables" / "paper-table-a1.yaml"
+PAPER = ROOT / "qtables" / "paper-table-a1-indoor.yaml"
 
 
 def start_positions() -> np.ndarray:

@@ -29,6 +29,7 @@ class Abort:
         self.changed = asyncio.Event()
         self._notify = notify or (lambda text: print(text, file=sys.stderr, flush=True))
         self._installed: list[int] = []
+        self.on_request: Callable[[], None] | None = None
 
     def request(self, reason: str) -> None:
         self.level = AbortLevel(min(self.level + 1, AbortLevel.LAND_NOW))
@@ -40,6 +41,8 @@ class Abort:
         else:
             self._notify(f"{reason} again: landing in place NOW")
         self.changed.set()
+        if self.on_request is not None:
+            self.on_request()
 
     def install(self) -> None:
         """Route SIGINT and SIGTERM of the running loop here (main thread only)."""

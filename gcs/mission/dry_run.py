@@ -8,13 +8,16 @@ only the far ends of its sockets are simulated. Both share one sped-up clock.
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.mission.runner import FlightReport, MissionRunner, RunOptions
+from gcs.mocap.mission_source import mocap_pose_source
 from sitl.fleet import Event, Fleet
+from sitl.mocap_bridge import serve_mission_mocap
 
 
 @dataclass
@@ -40,12 +43,29 @@ def dry_run(
 ) -> DryRunResult:
     """Fly ``mission_path`` against simulated vehicles at ``speed`` x real time."""
     mission = mission or load_mission(mission_path)
+    options = options or RunOptions()
     clock = ScaledClock(speed)
     fleet = Fleet.from_mission(mission, clock=clock)
     with fleet:
         if callable(fleet_hook):
             fleet_hook(fleet)
-        runner = MissionRunner(mission, mission_path, clock, options)
-        report = asyncio.run(runner.run())
+        report = asyncio.run(_fly(mission, Path(mission_path), clock, options, fleet))
         events = fleet.events
     return DryRunResult(report=report, sim_events=list(events))
+
+
+async def _fly(
+    mission: MissionConfig, path: Path, clock: ScaledClock, options: RunOptions, fleet: Fleet
+) -> FlightReport:
+    if mission.mocap is None or options.pose_source is not None:
+        return await MissionRunner(mission, path, clock, options).run()
+    # A mocap mission: the simulator serves its vehicles' true poses as a Qualisys QTM system
+    # on loopback, and the GCS reads them with the real client library and forwards them.
+    server, cfg = await serve_mission_mocap(
+        mission.mocap, fleet.true_poses, clock, visible=fleet.mocap_visible
+    )
+    try:
+        opts = dataclasses.replace(options, pose_source=mocap_pose_source(cfg, mission))
+        return await MissionRunner(mission, path, clock, opts).run()
+    finally:
+        await server.stop()

@@ -19,6 +19,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import dataclasses
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -28,6 +29,8 @@ from typing import Any
 import numpy as np
 from pymavlink import mavutil
 
+from gcs.check.report import failure_rows
+from gcs.check.run import run_check
 from gcs.clock import Clock
 from gcs.config.mission import MissionConfig
 from gcs.link import LinkManager
@@ -37,7 +40,12 @@ from gcs.mission.abort import Abort, AbortLevel
 from gcs.mission.controller import Controller
 from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
 from gcs.mission.loop_stats import LoopFigures, LoopStats
-from gcs.mission.preflight import PreflightFailed, check_separation, check_vehicle
+from gcs.mission.preflight import (
+    CheckFailure,
+    PreflightFailed,
+    check_separation,
+    check_vehicle,
+)
 from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.pose.source import PoseSource
 from gcs.record.controller_log import ControllerLogWriter
@@ -53,6 +61,18 @@ TELEMETRY_RATES_HZ = {
     _M.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
     _M.MAVLINK_MSG_ID_ATTITUDE: 10.0,
 }
+
+
+TEARDOWN_TIMEOUT_S = 5.0  # wall seconds any connect or teardown step may take
+
+
+async def _bounded(aw: Any, what: str, note: Callable[[str], None]) -> None:
+    """Await ``aw`` for at most ``TEARDOWN_TIMEOUT_S``; a step that hangs is reported, not waited."""
+    try:
+        async with asyncio.timeout(TEARDOWN_TIMEOUT_S):
+            await aw
+    except TimeoutError:
+        note(f"{what} took over {TEARDOWN_TIMEOUT_S} s: abandoned")
 
 
 class MissionFailed(RuntimeError):
@@ -101,6 +121,9 @@ class RunOptions:
     install_signals: bool = True
     pose_source: Callable[[LinkManager, Clock], PoseSource] | None = None
     abort: Abort | None = None
+    # The parameter audit of ``gcs check``: "refuse" any fail (gcs fly), "warn" (report only),
+    # or "off".
+    audit: str = "refuse"
 
 
 class MissionRunner:
@@ -130,15 +153,24 @@ class MissionRunner:
         self.report = FlightReport(mission=mission.name, folder=None)
         self.manager: LinkManager | None = None
         self.poses: PoseSource | None = None
-        self._pose_event = asyncio.Event()
+        self._wake = asyncio.Event()
+        self._pose_pending = False
         self._newest_pose_wall = 0.0
         self._landing_tasks: dict[str, asyncio.Task[None]] = {}
         self._ctl_log: ControllerLogWriter | None = None
         self._folder: FlightFolder | None = None
         self._active_events: set[str] = set()
         self._disarming: set[str] = set()
+        self._run_task: asyncio.Task[Any] | None = None
+        self._tg: asyncio.TaskGroup | None = None
+        self.abort.on_request = self._on_abort
 
     # -- helpers ---------------------------------------------------------------------------------
+    def _on_abort(self) -> None:
+        """With nothing airborne there is nothing to land: an abort ends the run at once."""
+        if self.phase in ("connecting", "preflight", "done") and self._run_task is not None:
+            self._run_task.cancel()
+
     def vehicle(self, name: str) -> Vehicle:
         assert self.manager is not None
         return self.manager.vehicle(name)
@@ -173,12 +205,24 @@ class MissionRunner:
             self.abort.install()
         t_start = self.clock.now()
         try:
-            async with manager:
+            await manager.open()
+            try:
                 make_source = self.opts.pose_source or MavlinkPoseSource
                 self.poses = make_source(manager, self.clock)
-                async with self.poses:
+                async with asyncio.timeout(TEARDOWN_TIMEOUT_S):
+                    await self.poses.start()
+                try:
                     self.poses.on_pose(self._on_pose)
+                    self._run_task = asyncio.current_task()
                     await self._fly()
+                finally:
+                    self.phase = "done"
+                    await _bounded(self.poses.stop(), "stopping the pose source", self.note)
+            finally:
+                await _bounded(manager.close(), "closing the links", self.note)
+        except asyncio.CancelledError:
+            self.report.outcome = "interrupted"
+            self.report.error = f"interrupted ({self.abort.reason}) with no vehicle airborne"
         except PreflightFailed as exc:
             self.report.outcome = "preflight refused"
             self.report.error = str(exc)
@@ -211,6 +255,7 @@ class MissionRunner:
             self.report.aborted = self.abort.reason
             return
         async with asyncio.TaskGroup() as tg:
+            self._tg = tg
             loop = tg.create_task(self._control_loop(), name="control-loop")
             view = (
                 tg.create_task(self._status_task(), name="status-view")
@@ -222,8 +267,11 @@ class MissionRunner:
                 await self._offboard_all()
                 await self._formation_flight()
             except (LinkError, MissionFailed, TimeoutError) as exc:
-                self.report.error = f"{type(exc).__name__}: {exc}"
-                self.note(f"mission failed: {self.report.error}; landing every vehicle")
+                if self.abort.level:
+                    self.report.aborted = self.abort.reason
+                else:
+                    self.report.error = f"{type(exc).__name__}: {exc}"
+                    self.note(f"mission failed: {self.report.error}; landing every vehicle")
             finally:
                 await self._land_all()
                 self.phase = "done"
@@ -258,9 +306,28 @@ class MissionRunner:
         states = {n: self.vehicle(n).state for n in self.names}
         failures = [c for n in self.names for c in check_vehicle(n, states[n], self.mission, now)]
         failures += check_separation(states, self.mission)
+        if self.opts.audit != "off":
+            failures += await self._audit()
         if failures:
             raise PreflightFailed(failures)
         self.note("preflight passed: " + ", ".join(self.names))
+
+    async def _audit(self) -> list[CheckFailure]:
+        """The autopilot parameter audit (``gcs check``) over this flight's own links."""
+        assert self.manager is not None
+        report = await run_check(self.mission, self.clock, manager=self.manager)
+        if self._folder is not None:
+            (self._folder.path / "check.json").write_text(
+                json.dumps(report.to_json(), indent=2, default=str) + "\n"
+            )
+        rows = [CheckFailure(v, c, d) for v, c, d in failure_rows(report)]
+        if rows and self.opts.audit == "warn":
+            for r in rows:
+                self.note(f"audit (not enforced in this run): {r}")
+            return []
+        if not rows:
+            self.note(f"parameter audit passed ({report.outcome})")
+        return rows
 
     # -- phases ----------------------------------------------------------------------------------
     async def _takeoff_all(self) -> None:
@@ -315,8 +382,7 @@ class MissionRunner:
                 raise MissionFailed("no vehicle left in the formation")
             if self.clock.now() > t_end:
                 raise MissionFailed(f"the path was not flown within {f.mission_timeout_s} s")
-            with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self.abort.changed.wait(), timeout=0.05)
+            await self.clock.sleep(0.05)
 
     async def _land_all(self) -> None:
         f = self.mission.flight
@@ -360,7 +426,8 @@ class MissionRunner:
         task = self._landing_tasks.get(name)
         if task is not None and not task.done():
             return
-        self._landing_tasks[name] = asyncio.get_running_loop().create_task(
+        assert self._tg is not None, "landings are only started while the flight's tasks run"
+        self._landing_tasks[name] = self._tg.create_task(
             self._land_one(name, why), name=f"land-{name}"
         )
 
@@ -387,25 +454,32 @@ class MissionRunner:
     # -- the control loop ------------------------------------------------------------------------
     def _on_pose(self, vehicle: str, sample: Any) -> None:
         self._newest_pose_wall = time.perf_counter()
-        self._pose_event.set()
+        self._pose_pending = True
+        self._wake.set()
 
     async def _control_loop(self) -> None:
         period = 1.0 / self.mission.flight.rate_hz
         min_gap = period / 1.5
+        loop = asyncio.get_running_loop()
         last = self.clock.now() - period
         while True:
-            now = self.clock.now()
-            wait = last + period - now
-            if wait > 0:
-                with contextlib.suppress(TimeoutError):
-                    await asyncio.wait_for(self._pose_event.wait(), timeout=wait / self.clock.speed)
+            wait = last + period - self.clock.now()
+            if wait > 0 and not self._pose_pending:
+                # A timer and a plain await, not asyncio.wait_for: in Python 3.11 wait_for can
+                # swallow the cancellation that ends this loop when its wait completes too.
+                timer = loop.call_later(wait / self.clock.speed, self._wake.set)
+                try:
+                    await self._wake.wait()
+                finally:
+                    timer.cancel()
+            self._wake.clear()
             now = self.clock.now()
             gap = now - last
             if gap < min_gap:
                 await self.clock.sleep(min_gap - gap)
                 now = self.clock.now()
-            pose_wall = self._newest_pose_wall if self._pose_event.is_set() else None
-            self._pose_event.clear()
+            pose_wall = self._newest_pose_wall if self._pose_pending else None
+            self._pose_pending = False
             overrun = now - last > 2.0 * period
             last = now
             self._tick(now)

@@ -13,10 +13,14 @@ world:
   path:
     waypoints: [[-3.0, 0.0], [3.0, 0.0]]
     speed: 0.3
+# The simulated vehicles are configured as docs/operator-guide.md says real ones must be
+# (`gcs check` audits exactly these parameters before every flight).
 vehicles:
-  alpha: {autopilot: px4, link: "udpin:127.0.0.1:14540", sysid: 1, start: [-3.2, -0.6]}
-  bravo: {autopilot: px4, link: "udpin:127.0.0.1:14541", sysid: 2, start: [-3.2, 0.6]}
-  charlie: {autopilot: px4, link: "udpin:127.0.0.1:14542", sysid: 3, start: [-2.4, 0.0]}
+  alpha: {autopilot: px4, link: "udpin:127.0.0.1:14540", sysid: 1, start: [-3.2, -0.6],
+    sim: &sim {params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4}}}
+  bravo: {autopilot: px4, link: "udpin:127.0.0.1:14541", sysid: 2, start: [-3.2, 0.6], sim: *sim}
+  charlie: {autopilot: px4, link: "udpin:127.0.0.1:14542", sysid: 3, start: [-2.4, 0.0], sim: *sim}
+qtable: ../qtables/trained-indoor-3.yaml
 flight:
   altitude: 1.2
   rate_hz: 50

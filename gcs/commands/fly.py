@@ -1,0 +1,83 @@
+"""``gcs fly MISSION.yaml``: fly real vehicles. Shows the plan, asks, preflights, flies, lands."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import sys
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from gcs.clock import RealClock
+from gcs.config import ConfigError
+from gcs.config.mission import MissionConfig, load_mission
+from gcs.mission.runner import MissionRunner, RunOptions
+from gcs.mission.summary import print_summary
+from gcs.record.errors import RecordingError
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser("fly", help="fly a mission with real vehicles")
+    p.add_argument("mission", type=Path, help="mission YAML")
+    p.add_argument("--yes", action="store_true", help="do not ask for confirmation")
+    p.add_argument("--flights", type=Path, default=Path("flights"), help="flight log folder")
+    p.add_argument("--quiet", action="store_true", help="no live status view")
+    p.set_defaults(func=run)
+
+
+def plan_table(mission: MissionConfig) -> Table:
+    """What the flight will do, for the operator to confirm."""
+    wps = np.array(mission.world.path.waypoints, dtype=float)
+    length = float(np.linalg.norm(np.diff(wps, axis=0), axis=1).sum()) if len(wps) > 1 else 0.0
+    f = mission.flight
+    t = Table(
+        title=(
+            f"{mission.name}: take off to {f.altitude} m, fly {length:.1f} m of path at "
+            f"{mission.world.path.speed} m/s, land; control at {f.rate_hz:g} Hz; "
+            f"Q-table {Path(mission.qtable).name if mission.qtable else 'none (fixed gains)'}"
+        )
+    )
+    for col in ("vehicle", "autopilot", "sysid", "link", "start [n, e]"):
+        t.add_column(col)
+    for name, v in mission.vehicles.items():
+        t.add_row(name, v.autopilot, str(v.sysid), v.link, f"[{v.start[0]:.2f}, {v.start[1]:.2f}]")
+    return t
+
+
+def run(args: argparse.Namespace) -> int:
+    console = Console()
+    try:
+        mission = load_mission(args.mission)
+    except ConfigError as exc:
+        print(f"gcs fly: {exc}", file=sys.stderr)
+        return 2
+    console.print(plan_table(mission))
+    console.print(
+        "Preflight (connection, position, battery, geofence, parameter audit) runs before arming."
+    )
+    if not args.yes:
+        if not sys.stdin.isatty():
+            print(
+                "gcs fly: not a terminal; pass --yes to fly without confirmation", file=sys.stderr
+            )
+            return 2
+        answer = input("Fly these vehicles? Type 'fly' to confirm: ").strip().lower()
+        if answer != "fly":
+            print("not flying")
+            return 1
+    from gcs.mission.status_view import live_status
+
+    opts = RunOptions(
+        flight_root=args.flights,
+        status=None if args.quiet or not sys.stdout.isatty() else live_status,
+    )
+    try:
+        report = asyncio.run(MissionRunner(mission, args.mission, RealClock(), opts).run())
+    except (ConfigError, RecordingError) as exc:
+        print(f"gcs fly: {exc}", file=sys.stderr)
+        return 2
+    print_summary(report, console)
+    return 0 if report.ok else 1

@@ -1,0 +1,35 @@
+# The paper's indoor experiment (Section 5): three quadcopters, five obstacles, a mocap room.
+# Flown the way the paper did: poses from a motion-capture system (Qualisys QTM here), forwarded
+# to each PX4 as ODOMETRY so that its EKF2 flies on them (no GPS indoors). The simulated vehicles
+# are set up as docs/operator-guide.md tells an operator to set up real ones (EKF2_EV_CTRL...).
+fileversion: 1
+name: indoor-mocap
+world:
+  arena: {north: [-4.0, 4.0], east: [-3.0, 3.0], ceiling: 3.0}
+  obstacles:
+    - {kind: cylinder, center: [-1.5, 0.9], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [-0.4, -1.1], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [0.6, 1.0], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [1.6, -0.6], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [2.2, 1.6], radius: 0.2, height: 2.5}
+  path:
+    waypoints: [[-3.0, 0.0], [3.0, 0.0]]
+    speed: 0.3
+# The simulated vehicles are configured as docs/operator-guide.md says real ones must be
+# (`gcs check` audits exactly these parameters before every flight).
+vehicles:
+  alpha: {autopilot: px4, link: "udpin:127.0.0.1:14550", sysid: 1, start: [-3.2, -0.6],
+    sim: &sim {indoor: true, params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4, EKF2_EV_CTRL: 11, EKF2_HGT_REF: 3, EKF2_GPS_CTRL: 0}}}
+  bravo: {autopilot: px4, link: "udpin:127.0.0.1:14551", sysid: 2, start: [-3.2, 0.6], sim: *sim}
+  charlie: {autopilot: px4, link: "udpin:127.0.0.1:14552", sysid: 3, start: [-2.4, 0.0], sim: *sim}
+qtable: ../qtables/trained-indoor-3.yaml
+flight:
+  altitude: 1.2
+  rate_hz: 50
+mocap:
+  system: qualisys
+  host: 127.0.0.1
+  bodies: {alpha: drone1, bravo: drone2, charlie: drone3}
+  up_axis: z
+  forward: odometry
+  rate_hz: 50

@@ -1,0 +1,162 @@
+"""End-to-end flights: the runner against simulated vehicles over real MAVLink on 127.0.0.1."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gcs.config import ConfigError
+from gcs.mission.dry_run import dry_run
+from gcs.mission.runner import RunOptions
+from gcs.record.controller_log import read_controller_log
+from gcs.record.tlog import read_tlog
+from tests.flight_helpers import mission_variant
+
+SPEED = 6.0
+pytestmark = pytest.mark.slow
+
+
+def quiet(tmp_path: Path) -> RunOptions:
+    return RunOptions(
+        flight_root=tmp_path / "flights", notify=lambda s: None, install_signals=False
+    )
+
+
+def assert_all_down(result: Any) -> None:
+    for name, v in result.report.vehicles.items():
+        assert v["landed"], f"{name} did not land: {v}"
+        assert not v["armed"], f"{name} still armed: {v}"
+
+
+@pytest.mark.parametrize("base", ["indoor-px4.yaml", "indoor-ardupilot.yaml"])
+def test_indoor_mission_completes(tmp_path: Path, base: str) -> None:
+    mission = mission_variant(tmp_path, base)
+    result = dry_run(mission, speed=SPEED, options=quiet(tmp_path))
+    assert result.report.outcome == "completed", result.report.error
+    assert result.ok
+    assert result.collisions == []
+    assert_all_down(result)
+    # The flight left a log: every tick recorded, setpoints went out to every vehicle.
+    folder = result.report.folder
+    assert folder is not None
+    ticks = read_controller_log(folder / "controller.log")
+    assert len(ticks) > 100
+    assert any(np.any(t.sent != 0.0) for t in ticks)
+    sysids = {m.get_srcSystem() for _, m in read_tlog(folder / "mavlink.tlog")}
+    assert {1, 2, 3, 255} <= sysids
+
+
+def test_link_loss_drops_one_vehicle_and_the_rest_fly_on(tmp_path: Path) -> None:
+    def cut_bravo(d: dict[str, Any]) -> None:
+        d["vehicles"]["bravo"]["sim"]["faults"] = {"link_cut_at_s": 14.0}
+
+    result = dry_run(mission_variant(tmp_path, mutate=cut_bravo), SPEED, quiet(tmp_path))
+    r = result.report
+    assert r.vehicles["bravo"]["status"] == "dropped"
+    assert any("bravo: DROP" in f and "link lost" in f for f in r.failsafes)
+    assert r.completed, r.error
+    for name in ("alpha", "charlie"):
+        assert r.vehicles[name]["landed"] and not r.vehicles[name]["armed"]
+    # The dropped vehicle's own offboard-loss failsafe took over in the simulator.
+    assert any(e.vehicle == "bravo" and e.kind in ("failsafe", "mode") for e in result.sim_events)
+
+
+def test_low_battery_lands_that_vehicle(tmp_path: Path) -> None:
+    def drain(d: dict[str, Any]) -> None:
+        d["vehicles"]["charlie"]["sim"]["faults"] = {"battery_fail_at_s": 14.0}
+
+    result = dry_run(mission_variant(tmp_path, mutate=drain), SPEED, quiet(tmp_path))
+    r = result.report
+    assert any("charlie: LAND" in f and "battery" in f for f in r.failsafes)
+    assert r.vehicles["charlie"]["status"] == "landing"
+    assert r.completed, r.error
+    assert_all_down(result)
+
+
+def test_packet_loss_everywhere_completes_or_ends_safely(tmp_path: Path) -> None:
+    def lossy(d: dict[str, Any]) -> None:
+        d["flight"]["mission_timeout_s"] = 120.0
+        for v in d["vehicles"].values():
+            v["sim"]["faults"] = {"loss_pct": 20.0}
+
+    result = dry_run(mission_variant(tmp_path, mutate=lossy), SPEED, quiet(tmp_path))
+    r = result.report
+    assert result.collisions == []
+    assert r.completed or r.failsafes, r.outcome
+    assert_all_down(result)
+    assert all(v["link_loss_pct"] > 5.0 for v in r.vehicles.values())
+
+
+def test_a_missing_vehicle_fails_before_anything_is_armed(tmp_path: Path) -> None:
+    def ghost(d: dict[str, Any]) -> None:
+        d["flight"]["connect_timeout_s"] = 2.0
+
+    path = mission_variant(tmp_path, mutate=ghost)
+    from gcs.config.mission import load_mission
+
+    mission = load_mission(path)
+    # the simulator knows only two of the three vehicles: charlie never answers
+    sim_mission = mission.model_copy(
+        update={"vehicles": {k: v for k, v in mission.vehicles.items() if k != "charlie"}}
+    )
+    armed: list[str] = []
+
+    def watch(fleet: Any) -> None:
+        armed.extend(n for n in fleet if fleet[n].state().armed)
+
+    from gcs.clock import ScaledClock
+    from gcs.mission.runner import MissionRunner
+    from sitl.fleet import Fleet
+
+    clock = ScaledClock(SPEED)
+    with Fleet.from_mission(sim_mission, clock=clock) as fleet:
+        import asyncio
+
+        report = asyncio.run(MissionRunner(mission, path, clock, quiet(tmp_path)).run())
+        watch(fleet)
+        events = fleet.events
+    assert "charlie" in report.error and "no heartbeat" in report.error
+    assert report.outcome == "failed"
+    assert armed == []
+    assert not any("armed" in e.text.lower() and "disarm" not in e.text.lower() for e in events)
+
+
+def test_a_bad_mission_never_reaches_the_vehicles(tmp_path: Path) -> None:
+    def typo(d: dict[str, Any]) -> None:
+        d["flight"]["altitud"] = 1.0
+
+    with pytest.raises(ConfigError, match=r"flight\.altitud: unknown key"):
+        dry_run(mission_variant(tmp_path, mutate=typo), SPEED, quiet(tmp_path))
+
+
+def test_mocap_mission_completes_with_mocap_as_the_pose_source(tmp_path: Path) -> None:
+    mission = mission_variant(tmp_path, "indoor-mocap.yaml")
+    result = dry_run(mission, speed=SPEED, options=quiet(tmp_path))
+    assert result.report.outcome == "completed", result.report.error
+    assert result.ok and result.collisions == []
+    # the vehicles flew on the forwarded poses: the simulator saw external vision from the GCS
+    folder = result.report.folder
+    assert folder is not None
+    sent = {m.get_type() for _, m in read_tlog(folder / "mavlink.tlog") if m.get_srcSystem() == 255}
+    assert "ODOMETRY" in sent
+
+
+def test_stale_mocap_pose_holds_then_lands_that_vehicle(tmp_path: Path) -> None:
+    def dropout(d: dict[str, Any]) -> None:
+        d["vehicles"]["bravo"]["sim"]["faults"] = {
+            "mocap_dropout": {"at_s": 14.0, "duration_s": 20.0}
+        }
+
+    mission = mission_variant(tmp_path, "indoor-mocap.yaml", mutate=dropout)
+    result = dry_run(mission, speed=SPEED, options=quiet(tmp_path))
+    fs = result.report.failsafes
+    hold = [i for i, f in enumerate(fs) if f.startswith("bravo: HOLD") and "stale" in f]
+    land = [i for i, f in enumerate(fs) if f.startswith("bravo: LAND") and "stale" in f]
+    assert hold and land and hold[0] < land[0], fs
+    assert result.report.vehicles["bravo"]["status"] == "landing"
+    assert result.report.completed, result.report.error
+    assert_all_down(result)
+    assert result.collisions == []
