@@ -160,3 +160,21 @@ def test_stale_mocap_pose_holds_then_lands_that_vehicle(tmp_path: Path) -> None:
     assert result.report.completed, result.report.error
     assert_all_down(result)
     assert result.collisions == []
+
+
+def test_signed_mission_flies_and_the_key_never_reaches_a_log(tmp_path: Path) -> None:
+    key = "5a" * 32
+
+    def sign(d: dict[str, Any]) -> None:
+        d["signing"] = {"key": key}
+        for v in d["vehicles"].values():
+            v["sim"]["signing_key"] = f"hex:{key}"
+
+    result = dry_run(mission_variant(tmp_path, mutate=sign), SPEED, quiet(tmp_path))
+    assert result.report.outcome == "completed", result.report.error
+    assert_all_down(result)
+    folder = result.report.folder
+    assert folder is not None
+    for f in folder.iterdir():
+        blob = f.read_bytes()
+        assert key.encode() not in blob and bytes.fromhex(key) not in blob, f.name

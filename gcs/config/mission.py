@@ -16,6 +16,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 from gcs.config.loader import FrozenModel, load_yaml_model
 from gcs.config.overrides import controller_params, validate_swarm_overrides
 from gcs.config.world import NE, World
+from gcs.link.signing import SigningConfig
 from gcs.mission.safety_params import SafetyParams
 from gcs.mocap.config import MocapConfig
 from gcs.swarm.params import ControllerParams
@@ -107,6 +108,9 @@ class MissionConfig(FrozenModel):
         "leader_gain, leader_max_speed",
     )
     safety: SafetyParams = SafetyParams()
+    signing: SigningConfig | None = Field(
+        default=None, description="MAVLink 2 signing of every link (key or key_file)"
+    )
     sim: SimSection = SimSection()
     mocap: MocapConfig | None = None
 

@@ -246,6 +246,10 @@ class MissionRunner:
         assert manager is not None
         self.phase = "connecting"
         await manager.wait_connected(f.connect_timeout_s)
+        if self.mission.signing is not None:
+            # The key is loaded here and handed to the links only; it is never printed or logged.
+            manager.start_signing(self.mission.signing, self.mission_path.parent)
+            self.note("MAVLink 2 signing on for every link")
         for name in self.names:
             _ = self.vehicle(name).strategy  # WrongAutopilot names the vehicle
         await self._request_telemetry()
