@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import yaml
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo
 
 SUPPORTED_FILEVERSION = 1
 
@@ -21,6 +21,15 @@ class FrozenModel(BaseModel):
     """Base for every config model: immutable, unknown keys rejected."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+def relative_to_file(value: str, info: ValidationInfo) -> Path:
+    """A path from a config file, resolved against that file's folder (``base_dir`` context)."""
+    base = (info.context or {}).get("base_dir")
+    p = Path(value)
+    if base is not None and not p.is_absolute():
+        p = Path(base) / p
+    return p
 
 
 def yaml_path(loc: tuple[int | str, ...]) -> str:

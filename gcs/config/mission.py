@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from gcs.config.loader import FrozenModel, load_yaml_model
+from gcs.config.loader import FrozenModel, load_yaml_model, relative_to_file
 from gcs.config.overrides import controller_params, validate_swarm_overrides
 from gcs.config.world import NE, World
 from gcs.link.signing import SigningConfig
@@ -149,10 +149,7 @@ class MissionConfig(FrozenModel):
     def _qtable_relative(cls, v: str | None, info: ValidationInfo) -> str | None:
         if v is None:
             return None
-        base = (info.context or {}).get("base_dir")
-        p = Path(v)
-        if base is not None and not p.is_absolute():
-            p = Path(base) / p
+        p = relative_to_file(v, info)
         if not p.is_file():
             raise ValueError(f"{v!r}: no such Q-table file ({p})")
         return str(p)

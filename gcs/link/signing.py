@@ -17,7 +17,7 @@ from pathlib import Path
 
 from pydantic import Field, SecretStr, ValidationInfo, field_validator, model_validator
 
-from gcs.config.loader import FrozenModel
+from gcs.config.loader import FrozenModel, relative_to_file
 from gcs.link.errors import SigningKeyError
 
 KEY_LEN = 32
@@ -119,11 +119,7 @@ class SigningConfig(FrozenModel):
     def _key_file_relative(cls, v: str | None, info: ValidationInfo) -> str | None:
         if v is None:
             return None
-        base = (info.context or {}).get("base_dir")
-        p = Path(v)
-        if base is not None and not p.is_absolute():
-            p = Path(base) / p
-        return str(p)
+        return str(relative_to_file(v, info))
 
     @model_validator(mode="after")
     def _one_source(self) -> SigningConfig:
