@@ -301,3 +301,21 @@ def test_a_signing_mission_names_the_vehicle_that_does_not_sign(tmp_path: Path) 
     assert alpha["signing"][0].verdict == "ok"
     assert alpha["COM_RCL_EXCEPT"][0].verdict == "fail"  # signed requests answered
     assert bravo["signing"][0].verdict == "fail" and "does not" in bravo["signing"][0].why
+
+
+def test_the_missions_signing_section_is_used_and_checked(tmp_path: Path) -> None:
+    key = "5e" * 32
+    data = yaml.safe_load(_mission(tmp_path).read_text())
+    data["signing"] = {"key": key}
+    data["vehicles"]["alpha"]["sim"]["signing_key"] = "hex:" + key
+    path = tmp_path / "signed.yaml"
+    path.write_text(yaml.safe_dump(data))
+    mission = load_mission(path)
+    ctx = mission_context(mission, pose_source="mocap")
+    assert ctx.signing  # inferred from the signing: section
+    clock = ScaledClock(SPEED)
+    with _fleet(mission, clock):
+        report = asyncio.run(run_check(mission, clock, context=ctx, policy=POLICY))
+    alpha, bravo = _rows(report, "alpha"), _rows(report, "bravo")
+    assert alpha["signing"][0].verdict == "ok" and "COM_RCL_EXCEPT" in alpha
+    assert bravo["signing"][0].verdict == "fail" and "does not" in bravo["signing"][0].why
