@@ -338,3 +338,20 @@ def test_report_passes_only_without_fail() -> None:
 def test_rules_for_selects_one_autopilot() -> None:
     assert all(r.autopilot == "px4" for r in rules_for("px4"))
     assert all(r.autopilot == "ardupilot" for r in rules_for("ardupilot"))
+
+
+def test_progress_bar_only_on_a_terminal() -> None:
+    import io
+
+    from rich.console import Console
+
+    from gcs.check.run import param_progress
+
+    with param_progress(Console(file=io.StringIO()), {"alpha": 1}) as cb:
+        assert cb is None
+    out = io.StringIO()
+    with param_progress(Console(file=out, force_terminal=True, width=60), {"alpha": 1}) as cb:
+        assert cb is not None
+        cb("alpha", 17, 17)
+        cb("nobody", 1, 2)  # a vehicle without a bar is ignored
+    assert "17/17" in out.getvalue()
