@@ -21,7 +21,7 @@ import contextlib
 import dataclasses
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,7 +34,7 @@ from gcs.check.run import run_check
 from gcs.clock import Clock
 from gcs.config.mission import MissionConfig
 from gcs.link import LinkManager
-from gcs.link.errors import LinkError
+from gcs.link.errors import CommandDenied, LinkError
 from gcs.link.vehicle import Vehicle
 from gcs.mission.abort import Abort, AbortLevel
 from gcs.mission.controller import Controller
@@ -55,6 +55,8 @@ from gcs.rl.qtable import QTable, load_qtable
 _M = mavutil.mavlink
 
 ALTITUDE_TOLERANCE_M = 0.25
+BUSY_RETRIES = 3  # how often a TEMPORARILY_REJECTED arm/takeoff/mode change is tried again
+BUSY_PAUSE_S = 0.5
 TELEMETRY_RATES_HZ = {
     _M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
     _M.MAVLINK_MSG_ID_SYS_STATUS: 2.0,
@@ -340,9 +342,9 @@ class MissionRunner:
 
         async def one(name: str) -> None:
             veh = self.vehicle(name)
-            await veh.arm()
+            await self._again_if_busy(veh.arm, name, "arm")
             self.note(f"{name}: armed")
-            await veh.takeoff(f.altitude)
+            await self._again_if_busy(lambda: veh.takeoff(f.altitude), name, "takeoff")
             self.note(f"{name}: taking off to {f.altitude} m")
 
         await asyncio.gather(*(one(n) for n in self.names))
@@ -351,6 +353,24 @@ class MissionRunner:
             low = [n for n in self.names if not self._at_altitude(n)]
             raise MissionFailed(f"takeoff: {', '.join(low)} did not reach {f.altitude} m in time")
         self.note(f"all at {f.altitude} m")
+
+    async def _again_if_busy(
+        self, request: Callable[[], Awaitable[None]], name: str, what: str
+    ) -> None:
+        """``request()``, again after a pause while the vehicle answers TEMPORARILY_REJECTED.
+
+        That result means "not now" (PX4 uses it while, say, its estimator settles or before it
+        has seen a fresh setpoint); anything else is final.
+        """
+        for attempt in range(BUSY_RETRIES + 1):
+            try:
+                await request()
+                return
+            except CommandDenied as exc:
+                if exc.result != _M.MAV_RESULT_TEMPORARILY_REJECTED or attempt == BUSY_RETRIES:
+                    raise
+                self.note(f"{name}: {what} temporarily rejected; trying again")
+                await self.clock.sleep(BUSY_PAUSE_S)
 
     def _altitude(self, name: str) -> float | None:
         pos = self.vehicle(name).state.position
@@ -365,7 +385,12 @@ class MissionRunner:
         self.streaming = set(self.monitor.flying())
         # The stream runs (zero velocity: hover) before the switch, as PX4 requires.
         await self.clock.sleep(1.2)
-        await asyncio.gather(*(self.vehicle(n).start_offboard() for n in self.names))
+        await asyncio.gather(
+            *(
+                self._again_if_busy(self.vehicle(n).start_offboard, n, "offboard")
+                for n in self.names
+            )
+        )
         for n in self.names:
             self.note(f"{n}: {self.vehicle(n).state.mode}")
 
