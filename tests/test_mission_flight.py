@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +12,7 @@ import pytest
 from gcs.config import ConfigError
 from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
+from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.record.controller_log import read_controller_log
 from gcs.record.tlog import read_tlog
 from tests.flight_helpers import mission_variant
@@ -178,3 +180,60 @@ def test_signed_mission_flies_and_the_key_never_reaches_a_log(tmp_path: Path) ->
     for f in folder.iterdir():
         blob = f.read_bytes()
         assert key.encode() not in blob and bytes.fromhex(key) not in blob, f.name
+
+
+class _MisplacedPoses(MavlinkPoseSource):
+    """Telemetry poses, but from ``after`` on charlie is reported where ``move`` says (a bad
+    mocap calibration, a swapped rigid body): the safety filter must act on what it is told."""
+
+    def __init__(self, manager: Any, clock: Any, move: Any, after: float = 12.0) -> None:
+        super().__init__(manager, clock)
+        self.move, self.after = move, after
+        self._publish = self.buffer.publish
+        self.buffer.publish = self._shifted  # type: ignore[method-assign,assignment]
+
+    def _shifted(self, name: str, sample: Any) -> bool:
+        if name == "charlie" and self.clock.now() >= self.after:
+            pos = self.move(self, sample.position_ned)
+            sample = dataclasses.replace(sample, position_ned=np.asarray(pos, dtype=float))
+        return bool(self._publish(name, sample))
+
+
+def _outside(src: _MisplacedPoses, p: np.ndarray) -> np.ndarray:
+    return p + np.array([9.0, 0.0, 0.0])
+
+
+def _onto_alpha(src: _MisplacedPoses, p: np.ndarray) -> np.ndarray:
+    alpha = src.latest("alpha")
+    return p if alpha is None else alpha.position_ned + np.array([0.2, 0.0, 0.0])
+
+
+@pytest.mark.parametrize(
+    ("move", "expected"),
+    [(_outside, "geofence breach: charlie stopped"), (_onto_alpha, "separation below")],
+)
+def test_geofence_breach_and_separation_stop_the_offenders(
+    tmp_path: Path, move: Any, expected: str
+) -> None:
+    def short(d: dict[str, Any]) -> None:
+        d["flight"]["mission_timeout_s"] = 25.0
+
+    opts = quiet(tmp_path)
+    opts.pose_source = lambda manager, clock: _MisplacedPoses(manager, clock, move)
+    result = dry_run(mission_variant(tmp_path, mutate=short), SPEED, opts)
+    assert any(expected in f for f in result.report.failsafes), result.report.failsafes
+    ticks = read_controller_log(result.report.folder / "controller.log")  # type: ignore[operator]
+    moved = [t for t in ticks if t.t >= 12.5 and t.active[2]]
+    assert moved, "charlie was never flown after the fault"
+    if move is _outside:
+        assert all(np.all(t.sent[2] == 0.0) for t in moved)
+    else:
+        for t in moved:  # no closing motion between alpha and charlie
+            u = t.positions[2] - t.positions[0]
+            u /= np.linalg.norm(u)
+            assert float((t.sent[2] - t.sent[0]) @ u) >= -1e-9
+        # charlie's real position is not what it reports, so where it really goes is beyond
+        # the filter's knowledge: that is what the autopilot's own geofence is for
+    if move is _outside:
+        assert result.collisions == []
+    assert_all_down(result)
