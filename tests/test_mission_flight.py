@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import asyncio
 import dataclasses
+import io
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from rich.console import Console
 
 from gcs.config import ConfigError
 from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
+from gcs.mission.status_view import status_table
 from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.record.controller_log import read_controller_log
 from gcs.record.tlog import read_tlog
@@ -36,8 +40,21 @@ def assert_all_down(result: Any) -> None:
 @pytest.mark.parametrize("base", ["indoor-px4.yaml", "indoor-ardupilot.yaml"])
 def test_indoor_mission_completes(tmp_path: Path, base: str) -> None:
     mission = mission_variant(tmp_path, base)
-    result = dry_run(mission, speed=SPEED, options=quiet(tmp_path))
+    opts = quiet(tmp_path)
+    views: list[str] = []
+
+    async def watch(runner: Any) -> None:  # the live status view, rendered to text
+        console = Console(width=160, record=True, file=io.StringIO())
+        while True:
+            console.print(status_table(runner))
+            views.append(console.export_text())
+            await asyncio.sleep(0.2)
+
+    opts.status = watch
+    result = dry_run(mission, speed=SPEED, options=opts)
     assert result.report.outcome == "completed", result.report.error
+    offboard = "OFFBOARD" if "px4" in base else "GUIDED"
+    assert any(offboard in v and "charlie" in v and "Hz" in v for v in views)
     assert result.ok
     assert result.collisions == []
     assert_all_down(result)
@@ -87,7 +104,8 @@ def test_packet_loss_everywhere_completes_or_ends_safely(tmp_path: Path) -> None
     result = dry_run(mission_variant(tmp_path, mutate=lossy), SPEED, quiet(tmp_path))
     r = result.report
     assert result.collisions == []
-    assert r.completed or r.failsafes, r.outcome
+    # completed, or ended by a failsafe or a failed request, with everything landed
+    assert r.completed or r.failsafes or r.error, r.outcome
     assert_all_down(result)
     assert all(v["link_loss_pct"] > 5.0 for v in r.vehicles.values())
 

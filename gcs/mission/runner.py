@@ -34,7 +34,7 @@ from gcs.check.run import run_check
 from gcs.clock import Clock
 from gcs.config.mission import MissionConfig
 from gcs.link import LinkManager
-from gcs.link.errors import CommandDenied, LinkError
+from gcs.link.errors import CommandDenied, CommandTimeout, LinkError, ModeChangeFailed
 from gcs.link.vehicle import Vehicle
 from gcs.mission.abort import Abort, AbortLevel
 from gcs.mission.controller import Controller
@@ -55,7 +55,7 @@ from gcs.rl.qtable import QTable, load_qtable
 _M = mavutil.mavlink
 
 ALTITUDE_TOLERANCE_M = 0.25
-BUSY_RETRIES = 3  # how often a TEMPORARILY_REJECTED arm/takeoff/mode change is tried again
+BUSY_RETRIES = 3  # rounds of a rejected-for-now or unanswered arm/takeoff/mode change
 BUSY_PAUSE_S = 0.5
 TELEMETRY_RATES_HZ = {
     _M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
@@ -357,10 +357,11 @@ class MissionRunner:
     async def _again_if_busy(
         self, request: Callable[[], Awaitable[None]], name: str, what: str
     ) -> None:
-        """``request()``, again after a pause while the vehicle answers TEMPORARILY_REJECTED.
+        """``request()``, again while the vehicle answers TEMPORARILY_REJECTED or not at all.
 
         That result means "not now" (PX4 uses it while, say, its estimator settles or before it
-        has seen a fresh setpoint); anything else is final.
+        has seen a fresh setpoint); a timeout on a lossy link means the request or every answer
+        was lost. Any other refusal is final.
         """
         for attempt in range(BUSY_RETRIES + 1):
             try:
@@ -371,6 +372,11 @@ class MissionRunner:
                     raise
                 self.note(f"{name}: {what} temporarily rejected; trying again")
                 await self.clock.sleep(BUSY_PAUSE_S)
+            except (CommandTimeout, ModeChangeFailed) as exc:
+                # A lossy link: the request or its answer was lost every time; ask again.
+                if attempt == BUSY_RETRIES:
+                    raise
+                self.note(f"{name}: {what}: {exc}; trying again")
 
     def _altitude(self, name: str) -> float | None:
         pos = self.vehicle(name).state.position
@@ -424,7 +430,14 @@ class MissionRunner:
                 self.last_sent[n] = np.zeros(3)
             await self.clock.sleep(1.0)
         for n in airborne:
-            self._start_landing(n, "mission end" if not self.abort.level else "abort")
+            why = (
+                "abort"
+                if self.abort.level
+                else "mission failed"
+                if self.report.error
+                else "mission end"
+            )
+            self._start_landing(n, why)
         deadline = self.clock.now() + f.land_timeout_s
         while self.clock.now() < deadline:
             pending = [
