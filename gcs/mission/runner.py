@@ -597,8 +597,10 @@ class MissionRunner:
         for name in self.names:
             st = self.manager.vehicle(name).state
             pos = st.position
+            fs = self.monitor.status[name]
             self.report.vehicles[name] = {
-                "status": self.monitor.status[name].value,
+                # the failsafe state: "ok" unless a failsafe held, landed or dropped the vehicle
+                "status": "ok" if fs is Status.FLYING else fs.value,
                 "mode": st.mode,
                 "armed": st.armed,
                 "landed": st.landed,

@@ -15,7 +15,16 @@ def print_summary(report: FlightReport, console: Console | None = None) -> None:
     if report.error:
         console.print(f"[red]{report.error}[/red]")
     table = Table(title="vehicles", show_lines=False)
-    for col in ("vehicle", "status", "mode", "armed", "landed", "battery", "position NED", "loss"):
+    for col in (
+        "vehicle",
+        "failsafe",
+        "mode",
+        "armed",
+        "landed",
+        "battery",
+        "position NED",
+        "loss",
+    ):
         table.add_column(col)
     for name, v in report.vehicles.items():
         pos = v.get("position")
@@ -26,7 +35,7 @@ def print_summary(report: FlightReport, console: Console | None = None) -> None:
             "yes" if v.get("armed") else "no",
             "yes" if v.get("landed") else "[red]no[/red]",
             "-" if v.get("battery_pct") is None else f"{v['battery_pct']:.0f}%",
-            "-" if pos is None else "[" + ", ".join(f"{x:.2f}" for x in pos) + "]",
+            "-" if pos is None else " ".join(f"{x:+.2f}" for x in pos),
             f"{v.get('link_loss_pct', 0):.1f}%",
         )
     if report.vehicles:
