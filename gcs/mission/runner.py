@@ -158,6 +158,8 @@ class MissionRunner:
         self._wake = asyncio.Event()
         self._pose_pending = False
         self._newest_pose_wall = 0.0
+        self._seen: set[str] = set()  # vehicles with a new pose since the last tick
+        self._expected: set[str] = set(self.names)  # whose new poses a tick waits for
         self._landing_tasks: dict[str, asyncio.Task[None]] = {}
         self._ctl_log: ControllerLogWriter | None = None
         self._folder: FlightFolder | None = None
@@ -495,9 +497,13 @@ class MissionRunner:
 
     # -- the control loop ------------------------------------------------------------------------
     def _on_pose(self, vehicle: str, sample: Any) -> None:
+        # Vehicles report in bursts: a tick waits until every vehicle it flies has a new pose
+        # (or its period runs out), so that one tick answers the whole burst.
+        self._seen.add(vehicle)
         self._newest_pose_wall = time.perf_counter()
-        self._pose_pending = True
-        self._wake.set()
+        if self._seen >= self._expected:
+            self._pose_pending = True
+            self._wake.set()
 
     async def _control_loop(self) -> None:
         period = 1.0 / self.mission.flight.rate_hz
@@ -522,6 +528,7 @@ class MissionRunner:
                 now = self.clock.now()
             pose_wall = self._newest_pose_wall if self._pose_pending else None
             self._pose_pending = False
+            self._seen.clear()
             overrun = now - last > 2.0 * period
             last = now
             self._tick(now)
@@ -564,6 +571,9 @@ class MissionRunner:
                 self.vehicle(name).send_velocity(self.last_sent[name])
             except LinkError as exc:
                 self.note(f"{name}: setpoint not sent: {exc}")
+        hold = self.mission.safety.stale_pose_hold_s
+        fresh = {n for n in self.monitor.flying() if self.poses.is_fresh(n, now, hold)}
+        self._expected = fresh or set(self.names)
 
     def _failsafes(self, now: float) -> None:
         assert self.poses is not None
