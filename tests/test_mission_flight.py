@@ -17,9 +17,15 @@ from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
 from gcs.mission.status_view import status_table
 from gcs.pose.mavlink_source import MavlinkPoseSource
+from gcs.record.controller_adapter import controller_factory
 from gcs.record.controller_log import read_controller_log
+from gcs.record.replay import load_flight
+from gcs.record.rerun import rerun
 from gcs.record.tlog import read_tlog
+from tests.flight_helpers import ROOT as MISSIONS
 from tests.flight_helpers import mission_variant
+
+ROOT = MISSIONS.parent
 
 SPEED = 6.0
 pytestmark = pytest.mark.slow
@@ -66,6 +72,15 @@ def test_indoor_mission_completes(tmp_path: Path, base: str) -> None:
     assert any(np.any(t.sent != 0.0) for t in ticks)
     sysids = {m.get_srcSystem() for _, m in read_tlog(folder / "mavlink.tlog")}
     assert {1, 2, 3, 255} <= sysids
+    # The folder replays on its own: the recorded poses through the controller give the
+    # recorded setpoints bit for bit; another table changes decisions.
+    fl = load_flight(folder)
+    assert fl.controller is not None
+    same = rerun(fl.controller.ticks, controller_factory(fl), fl.controller.vehicle_names)
+    assert same.identical, same.describe()
+    other = ROOT / "qtables" / "paper-table-a1-indoor.yaml"
+    changed = rerun(fl.controller.ticks, controller_factory(fl, other), fl.controller.vehicle_names)
+    assert not changed.identical
 
 
 def test_link_loss_drops_one_vehicle_and_the_rest_fly_on(tmp_path: Path) -> None:

@@ -185,7 +185,7 @@ class MissionRunner:
         if failsafe:
             self.report.failsafes.append(text)
         if self._folder is not None:
-            self._folder.events.write("gcs", text)
+            self._folder.events.write("gcs", text, t_wall=self.clock.wall())
         self.opts.notify(stamp)
 
     # -- the flight ------------------------------------------------------------------------------
