@@ -265,7 +265,7 @@ class FlightFolder:
                 f"{src}: cannot read the mission file ({exc.strerror or exc})"
             ) from exc
         dst = self.path / MISSION_NAME
-        _write_text(dst, _point_at_copied_qtable(redact_signing(text)))
+        _write_text(dst, redact_signing(text))
         self.sysid_names.update(_sysid_names(text))
         return dst
 
@@ -336,25 +336,6 @@ def format_summary(summary: Mapping[str, Any], indent: int = 0) -> str:
         else:
             lines.append(f"{pad}{k}: {v}")
     return "\n".join(lines) + "\n"
-
-
-_QTABLE_LINE = re.compile(r"^qtable:[ \t]*(?P<value>[^#\n]*?)[ \t]*(#.*)?$", re.MULTILINE)
-
-
-def _point_at_copied_qtable(text: str) -> str:
-    """The mission copy names the Q-table copied beside it, so the folder replays on its own.
-
-    Relative paths in a mission resolve against its own folder; the original's ``qtable:`` would
-    point nowhere from the flight folder. Only a top-level ``qtable:`` line is rewritten.
-    """
-
-    def repl(m: re.Match[str]) -> str:
-        value = m.group("value").strip()
-        if value in ("", "null", "~"):
-            return m.group(0)
-        return f"qtable: {QTABLE_NAME}  # copied beside this file; the mission said {value}"
-
-    return _QTABLE_LINE.sub(repl, text, count=1)
 
 
 def _write_text(dst: Path, text: str) -> None:

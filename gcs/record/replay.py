@@ -109,7 +109,7 @@ def _load_mission(fl: Flight, path: Path) -> None:
     # The Q-table named in the mission lives beside the original mission file; the flight
     # folder holds its copy.
     qt = path.parent / ff.QTABLE_NAME
-    data = {**data, "qtable": str(qt) if qt.is_file() else None}
+    data = {**data, "qtable": str(qt.resolve()) if qt.is_file() else None}
     # The copy's signing secrets are redacted, and replay has no use for signing anyway.
     data.pop("signing", None)
     try:
