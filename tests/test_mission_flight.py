@@ -270,3 +270,18 @@ def test_geofence_breach_and_separation_stop_the_offenders(
     if move is _outside:
         assert result.collisions == []
     assert_all_down(result)
+
+
+def test_three_vehicles_behind_one_port_are_routed_by_system_id(tmp_path: Path) -> None:
+    def share(d: dict[str, Any]) -> None:
+        url = d["vehicles"]["alpha"]["link"]
+        for v in d["vehicles"].values():
+            v["link"] = url
+            v["sim"].pop("local_port", None)
+        d["vehicles"]["alpha"]["sim"]["local_port"] = int(url.rsplit(":", 1)[1]) + 30
+
+    result = dry_run(mission_variant(tmp_path, mutate=share), SPEED, quiet(tmp_path))
+    assert result.report.outcome == "completed", result.report.error
+    assert result.ok
+    ends = {n: v["position"] for n, v in result.report.vehicles.items()}
+    assert len({tuple(p) for p in ends.values()}) == 3  # three vehicles, not one seen thrice
