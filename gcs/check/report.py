@@ -87,21 +87,22 @@ def exit_status(report: CheckReport) -> int:
 
 def failure_rows(report: CheckReport) -> list[tuple[str, str, str]]:
     """``(vehicle, check, detail)`` per failed row, for a preflight that lists its refusals."""
-    out = []
-    for v in report.failures():
-        value = (
-            "—" if v.value is None else (f"{v.value:g}" if isinstance(v.value, float) else v.value)
-        )
-        out.append((v.vehicle, f"audit {v.parameter}", f"{value} (needs {v.needed}): {v.why}"))
-    return out
+    return [
+        (v.vehicle, f"audit {v.parameter}", f"{_value(v)} (needs {v.needed}): {v.why}")
+        for v in report.failures()
+    ]
 
 
 def failure_summary(report: CheckReport) -> str:
     """One line per failed row: ``bravo: COM_RCL_EXCEPT = 0 (needs bit 2 set): why``."""
-    lines = []
-    for v in report.failures():
-        value = (
-            "—" if v.value is None else (f"{v.value:g}" if isinstance(v.value, float) else v.value)
-        )
-        lines.append(f"{v.vehicle}: {v.parameter} = {value} (needs {v.needed}): {v.why}")
-    return "\n".join(lines)
+    return "\n".join(
+        f"{v.vehicle}: {v.parameter} = {_value(v)} (needs {v.needed}): {v.why}"
+        for v in report.failures()
+    )
+
+
+def _value(v: Verdict) -> str:
+    """A verdict's value as the operator reads it (``—`` when the vehicle reported none)."""
+    if v.value is None:
+        return "—"
+    return f"{v.value:g}" if isinstance(v.value, float) else str(v.value)
