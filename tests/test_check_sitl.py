@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import socket
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -28,6 +27,7 @@ from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.link import LinkManager, ParamPolicy, SigningKey
 from sitl.fleet import Fleet, VehicleSpec
+from sitl.testing import free_udp_ports
 
 pytestmark = pytest.mark.slow
 
@@ -40,25 +40,12 @@ POLICY = CheckPolicy(
 )
 
 
-def _free_ports(n: int) -> list[int]:
-    socks = []
-    try:
-        for _ in range(n):
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
-        return [int(s.getsockname()[1]) for s in socks]
-    finally:
-        for s in socks:
-            s.close()
-
-
 def _mission(tmp_path: Path, autopilot: str = "px4", **sim_params: dict[str, float]) -> Path:
     """The shipped indoor mission on free loopback ports, with optional per-vehicle params."""
     data: dict[str, Any] = yaml.safe_load(MISSION.read_text())
     if data.get("qtable"):  # the copy lives elsewhere: keep the reference valid
         data["qtable"] = str((MISSION.parent / data["qtable"]).resolve())
-    ports = _free_ports(2 * len(data["vehicles"]))
+    ports = free_udp_ports(2 * len(data["vehicles"]))
     for i, (name, v) in enumerate(data["vehicles"].items()):
         v["autopilot"] = autopilot
         v["link"] = f"udpin:127.0.0.1:{ports[2 * i]}"

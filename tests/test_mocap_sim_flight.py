@@ -10,9 +10,6 @@ from __future__ import annotations
 import asyncio
 import time
 from pathlib import Path
-from typing import Any
-
-import yaml
 
 from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
@@ -21,28 +18,7 @@ from gcs.mocap.mission_source import ForwardingPoseSource, mocap_pose_source
 from sitl.fleet import Fleet
 from sitl.mocap_bridge import serve_mission_mocap
 from sitl.testing import free_udp_ports
-
-MISSION = (
-    Path(__file__).resolve().parent.parent / "mission_configs" / "missions" / "indoor-px4.yaml"
-)
-
-
-def mission_copy(
-    tmp_path: Path, mocap: dict[str, Any], ports: list[int] | None = None, indoor: bool = False
-) -> Path:
-    """The indoor mission with a mocap section, written to ``tmp_path`` (paths made absolute)."""
-    data = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
-    if data.get("qtable"):
-        data["qtable"] = str((MISSION.parent / data["qtable"]).resolve())
-    for k, veh in enumerate(data["vehicles"].values()):
-        if ports is not None:
-            veh["link"] = f"udpin:127.0.0.1:{ports[k]}"
-        if indoor:
-            veh.setdefault("sim", {})["indoor"] = True
-    data["mocap"] = mocap
-    path = tmp_path / "mission.yaml"
-    path.write_text(yaml.safe_dump(data), encoding="utf-8")
-    return path
+from tests.test_mocap_command import mission_copy
 
 
 def test_each_indoor_vehicle_gets_its_position_from_mocap(tmp_path: Path) -> None:

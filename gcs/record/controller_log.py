@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.record.durable import FLUSH_PERIOD_S, DurableAppender
+from gcs.record.durable import FLUSH_PERIOD_S, DurableAppender, DurableWriter
 from gcs.record.errors import RecordingError
 from gcs.record.records import TickRecord
 
@@ -82,7 +82,7 @@ def decode_payload(payload: bytes, n: int) -> TickRecord:
     )
 
 
-class ControllerLogWriter:
+class ControllerLogWriter(DurableWriter):
     """Thread-safe writer of the controller log for the vehicles ``vehicle_names`` (in order)."""
 
     def __init__(
@@ -134,22 +134,6 @@ class ControllerLogWriter:
             self._out.append(data)
             self.ticks += 1
             return True
-
-    @property
-    def error(self) -> OSError | None:
-        return self._out.error
-
-    def flush(self) -> None:
-        self._out.flush()
-
-    def close(self) -> None:
-        self._out.close()
-
-    def __enter__(self) -> ControllerLogWriter:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ import os
 import threading
 import weakref
 from pathlib import Path
+from typing import Self
 
 from gcs.record.errors import RecordingError
 
@@ -138,3 +139,25 @@ def _flush_loop(ref: weakref.ref[DurableAppender], stop: threading.Event, period
             return
         appender.flush(sync=True)
         del appender
+
+
+class DurableWriter:
+    """What every log writer over a ``DurableAppender`` shares: error, flush, close, ``with``."""
+
+    _out: DurableAppender
+
+    @property
+    def error(self) -> OSError | None:
+        return self._out.error
+
+    def flush(self) -> None:
+        self._out.flush()
+
+    def close(self) -> None:
+        self._out.close()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

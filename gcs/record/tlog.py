@@ -22,7 +22,7 @@ from typing import Any
 
 from pymavlink import mavutil
 
-from gcs.record.durable import FLUSH_PERIOD_S, DurableAppender
+from gcs.record.durable import FLUSH_PERIOD_S, DurableAppender, DurableWriter
 from gcs.record.errors import RecordingError
 from gcs.record.mavframe import (
     MARKER_V1,
@@ -41,7 +41,7 @@ FrameListener = Callable[[FrameHeader, bytes, float], None]
 """Called with (header, frame, t_wall) for each frame written; must be quick and not raise."""
 
 
-class TlogWriter:
+class TlogWriter(DurableWriter):
     """Thread-safe appender of tlog records; pass ``writer.tap`` to ``link.add_tap``.
 
     ``listeners`` maps message ids to callbacks run after a frame of that id is written (the
@@ -102,22 +102,6 @@ class TlogWriter:
         # A failing disk must not take the link down; the error is kept and shown by ``error``.
         with contextlib.suppress(RecordingError):
             self.write(raw_bytes, t_wall)
-
-    @property
-    def error(self) -> OSError | None:
-        return self._out.error
-
-    def flush(self) -> None:
-        self._out.flush()
-
-    def close(self) -> None:
-        self._out.close()
-
-    def __enter__(self) -> TlogWriter:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 @dataclass
