@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -91,10 +91,22 @@ coords = st.floats(-4.5, 4.5, allow_nan=False)
 vel = st.floats(-2, 2, allow_nan=False)
 
 
+# Found by hypothesis: two vehicles one float step (2.2e-16 m) apart, one flying along the line
+# between them. The old property divided that 2.2e-16 m offset by 1e-9 instead of normalising
+# it, so its "direction" was a 2.2e-7-long vector of rounding noise, and it called 2.2e-7 m/s a
+# closing speed. The filter was right: vehicles on the same spot have no direction between
+# them, and no motion brings them closer.
+_CEX_P = np.array(
+    [[0.0, 1.0, -1.0], [0.0, 1.0 + 2.220446049250313e-16, -1.0], [3.0, 0, -1.0], [-3.0, 0, -1.0]]
+)
+_CEX_V = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+
+
 @given(
     arrays(np.float64, (4, 3), elements=coords),
     arrays(np.float64, (4, 3), elements=vel),
 )
+@example(_CEX_P, _CEX_V)
 def test_safety_filter_only_removes_motion(p: np.ndarray, v: np.ndarray) -> None:
     p[:, 2] = -np.abs(p[:, 2]) * 0.5
     params = SafetyParams()
@@ -103,8 +115,12 @@ def test_safety_filter_only_removes_motion(p: np.ndarray, v: np.ndarray) -> None
     for i in res.geofence_breach:
         assert np.all(res.velocity[i] == 0.0)
     for i, j in res.too_close:
-        u = p[j] - p[i]
-        u = u / max(np.linalg.norm(u), 1e-9)
+        offset = p[j] - p[i]
+        d = float(np.linalg.norm(offset))
+        assert d < params.min_separation
+        if d <= 1e-9:
+            continue  # the same spot: no direction, and the distance cannot shrink below 0
+        u = offset / d
         closing = float(res.velocity[i] @ u - res.velocity[j] @ u)
         assert closing <= 1e-9
 
