@@ -17,7 +17,9 @@ from typing import Literal, cast
 
 from rich.console import Console
 from rich.markup import escape
+from rich.padding import Padding
 from rich.table import Table
+from rich.text import Text
 
 from gcs.check.context import mission_context
 from gcs.check.fix import apply_fix, planned_fixes
@@ -27,6 +29,7 @@ from gcs.clock import RealClock
 from gcs.config import ConfigError
 from gcs.config.mission import load_mission
 from gcs.link import LinkError
+from gcs.mission.controller import load_mission_qtable
 
 _STYLE = {"ok": "green", "warn": "yellow", "fail": "bold red"}
 
@@ -81,10 +84,35 @@ def vehicle_table(report: CheckReport, name: str) -> Table:
     return t
 
 
+WIDE_COLUMNS = 120
+
+
+def vehicle_lines(report: CheckReport, name: str) -> list[tuple[int, str]]:
+    """The narrow-terminal layout as ``(indent, rich markup)`` lines: passing checks named on
+    one line, each warning or failure on its own line with the reason indented below."""
+    r = report.vehicles[name]
+    ok = [v.parameter for v in r.verdicts if v.verdict == "ok"]
+    bad = [v for v in r.verdicts if v.verdict != "ok"]
+    head = escape(f"{name} ({r.info.link}): {r.outcome}")
+    lines = [(0, f"[bold]{head}[/bold]: {len(ok)} ok, {len(bad)} to look at")]
+    if ok:
+        lines.append((2, escape("ok: " + ", ".join(ok))))
+    for v in bad:
+        style = _STYLE[v.verdict]
+        what = escape(f"{v.parameter} = {_value(v.value)} (needs {v.needed})")
+        lines.append((2, f"[{style}]{v.verdict}[/{style}] {what}"))
+        lines.append((7, escape(v.why)))
+    return lines
+
+
 def print_report(report: CheckReport, console: Console, hint_fix: bool = True) -> None:
     console.print(f"mission {report.context.mission}: {report.context.describe()}", markup=False)
     for name in report.vehicles:
-        console.print(vehicle_table(report, name))
+        if console.width >= WIDE_COLUMNS:
+            console.print(vehicle_table(report, name))
+        else:
+            for indent, line in vehicle_lines(report, name):
+                console.print(Padding(Text.from_markup(line), (0, 0, 0, indent)))
     fails = len(report.failures())
     warns = sum(1 for v in report.verdicts if v.verdict == "warn")
     verdict = "FAIL" if fails else "PASS"
@@ -99,6 +127,8 @@ def print_report(report: CheckReport, console: Console, hint_fix: bool = True) -
 
 async def _main(args: argparse.Namespace, console: Console) -> int:
     mission = load_mission(args.mission)
+    # A mission whose Q-table cannot be read cannot fly: say so before reaching any vehicle.
+    load_mission_qtable(mission, args.mission)
     ctx = mission_context(
         mission,
         pose_source=cast(Literal["mocap", "gps"] | None, args.pose_source),

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
-from gcs.config import ConfigError
+from gcs.errors import UsageError
 from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
 from gcs.mission.summary import print_summary
-from gcs.record.errors import RecordingError
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -25,20 +25,15 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def run(args: argparse.Namespace) -> int:
-    if not args.speed > 0:
-        print("gcs dry-run: --speed must be > 0", file=sys.stderr)
-        return 2
+    if not 0 < args.speed < math.inf:
+        raise UsageError(f"--speed must be a positive number, got {args.speed:g}")
     from gcs.mission.status_view import live_status
 
     opts = RunOptions(
         flight_root=args.flights,
         status=None if args.quiet or not sys.stdout.isatty() else live_status,
     )
-    try:
-        result = dry_run(args.mission, speed=args.speed, options=opts)
-    except (ConfigError, RecordingError) as exc:
-        print(f"gcs dry-run: {exc}", file=sys.stderr)
-        return 2
+    result = dry_run(args.mission, speed=args.speed, options=opts)
     print_summary(result.report)
     for ev in result.collisions:
         print(f"simulator: COLLISION {ev.vehicle}: {ev.text}", file=sys.stderr)

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gcs.config import ConfigError
 from gcs.config.mission import MissionConfig
 from gcs.mission.safety import safety_filter
 from gcs.record.records import TickRecord
@@ -38,6 +39,16 @@ from gcs.swarm import (
     leader_step,
     velocity_command,
 )
+
+
+def load_mission_qtable(mission: MissionConfig, mission_path: str | Path) -> QTable | None:
+    """The Q-table a mission names (None: fixed gains); a bad file names the mission's key too."""
+    if not mission.qtable:
+        return None
+    try:
+        return load_qtable(mission.qtable)
+    except ConfigError as exc:
+        raise ConfigError(f"{mission_path}: qtable: {exc}") from None
 
 
 def fixed_gains(ratio: float, base_gain: float) -> tuple[float, float]:

@@ -14,10 +14,15 @@ from pathlib import Path
 
 from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig, load_mission
+from gcs.errors import UserError
 from gcs.mission.runner import FlightReport, MissionRunner, RunOptions
 from gcs.mocap.mission_source import mocap_pose_source
 from sitl.fleet import Event, Fleet
 from sitl.mocap_bridge import serve_mission_mocap
+
+
+class SimulatorSetupError(UserError):
+    """The simulated vehicles cannot start (a port the mission's links need is in use, ...)."""
 
 
 @dataclass
@@ -45,7 +50,13 @@ def dry_run(
     mission = mission or load_mission(mission_path)
     options = options or RunOptions()
     clock = ScaledClock(speed)
-    fleet = Fleet.from_mission(mission, clock=clock)
+    try:
+        fleet = Fleet.from_mission(mission, clock=clock)
+    except ValueError as exc:  # the simulator's one error type for a spec it cannot serve
+        hint = ""
+        if "in use" in str(exc):
+            hint = "; is PX4/ArduPilot SITL or 'gcs sitl' already serving these ports?"
+        raise SimulatorSetupError(f"simulator: {exc}{hint}") from None
     with fleet:
         if callable(fleet_hook):
             fleet_hook(fleet)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from gcs.errors import UserError
 
-class RecordingError(OSError):
+
+class RecordingError(UserError, OSError):
     """A log or flight folder cannot be written or read; the message names the path."""

@@ -1,0 +1,16 @@
+"""The one base of every error an operator can act on.
+
+A ``UserError`` means bad input or a setting of the machine (a file, a YAML key, a port in
+use, an option value): its message names the place, and the CLI prints it as one or two lines
+with exit status 2, never a traceback. Anything else reaching the CLI is a bug in this program.
+"""
+
+from __future__ import annotations
+
+
+class UserError(Exception):
+    """Bad input or environment; the message says what is wrong and where."""
+
+
+class UsageError(UserError, ValueError):
+    """An impossible option value or combination on the command line."""
