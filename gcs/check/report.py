@@ -93,12 +93,18 @@ def failure_rows(report: CheckReport) -> list[tuple[str, str, str]]:
     ]
 
 
-def failure_summary(report: CheckReport) -> str:
-    """One line per failed row: ``bravo: COM_RCL_EXCEPT = 0 (needs bit 2 set): why``."""
-    return "\n".join(
+def verdict_lines(report: CheckReport, verdict: str = "fail") -> list[str]:
+    """One line per row with ``verdict``: ``bravo: COM_RCL_EXCEPT = 0 (needs bit 2 set): why``."""
+    return [
         f"{v.vehicle}: {v.parameter} = {_value(v)} (needs {v.needed}): {v.why}"
-        for v in report.failures()
-    )
+        for v in report.verdicts
+        if v.verdict == verdict
+    ]
+
+
+def failure_summary(report: CheckReport) -> str:
+    """One line per failed row (see ``verdict_lines``)."""
+    return "\n".join(verdict_lines(report, "fail"))
 
 
 def _value(v: Verdict) -> str:

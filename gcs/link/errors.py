@@ -40,6 +40,15 @@ class VehicleNotFound(LinkError):
         self.vehicle = vehicle
 
 
+class VehiclesNotFound(VehicleNotFound):
+    """Several vehicles were never heard: one message listing each one's own reason."""
+
+    def __init__(self, errors: list[BaseException]) -> None:
+        LinkError.__init__(self, "; ".join(str(e) for e in errors))
+        self.vehicle = ", ".join(getattr(e, "vehicle", "?") for e in errors)
+        self.errors = errors
+
+
 class WrongAutopilot(LinkError):
     """The HEARTBEAT names another autopilot than the mission expects, or one we cannot fly."""
 

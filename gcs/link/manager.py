@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 from gcs.clock import Clock
 from gcs.link.connection import HEARTBEAT_HZ, Link, Tap, normalize_url
-from gcs.link.errors import VehicleNotFound
+from gcs.link.errors import VehicleNotFound, VehiclesNotFound
 from gcs.link.vehicle import Vehicle
 
 if TYPE_CHECKING:
@@ -124,19 +124,28 @@ class LinkManager:
     async def __aexit__(self, *exc: object) -> None:
         await self.close()
 
-    async def wait_connected(self, timeout: float, names: Iterable[str] | None = None) -> None:
-        """Wait for a heartbeat from every vehicle (or ``names``); one error naming all missing."""
+    async def wait_connected(
+        self,
+        timeout: float,
+        names: Iterable[str] | None = None,
+        on_heard: Callable[[Vehicle], None] | None = None,
+    ) -> None:
+        """Wait for a heartbeat from every vehicle (or ``names``); one error naming all missing.
+
+        ``on_heard(vehicle)`` is called as each one is heard, so an operator sees progress.
+        """
         vehicles = (
             [self.vehicle(n) for n in names] if names is not None else list(self.vehicles.values())
         )
-        results = await asyncio.gather(
-            *(v.wait_heartbeat(timeout) for v in vehicles), return_exceptions=True
-        )
+
+        async def one(v: Vehicle) -> None:
+            await v.wait_heartbeat(timeout)
+            if on_heard is not None:
+                on_heard(v)
+
+        results = await asyncio.gather(*(one(v) for v in vehicles), return_exceptions=True)
         errors = [r for r in results if isinstance(r, BaseException)]
         if len(errors) == 1:
             raise errors[0]
         if errors:
-            raise VehicleNotFound(
-                ", ".join(v.name for v, r in zip(vehicles, results, strict=True) if r is not None),
-                "; ".join(str(e) for e in errors),
-            )
+            raise VehiclesNotFound(errors)

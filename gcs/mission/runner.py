@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from pymavlink import mavutil
 
-from gcs.check.report import failure_rows
+from gcs.check.report import failure_rows, verdict_lines
 from gcs.check.run import run_check
 from gcs.clock import Clock
 from gcs.config.mission import MissionConfig
@@ -37,7 +37,8 @@ from gcs.link import LinkManager
 from gcs.link.errors import CommandDenied, CommandTimeout, LinkError, ModeChangeFailed
 from gcs.link.vehicle import Vehicle
 from gcs.mission.abort import Abort, AbortLevel
-from gcs.mission.controller import Controller
+from gcs.mission.activity import activity
+from gcs.mission.controller import Controller, load_mission_qtable
 from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
 from gcs.mission.loop_stats import LoopFigures, LoopStats
 from gcs.mission.preflight import (
@@ -50,7 +51,7 @@ from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.pose.source import PoseSource
 from gcs.record.controller_log import ControllerLogWriter
 from gcs.record.flight_folder import FlightFolder
-from gcs.rl.qtable import QTable, load_qtable
+from gcs.rl.qtable import QTable
 
 _M = mavutil.mavlink
 
@@ -79,6 +80,14 @@ async def _bounded(aw: Any, what: str, note: Callable[[str], None]) -> None:
 
 class MissionFailed(RuntimeError):
     """The mission could not be flown as planned (the vehicles were landed)."""
+
+
+def describe_error(exc: BaseException) -> str:
+    """An error for the operator: its message (which names the vehicle), not its class."""
+    text = str(exc).strip()
+    if text:
+        return text
+    return "timed out" if isinstance(exc, TimeoutError) else type(exc).__name__
 
 
 @dataclass
@@ -143,7 +152,7 @@ class MissionRunner:
         self.clock = clock
         self.opts = options or RunOptions()
         self.names = list(mission.vehicles)
-        self.qtable: QTable | None = load_qtable(mission.qtable) if mission.qtable else None
+        self.qtable: QTable | None = load_mission_qtable(mission, mission_path)
         self.controller = Controller(mission, self.qtable)
         self.monitor = FailsafeMonitor(self.names, mission.safety)
         self.abort = self.opts.abort or Abort(self.opts.notify)
@@ -232,7 +241,7 @@ class MissionRunner:
             self.report.error = str(exc)
         except (LinkError, MissionFailed, TimeoutError) as exc:
             self.report.outcome = "failed"
-            self.report.error = f"{type(exc).__name__}: {exc}"
+            self.report.error = describe_error(exc)
         finally:
             if self.opts.install_signals:
                 self.abort.uninstall()
@@ -241,7 +250,6 @@ class MissionRunner:
             self._final_states()
             self._folder = None
             folder.finish(self.report.as_dict())
-            self.opts.notify(f"flight log: {folder.path}")
         return self.report
 
     async def _fly(self) -> None:
@@ -249,7 +257,16 @@ class MissionRunner:
         manager = self.manager
         assert manager is not None
         self.phase = "connecting"
-        await manager.wait_connected(f.connect_timeout_s)
+        self.note(
+            f"waiting up to {f.connect_timeout_s:g} s for a heartbeat from "
+            + ", ".join(
+                f"{n} (sysid {v.sysid} on {v.link})" for n, v in self.mission.vehicles.items()
+            )
+        )
+        await manager.wait_connected(
+            f.connect_timeout_s,
+            on_heard=lambda v: self.note(f"{v.name}: heard ({v.strategy.name}, sysid {v.sysid})"),
+        )
         if self.mission.signing is not None:
             # The key is loaded here and handed to the links only; it is never printed or logged.
             manager.start_signing(self.mission.signing, self.mission_path.parent)
@@ -278,7 +295,7 @@ class MissionRunner:
                 if self.abort.level:
                     self.report.aborted = self.abort.reason
                 else:
-                    self.report.error = f"{type(exc).__name__}: {exc}"
+                    self.report.error = describe_error(exc)
                     self.note(f"mission failed: {self.report.error}; landing every vehicle")
             finally:
                 await self._land_all()
@@ -334,7 +351,13 @@ class MissionRunner:
                 self.note(f"audit (not enforced in this run): {r}")
             return []
         if not rows:
-            self.note(f"parameter audit passed ({report.outcome})")
+            warnings = verdict_lines(report, "warn")
+            self.note(
+                "parameter audit passed"
+                + (f" with {len(warnings)} warning(s):" if warnings else "")
+            )
+            for line in warnings:
+                self.note(f"  audit warning: {line}")
         return rows
 
     # -- phases ----------------------------------------------------------------------------------
@@ -605,10 +628,25 @@ class MissionRunner:
         if self.manager is None:
             return
         for name in self.names:
-            st = self.manager.vehicle(name).state
+            veh = self.manager.vehicle(name)
+            st = veh.state
+            if not veh.connected:
+                # Never heard: nothing is known of it, so claim nothing (not "ok", not "0% loss").
+                self.report.vehicles[name] = {
+                    "state": "never heard",
+                    "status": "-",
+                    "mode": None,
+                    "armed": None,
+                    "landed": None,
+                    "battery_pct": None,
+                    "position": None,
+                    "link_loss_pct": None,
+                }
+                continue
             pos = st.position
             fs = self.monitor.status[name]
             self.report.vehicles[name] = {
+                "state": activity(st, fs, heard=True),
                 # the failsafe state: "ok" unless a failsafe held, landed or dropped the vehicle
                 "status": "ok" if fs is Status.FLYING else fs.value,
                 "mode": st.mode,

@@ -1,11 +1,51 @@
-"""The end-of-flight summary an operator reads in the terminal."""
+"""The end-of-flight summary an operator reads in the terminal (it fits 80 columns)."""
 
 from __future__ import annotations
 
+from typing import Any
+
+from rich import box
 from rich.console import Console
 from rich.table import Table
 
 from gcs.mission.runner import FlightReport
+
+
+def _fmt_position(pos: list[float] | None) -> str:
+    return "-" if pos is None else " ".join(f"{x:+.2f}" for x in pos)
+
+
+def _fmt_pct(value: float | None, digits: int) -> str:
+    return "-" if value is None else f"{value:.{digits}f}%"
+
+
+def vehicles_table(vehicles: dict[str, dict[str, Any]]) -> Table:
+    """One row per vehicle: what it is doing, its failsafe, mode, battery, where, link loss."""
+    table = Table(
+        title="vehicles", box=box.SIMPLE_HEAD, pad_edge=False, show_edge=False, title_justify="left"
+    )
+    table.add_column("vehicle", no_wrap=True)
+    table.add_column("state", no_wrap=True)
+    table.add_column("failsafe", no_wrap=True)
+    table.add_column("mode", overflow="ellipsis", no_wrap=True, max_width=14)
+    table.add_column("battery", justify="right", no_wrap=True)
+    table.add_column("position NED m", no_wrap=True)
+    table.add_column("loss", justify="right", no_wrap=True)
+    for name, v in vehicles.items():
+        state = str(v.get("state", "-"))
+        # Colour only where it means something: a vehicle not safely on the ground at the end.
+        style = "" if state in ("landed", "never heard") else "red"
+        status = str(v.get("status", "-"))
+        table.add_row(
+            name,
+            f"[{style}]{state}[/{style}]" if style else state,
+            status if status in ("ok", "-") else f"[yellow]{status}[/yellow]",
+            str(v.get("mode") or "-"),
+            _fmt_pct(v.get("battery_pct"), 0),
+            _fmt_position(v.get("position")),
+            _fmt_pct(v.get("link_loss_pct"), 1),
+        )
+    return table
 
 
 def print_summary(report: FlightReport, console: Console | None = None) -> None:
@@ -13,33 +53,9 @@ def print_summary(report: FlightReport, console: Console | None = None) -> None:
     verdict = "[green]OK[/green]" if report.ok else "[red]NOT OK[/red]"
     console.print(f"\n[bold]{report.mission}[/bold]: {report.outcome} {verdict}")
     if report.error:
-        console.print(f"[red]{report.error}[/red]")
-    table = Table(title="vehicles", show_lines=False)
-    for col in (
-        "vehicle",
-        "failsafe",
-        "mode",
-        "armed",
-        "landed",
-        "battery",
-        "position NED",
-        "loss",
-    ):
-        table.add_column(col)
-    for name, v in report.vehicles.items():
-        pos = v.get("position")
-        table.add_row(
-            name,
-            str(v.get("status")),
-            str(v.get("mode")),
-            "yes" if v.get("armed") else "no",
-            "yes" if v.get("landed") else "[red]no[/red]",
-            "-" if v.get("battery_pct") is None else f"{v['battery_pct']:.0f}%",
-            "-" if pos is None else " ".join(f"{x:+.2f}" for x in pos),
-            f"{v.get('link_loss_pct', 0):.1f}%",
-        )
+        console.print(report.error, style="red", markup=False)
     if report.vehicles:
-        console.print(table)
+        console.print(vehicles_table(report.vehicles))
     if report.loop is not None and report.loop.ticks:
         lp = report.loop
         console.print(
@@ -50,5 +66,5 @@ def print_summary(report: FlightReport, console: Console | None = None) -> None:
     if report.failsafes:
         console.print("failsafes and safety events:")
         for f in report.failsafes:
-            console.print(f"  - {f}")
-    console.print(f"flight time {report.flight_time_s:.1f} s; log: {report.folder}")
+            console.print(f"  - {f}", markup=False)
+    console.print(f"flight time {report.flight_time_s:.1f} s; log: {report.folder}", markup=False)
