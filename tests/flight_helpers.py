@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-import itertools
 import json
-import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from sitl.testing import free_tcp_port, free_udp_ports
+
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs" / "missions"
-# Each test gets its own block of ports so that sockets of one flight never meet another's.
-_blocks = itertools.count(
-    int(os.environ.get("GCS_TEST_PORT_BASE", "23000")) + os.getpid() % 50 * 200, 40
-)
 
 
 def mission_variant(
@@ -27,11 +23,14 @@ def mission_variant(
     """A copy of ``base`` in ``tmp_path`` on unused ports, at ``rate_hz``, then ``mutate``d."""
     # through JSON so that YAML anchors (shared sim sections) become independent copies
     data = json.loads(json.dumps(yaml.safe_load((ROOT / base).read_text())))
-    port = next(_blocks)
-    for i, v in enumerate(data["vehicles"].values()):
+    # Ports the OS says are free, never a fixed block: another test run, a real PX4 or
+    # ArduPilot SITL or anything else on the machine may hold any given range.
+    vehicles = list(data["vehicles"].values())
+    udp = iter(free_udp_ports(2 * len(vehicles)))
+    for v in vehicles:
         scheme, host, _ = v["link"].split(":")
-        v["link"] = f"{scheme}:{host}:{port + 10 * i if scheme == 'tcp' else port + i}"
-        v.setdefault("sim", {})["local_port"] = port + 20 + i
+        v["link"] = f"{scheme}:{host}:{free_tcp_port() if scheme == 'tcp' else next(udp)}"
+        v.setdefault("sim", {})["local_port"] = next(udp)
     data["flight"]["rate_hz"] = rate_hz
     data["qtable"] = str((ROOT.parent / "qtables" / "trained-indoor-3.yaml").resolve())
     if mutate is not None:

@@ -16,6 +16,7 @@ from gcs.clock import ManualClock
 from gcs.commands.mocap import EXIT_ERROR, EXIT_OK, status_rows
 from gcs.mocap.config import MocapConfig
 from gcs.pose.mock import MockPoseSource, ScriptPose
+from sitl.testing import free_udp_ports
 
 MISSION = (
     Path(__file__).resolve().parent.parent / "mission_configs" / "missions" / "indoor-px4.yaml"
@@ -30,9 +31,15 @@ def mission_copy(
     data = yaml.safe_load(MISSION.read_text(encoding="utf-8"))
     if data.get("qtable"):
         data["qtable"] = str((MISSION.parent / data["qtable"]).resolve())
+    n = len(data["vehicles"])
+    fresh = free_udp_ports(2 * n)  # one call, so the two lists cannot share a port
+    ports = ports or fresh[:n]
+    local_ports = [p for p in fresh if p not in ports][:n]
     for k, veh in enumerate(data["vehicles"].values()):
-        if ports is not None:
-            veh["link"] = f"udpin:127.0.0.1:{ports[k]}"
+        # Free ports at both ends: the simulator must not take PX4 SITL's 14580+i.
+        veh["link"] = f"udpin:127.0.0.1:{ports[k]}"
+        # a copy: the YAML anchor (&sim / *sim) makes every vehicle share one dict
+        veh["sim"] = {**veh.get("sim", {}), "local_port": local_ports[k]}
         if indoor:
             veh.setdefault("sim", {})["indoor"] = True
     data["mocap"] = mocap
@@ -139,7 +146,6 @@ def test_forward_feeds_the_simulated_indoor_vehicles(
     from gcs.clock import ScaledClock
     from gcs.config.mission import load_mission
     from sitl.fleet import Fleet
-    from sitl.testing import free_udp_ports
 
     mocap = {"system": "qualisys", "bodies": BODIES3}
     path = mission_copy(tmp_path, mocap, ports=free_udp_ports(3), indoor=True)
