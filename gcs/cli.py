@@ -20,6 +20,7 @@ from collections.abc import Sequence
 
 import gcs
 import gcs.commands
+from gcs.commands._args import OneLineParser
 from gcs.errors import UserError
 
 EXIT_BAD_INPUT = 2
@@ -27,7 +28,7 @@ EXIT_INTERNAL = 1
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="gcs",
         description="Ground control for RL-Boids quadcopter swarms (PX4 and ArduPilot over MAVLink 2).",
     )
@@ -35,7 +36,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--debug", action="store_true", help="show the traceback of an error (for bug reports)"
     )
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    subparsers = parser.add_subparsers(
+        dest="command", metavar="COMMAND", parser_class=OneLineParser
+    )
     for info in sorted(pkgutil.iter_modules(gcs.commands.__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
             continue

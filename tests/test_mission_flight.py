@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import io
+import re
 from pathlib import Path
 from typing import Any
 
@@ -49,11 +50,16 @@ def test_indoor_mission_completes(tmp_path: Path, base: str) -> None:
     opts = quiet(tmp_path)
     views: list[str] = []
 
+    narrow: list[str] = []
+
     async def watch(runner: Any) -> None:  # the live status view, rendered to text
         console = Console(width=160, record=True, file=io.StringIO())
+        small = Console(width=80, record=True, file=io.StringIO())
         while True:
-            console.print(status_table(runner))
+            console.print(status_table(runner, 160))
             views.append(console.export_text())
+            small.print(status_table(runner, 80))
+            narrow.append(small.export_text())
             await asyncio.sleep(0.2)
 
     opts.status = watch
@@ -61,6 +67,15 @@ def test_indoor_mission_completes(tmp_path: Path, base: str) -> None:
     assert result.report.outcome == "completed", result.report.error
     offboard = "OFFBOARD" if "px4" in base else "GUIDED"
     assert any(offboard in v and "charlie" in v and "Hz" in v for v in views)
+    assert any("flying" in v for v in views)
+    assert all(len(line) <= 80 for v in narrow for line in v.splitlines())
+    assert any(offboard in v and "charlie" in v for v in narrow)
+    # The operator was told what the runner waited for, and which audit warnings it passed.
+    events = "\n".join(result.report.events)
+    assert "waiting up to" in events and "charlie: heard" in events
+    announced = re.search(r"parameter audit passed(?: with (\d+) warning)?", events)
+    assert announced is not None, events
+    assert events.count("audit warning: ") == int(announced.group(1) or 0)
     assert result.ok
     assert result.collisions == []
     assert_all_down(result)

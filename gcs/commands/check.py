@@ -26,6 +26,7 @@ from gcs.check.fix import apply_fix, planned_fixes
 from gcs.check.report import EXIT_ERROR, CheckReport, exit_status
 from gcs.check.run import CheckPolicy, CheckSession, param_progress
 from gcs.clock import RealClock
+from gcs.commands._args import positive_float
 from gcs.config import ConfigError
 from gcs.config.mission import load_mission
 from gcs.link import LinkError
@@ -53,7 +54,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--rc", action="store_true", help="a safety pilot's RC transmitter is bound")
     p.add_argument(
         "--timeout",
-        type=float,
+        type=positive_float,
         default=None,
         help="seconds to wait for each vehicle's HEARTBEAT (default: flight.connect_timeout_s)",
     )

@@ -7,6 +7,7 @@ import math
 import sys
 from pathlib import Path
 
+from gcs.commands._args import positive_float
 from gcs.errors import UsageError
 from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
@@ -18,7 +19,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "dry-run", help="fly a mission against simulated vehicles (the code path of gcs fly)"
     )
     p.add_argument("mission", type=Path, help="mission YAML")
-    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall second")
+    p.add_argument(
+        "--speed", type=positive_float, default=1.0, help="simulated seconds per wall second"
+    )
     p.add_argument("--flights", type=Path, default=Path("flights"), help="flight log folder")
     p.add_argument("--quiet", action="store_true", help="no live status view")
     p.set_defaults(func=run)

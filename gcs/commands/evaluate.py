@@ -11,6 +11,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from gcs.commands._args import nonneg_int, positive_int, writable_folder
 from gcs.config import ConfigError
 from gcs.config.scenario import load_scenario
 from gcs.rl.evaluation import Report, evaluate, results_markdown
@@ -43,10 +44,14 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     p.add_argument("--trained", default=str(CONFIGS / "qtables" / "trained-paper-32.yaml"))
     p.add_argument("--paper", default=str(CONFIGS / "qtables" / "paper-table-a1.yaml"))
-    p.add_argument("--seeds", type=int, default=5, help="evaluation seeds (from --first-seed)")
-    p.add_argument("--first-seed", type=int, default=1000, help="first evaluation seed")
-    p.add_argument("--tuning-seeds", type=int, default=2, help="seeds the baselines tune on (0..)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the GA and PSO generators")
+    p.add_argument(
+        "--seeds", type=positive_int, default=5, help="evaluation seeds (from --first-seed)"
+    )
+    p.add_argument("--first-seed", type=nonneg_int, default=1000, help="first evaluation seed")
+    p.add_argument(
+        "--tuning-seeds", type=positive_int, default=2, help="seeds the baselines tune on (0..)"
+    )
+    p.add_argument("--seed", type=nonneg_int, default=0, help="seed of the GA and PSO generators")
     p.add_argument(
         "--out", default=None, help="write the markdown report here (e.g. docs/results.md)"
     )
@@ -73,6 +78,8 @@ def _commit() -> str:
 
 
 def evaluate_command(args: argparse.Namespace, console: Console, argv: list[str]) -> Report:
+    if args.out:
+        writable_folder(Path(args.out).parent, f"--out {args.out}")
     train = load_scenario(args.scenario)
     held = [load_scenario(p) for p in args.held_out]
     trained, paper = load_qtable(args.trained), load_qtable(args.paper)

@@ -25,6 +25,7 @@ from rich.live import Live
 from rich.table import Table
 
 from gcs.clock import Clock, RealClock
+from gcs.commands._args import positive_float
 from gcs.config.loader import ConfigError, read_yaml
 from gcs.mocap.backends import MocapConnectError
 from gcs.mocap.config import MocapConfig, load_mocap_file
@@ -46,7 +47,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument(
         "--forward", action="store_true", help="send each vehicle its pose (needs a mission)"
     )
-    p.add_argument("--duration", type=float, default=None, help="stop after S seconds")
+    p.add_argument("--duration", type=positive_float, default=None, help="stop after S seconds")
     p.add_argument(
         "--simulate",
         action="store_true",

@@ -9,6 +9,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from gcs.commands._args import nonneg_int, writable_folder
 from gcs.config import ConfigError
 from gcs.config.scenario import load_scenario
 from gcs.rl.policies import TablePolicy
@@ -22,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--qtable", default=None, help="Q-table YAML (default: the paper's Table A1)")
     p.add_argument("--out", default="out/simulate", help="folder for the PNG (and GIF)")
     p.add_argument("--animate", action="store_true", help="also write a GIF animation")
-    p.add_argument("--seed", type=int, default=0, help="seed of the spawn jitter")
+    p.add_argument("--seed", type=nonneg_int, default=0, help="seed of the spawn jitter")
     p.set_defaults(func=run)
 
 
@@ -72,6 +73,8 @@ def simulate_command(
     console: Console,
 ) -> SimulationResult:
     scenario = load_scenario(scenario_path)
+    if out is not None:
+        writable_folder(out, f"--out {out}")
     table = load_qtable(qtable if qtable is not None else DEFAULT_TABLE)
     if table.state_params != scenario.state_params():
         console.print(

@@ -13,6 +13,7 @@ import sys
 import time
 
 from gcs.clock import ScaledClock
+from gcs.commands._args import port_number, positive_float, positive_int
 from gcs.config.loader import ConfigError
 from gcs.config.mission import load_mission
 
@@ -24,22 +25,28 @@ _POLL_S = 0.2
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser("sitl", help="run simulated PX4/ArduPilot vehicles on loopback")
     p.add_argument("mission", nargs="?", help="mission YAML (its vehicles, links, world)")
-    p.add_argument("--vehicles", type=int, default=None, help="how many vehicles (no mission)")
+    p.add_argument(
+        "--vehicles", type=positive_int, default=None, help="how many vehicles (no mission)"
+    )
     p.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4")
-    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall second")
+    p.add_argument(
+        "--speed", type=positive_float, default=1.0, help="simulated seconds per wall second"
+    )
     p.add_argument(
         "--port",
-        type=int,
+        type=port_number,
         default=None,
         help="first vehicle's port (default 14540 for px4, 5760 for ardupilot)",
     )
     p.add_argument(
         "--local-port",
-        type=int,
+        type=port_number,
         default=None,
         help="px4: first vehicle's source UDP port (default 14580, PX4 SITL's)",
     )
-    p.add_argument("--duration", type=float, default=None, help="stop after this many wall s")
+    p.add_argument(
+        "--duration", type=positive_float, default=None, help="stop after this many wall s"
+    )
     p.set_defaults(func=run)
 
 

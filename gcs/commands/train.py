@@ -11,6 +11,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from gcs.commands._args import nonneg_int, positive_int, unit_interval, writable_folder
 from gcs.config import ConfigError
 from gcs.config.scenario import load_scenario
 from gcs.rl.qlearning import QLearningParams, epsilon
@@ -24,10 +25,16 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p = subparsers.add_parser("train", help="train an RL-Boids Q-table on a scenario")
     p.add_argument("scenario", help="scenario YAML (mission_configs/scenarios/)")
     p.add_argument("--out", required=True, help="Q-table YAML to write")
-    p.add_argument("--sessions", type=int, default=defaults.sessions, help="training sessions")
-    p.add_argument("--alpha", type=float, default=defaults.alpha, help="learning rate")
-    p.add_argument("--gamma", type=float, default=defaults.gamma, help="discount factor")
-    p.add_argument("--seed", type=int, default=0, help="seed of the session generator")
+    p.add_argument(
+        "--sessions", type=positive_int, default=defaults.sessions, help="training sessions"
+    )
+    p.add_argument(
+        "--alpha", type=unit_interval(True, False), default=defaults.alpha, help="learning rate"
+    )
+    p.add_argument(
+        "--gamma", type=unit_interval(False, True), default=defaults.gamma, help="discount factor"
+    )
+    p.add_argument("--seed", type=nonneg_int, default=0, help="seed of the session generator")
     p.add_argument("--name", default=None, help="table name (default trained-<scenario>)")
     p.set_defaults(func=run)
 
@@ -101,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
     console = Console()
     try:
         params = QLearningParams(alpha=args.alpha, gamma=args.gamma, sessions=args.sessions)
+        writable_folder(Path(args.out).parent, f"--out {args.out}")
         train_to_file(args.scenario, args.out, params, args.seed, console, name=args.name)
     except (ConfigError, ValueError) as exc:
         print(f"gcs train: {exc}", file=sys.stderr)

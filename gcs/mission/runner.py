@@ -34,7 +34,13 @@ from gcs.check.run import run_check
 from gcs.clock import Clock
 from gcs.config.mission import MissionConfig
 from gcs.link import LinkManager
-from gcs.link.errors import CommandDenied, CommandTimeout, LinkError, ModeChangeFailed
+from gcs.link.errors import (
+    CommandDenied,
+    CommandTimeout,
+    LinkError,
+    LinkOpenError,
+    ModeChangeFailed,
+)
 from gcs.link.vehicle import Vehicle
 from gcs.mission.abort import Abort, AbortLevel
 from gcs.mission.activity import activity
@@ -236,6 +242,12 @@ class MissionRunner:
         except asyncio.CancelledError:
             self.report.outcome = "interrupted"
             self.report.error = f"interrupted ({self.abort.reason}) with no vehicle airborne"
+        except LinkOpenError as exc:
+            # Nothing was reached, so nothing flew: an operator's setting (a port in use, a
+            # missing device), reported by the CLI as bad input, after the folder is closed.
+            self.report.outcome = "links could not open"
+            self.report.error = str(exc)
+            raise
         except PreflightFailed as exc:
             self.report.outcome = "preflight refused"
             self.report.error = str(exc)

@@ -22,12 +22,17 @@ def _fmt_pct(value: float | None, digits: int) -> str:
 def vehicles_table(vehicles: dict[str, dict[str, Any]]) -> Table:
     """One row per vehicle: what it is doing, its failsafe, mode, battery, where, link loss."""
     table = Table(
-        title="vehicles", box=box.SIMPLE_HEAD, pad_edge=False, show_edge=False, title_justify="left"
+        title="vehicles",
+        box=box.SIMPLE_HEAD,
+        pad_edge=False,
+        show_edge=False,
+        collapse_padding=True,
+        title_justify="left",
     )
     table.add_column("vehicle", no_wrap=True)
     table.add_column("state", no_wrap=True)
     table.add_column("failsafe", no_wrap=True)
-    table.add_column("mode", overflow="ellipsis", no_wrap=True, max_width=14)
+    table.add_column("mode", overflow="ellipsis", no_wrap=True, max_width=12)
     table.add_column("battery", justify="right", no_wrap=True)
     table.add_column("position NED m", no_wrap=True)
     table.add_column("loss", justify="right", no_wrap=True)
