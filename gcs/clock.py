@@ -1,7 +1,8 @@
 """Injected clocks: the one notion of time every loop, timeout and log in the GCS uses.
 
 ``RealClock`` is wall time. ``ScaledClock`` runs ``speed`` times faster than wall time (dry runs
-with ``--speed``). ``ManualClock`` only moves when told (unit tests, replay). All expose
+with ``--speed``). ``ElasticClock`` is a ``ScaledClock`` that stands still while the whole process
+is not running (a busy machine), for tests about logic rather than timing. ``ManualClock`` only moves when told (unit tests, replay). All expose
 ``now()`` in seconds (monotonic, arbitrary origin), ``wall()`` in UNIX seconds for log
 timestamps, and ``sleep(dt)`` as a coroutine in *clock* seconds.
 """
@@ -9,6 +10,7 @@ timestamps, and ``sleep(dt)`` as a coroutine in *clock* seconds.
 from __future__ import annotations
 
 import asyncio
+import threading
 import time
 from typing import Protocol
 
@@ -59,6 +61,35 @@ class ScaledClock:
 
     def sleep_sync(self, dt: float) -> None:
         time.sleep(max(0.0, dt) / self._speed)
+
+
+class ElasticClock(ScaledClock):
+    """A ``ScaledClock`` whose time does not run on while the process is not scheduled.
+
+    Between two readings, clock time advances by ``speed`` times the wall time elapsed, but by
+    at most ``speed * max_gap_s``: a process starved of CPU for half a second on a loaded
+    machine (or stopped in a debugger) resumes where it was, instead of finding every timeout
+    expired at once. A simulation and a ground station sharing one such clock keep running
+    against each other at ``speed`` whenever they run at all. Thread-safe. Meant for tests of
+    logic on shared machines: a real flight's hiccup is real, so ``gcs dry-run`` keeps the
+    plain ``ScaledClock``.
+    """
+
+    def __init__(self, speed: float = 1.0, max_gap_s: float = 0.05) -> None:
+        super().__init__(speed)
+        if not max_gap_s > 0:
+            raise ValueError(f"max_gap_s must be > 0, got {max_gap_s!r}")
+        self._max_gap_s = float(max_gap_s)
+        self._lock = threading.Lock()
+        self._last_mono = time.monotonic()
+        self._t = 0.0
+
+    def now(self) -> float:
+        with self._lock:
+            mono = time.monotonic()
+            self._t += min(mono - self._last_mono, self._max_gap_s) * self._speed
+            self._last_mono = mono
+            return self._t
 
 
 class RealClock(ScaledClock):

@@ -38,3 +38,15 @@ def mission_variant(
     out = tmp_path / f"{data['name']}.yaml"
     out.write_text(yaml.safe_dump(data, sort_keys=False))
     return out
+
+
+def dry_run_on_a_busy_machine(
+    mission: Path, speed: float, options: Any = None, **kwargs: Any
+) -> Any:
+    """``gcs.mission.dry_run.dry_run`` on an ``ElasticClock``: the flight tests are about the
+    runner's logic, so a moment in which the suite's process gets no CPU on a loaded 2-core
+    machine must not turn into a simulated link outage or a stale pose."""
+    from gcs.clock import ElasticClock
+    from gcs.mission.dry_run import dry_run
+
+    return dry_run(mission, speed, options, clock=ElasticClock(speed), **kwargs)

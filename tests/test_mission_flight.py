@@ -14,7 +14,6 @@ import pytest
 from rich.console import Console
 
 from gcs.config import ConfigError
-from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
 from gcs.mission.status_view import status_table
 from gcs.pose.mavlink_source import MavlinkPoseSource
@@ -24,6 +23,7 @@ from gcs.record.replay import load_flight
 from gcs.record.rerun import rerun
 from gcs.record.tlog import read_tlog
 from tests.flight_helpers import ROOT as MISSIONS
+from tests.flight_helpers import dry_run_on_a_busy_machine as dry_run
 from tests.flight_helpers import mission_variant
 
 ROOT = MISSIONS.parent

@@ -45,11 +45,13 @@ def dry_run(
     options: RunOptions | None = None,
     mission: MissionConfig | None = None,
     fleet_hook: object = None,
+    clock: ScaledClock | None = None,
 ) -> DryRunResult:
-    """Fly ``mission_path`` against simulated vehicles at ``speed`` x real time."""
+    """Fly ``mission_path`` against simulated vehicles at ``speed`` x real time (or on
+    ``clock``, which the simulator and the ground station then share)."""
     mission = mission or load_mission(mission_path)
     options = options or RunOptions()
-    clock = ScaledClock(speed)
+    clock = clock or ScaledClock(speed)
     try:
         fleet = Fleet.from_mission(mission, clock=clock)
     except ValueError as exc:  # the simulator's one error type for a spec it cannot serve
