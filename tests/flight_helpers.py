@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -40,13 +41,29 @@ def mission_variant(
     return out
 
 
+def paced_speed(nominal: float, floor: float = 1.5) -> float:
+    """``nominal`` scaled down by how busy the machine is (load average per core, at least 1).
+
+    A dry run at x6 needs most of a core; with two CPU hogs beside the suite on two cores it
+    gets a third of one, and every pose arrives late. Slowing the simulated time keeps what
+    the flight tests check (the runner's logic) independent of the machine's load.
+    """
+    cores = os.cpu_count() or 1
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        return nominal
+    return max(min(nominal, floor), nominal * cores / max(load, cores))
+
+
 def dry_run_on_a_busy_machine(
     mission: Path, speed: float, options: Any = None, **kwargs: Any
 ) -> Any:
-    """``gcs.mission.dry_run.dry_run`` on an ``ElasticClock``: the flight tests are about the
-    runner's logic, so a moment in which the suite's process gets no CPU on a loaded 2-core
-    machine must not turn into a simulated link outage or a stale pose."""
+    """``gcs.mission.dry_run.dry_run`` at ``paced_speed(speed)`` on an ``ElasticClock``: the
+    flight tests are about the runner's logic, so neither a busy machine nor a moment in which
+    the suite's process gets no CPU may turn into a simulated link outage or a stale pose."""
     from gcs.clock import ElasticClock
     from gcs.mission.dry_run import dry_run
 
-    return dry_run(mission, speed, options, clock=ElasticClock(speed), **kwargs)
+    paced = paced_speed(speed)
+    return dry_run(mission, paced, options, clock=ElasticClock(paced, max_gap_s=0.02), **kwargs)
