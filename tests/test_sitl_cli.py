@@ -20,15 +20,18 @@ def test_cli_serves_px4_vehicles_and_prints_endpoints(capsys: pytest.CaptureFixt
     port, src = free_udp_ports(2)
     got: list[object] = []
 
+    gcs = Gcs(f"udpin:127.0.0.1:{port}")  # bound before the vehicles start sending
+
     def listen() -> None:
-        with Gcs(f"udpin:127.0.0.1:{port}") as gcs:
-            got.append(gcs.heartbeat_from(1, 3.0))
+        with gcs:
+            got.append(gcs.heartbeat_from(1, 30.0))
 
     t = threading.Thread(target=listen)
     t.start()
     args = ["--vehicles", "2", "--port", str(port), "--local-port", str(src)]
-    rc = main(["sitl", *args, "--speed", "4", "--duration", "1"])
-    t.join(5)
+    # Generous on a loaded machine: 3 wall seconds at x4 are 12 heartbeats.
+    rc = main(["sitl", *args, "--speed", "4", "--duration", "3"])
+    t.join(30)
     out = capsys.readouterr().out
     assert rc == 0
     assert f"v1: px4 sysid 1: UDP 127.0.0.1:{src} -> 127.0.0.1:{port}" in out
