@@ -84,6 +84,8 @@ def test_sequence_gaps_count_as_loss() -> None:
         state = link.attach(5, "echo")
         pv = PeerVehicle(5)
         async with link, running_peer([pv], connect_to=port, heartbeat_hz=1) as peer:
+            # a udpin link takes packets from a vehicle's address once its HEARTBEAT pinned it
+            assert await _wait(clock, lambda: state.heartbeat is not None)
             for i in range(40):
                 if i % 4 == 3:
                     pv.mav.seq = (pv.mav.seq + 1) % 256  # skip one sequence number: "lost"
@@ -220,6 +222,7 @@ def test_mavlink1_packets_are_counted() -> None:
         pv = PeerVehicle(6)
         async with link, running_peer([pv], connect_to=port, heartbeat_hz=1) as peer:
             assert peer.transport is not None
+            assert await _wait(clock, lambda: state.heartbeat is not None)
             for i in range(5):
                 buf = pv.mav.system_time_encode(0, i).pack(pv.mav, force_mavlink1=True)
                 pv.mav.seq += 1

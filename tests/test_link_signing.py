@@ -119,7 +119,7 @@ def test_unsigned_vehicle_rejected_unless_allowed(accept_unsigned: bool) -> None
         async with mgr, running_peer([PeerVehicle(1)], connect_to=port, heartbeat_hz=50):
             mgr.enable_signing(SigningKey(SECRET), accept_unsigned=accept_unsigned)
             heard = await veh.wait_until(lambda s: s.heartbeat is not None, 1.0)
-            return heard, veh.link.bad_signatures
+            return heard, veh.link.unsigned_rejected
 
     heard, rejected = asyncio.run(main())
     assert heard == accept_unsigned

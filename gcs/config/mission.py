@@ -16,6 +16,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 from gcs.config.loader import FrozenModel, load_yaml_model, relative_to_file
 from gcs.config.overrides import controller_params, validate_swarm_overrides
 from gcs.config.world import NE, World
+from gcs.link.peers import LinkGuardConfig
 from gcs.link.signing import SigningConfig
 from gcs.mission.safety_params import SafetyParams
 from gcs.mocap.config import MocapConfig
@@ -111,6 +112,7 @@ class MissionConfig(FrozenModel):
     signing: SigningConfig | None = Field(
         default=None, description="MAVLink 2 signing of every link (key or key_file)"
     )
+    link_guard: LinkGuardConfig = LinkGuardConfig()
     sim: SimSection = SimSection()
     mocap: MocapConfig | None = None
 

@@ -7,6 +7,13 @@ none), routes every packet by source system id to that vehicle's ``VehicleState`
 subscribers registered for its message type. It sends our GCS heartbeat (system 255, component
 MAV_COMP_ID_MISSIONPLANNER) at 1 Hz, counts link quality per vehicle, and offers a raw tap of
 every packet both ways for flight logs (SETUP_SIGNING never reaches a tap: it carries the key).
+
+A ``udpin`` link reads its socket itself (not through pymavlink's connection, which would send
+to every address that ever spoke): each vehicle's address is pinned (``gcs.link.peers``), we
+send to pinned addresses only, and datagrams from anywhere else are dropped before they are
+parsed, counted by source and reported as link events. On a signing link every packet is
+checked against the mission key before it reaches a vehicle's state; unsigned ones pass only
+if MAVLink allows it (RADIO_STATUS) or the mission names them (``accept_unsigned``).
 """
 
 from __future__ import annotations
@@ -25,6 +32,9 @@ from pymavlink import mavutil
 
 from gcs.clock import Clock
 from gcs.link.errors import LinkOpenError, VehicleNotFound
+from gcs.link.peers import DEFAULT_GUARD, Addr, LinkGuardConfig, Offer, PeerTable, RateAlarm
+from gcs.link.peers import heartbeat_sysids as _heartbeat_sysids
+from gcs.link.signing import SignatureVerifier, Verdict, unsigned_allowance
 from gcs.link.vehicle_state import VehicleState
 
 if TYPE_CHECKING:
@@ -44,9 +54,12 @@ DEFAULT_BAUD = 57600
 UDP_RCVBUF = 1 << 21
 """Receive buffer asked for on UDP sockets (the kernel may cap it at net.core.rmem_max)."""
 
+UDP_DATAGRAM_MAX = 65535
 Tap = Callable[[str, bytes, float], None]
 """``tap(direction, raw_bytes, t_wall)``; direction is ``'in'`` or ``'out'``."""
 Subscriber = Callable[[VehicleState, Any], None]
+EventListener = Callable[[str], None]
+"""``listener(text)`` for every link event (a pin, a re-pin, a stranger, a spoof, a burst)."""
 
 _NEVER_TAPPED = frozenset({"SETUP_SIGNING"})
 _MAVLINK2_MAGIC = 0xFD
@@ -86,6 +99,26 @@ def _check_udp_port_free(host: str, port: int) -> None:
             raise OSError(e.errno, f"UDP port {port} on {host} is in use ({e.strerror})") from None
 
 
+def _addr_text(addr: Addr | None) -> str:
+    return "?" if addr is None else f"{addr[0]}:{addr[1]}"
+
+
+class _PinnedWriter:
+    """The write end pymavlink's encoder sees on a udpin link: the pinned addresses only."""
+
+    def __init__(self, sock: socket.socket) -> None:
+        self.sock = sock
+        self.to: tuple[Addr, ...] = ()
+        self.errors = 0
+
+    def write(self, buf: bytes) -> None:
+        for addr in self.to:
+            try:
+                self.sock.sendto(buf, addr)
+            except OSError:  # nobody there (ICMP unreachable), or a full buffer: UDP drops it
+                self.errors += 1
+
+
 class Link:
     """One connection; several vehicles may share it (routed by their system id)."""
 
@@ -97,6 +130,7 @@ class Link:
         source_system: int = GCS_SYSID,
         source_component: int = GCS_COMPID,
         heartbeat_hz: float = HEARTBEAT_HZ,
+        guard: LinkGuardConfig = DEFAULT_GUARD,
     ) -> None:
         self.url = normalize_url(url)
         self.clock = clock
@@ -115,9 +149,28 @@ class Link:
         """Packets heard from system ids no attached vehicle has (a wrong sysid in the mission)."""
         self.bad_packets = 0
         self.bad_signatures = 0
+        """Signed packets whose signature is not the mission key's (or a replayed timestamp)."""
+        self.unsigned_rejected = 0
+        """Unsigned packets dropped on a signing link."""
         self.error: BaseException | None = None
         self.signing_enabled = False
         self._stream = self.url.startswith(("tcp:", "tcpin:"))
+        self.guard = guard
+        self.peers: PeerTable | None = PeerTable(guard) if self.url.startswith("udpin:") else None
+        """The pinned vehicle addresses of a udpin link (None for other kinds of link)."""
+        self.early_drops = 0
+        """Packets of an attached vehicle dropped because its address was not pinned yet."""
+        self.events: list[str] = []
+        self._listeners: list[EventListener] = []
+        self._burst = RateAlarm(guard.drop_burst)
+        self._parser: Any = _mav.MAVLink(None)
+        self._parser.robust_parsing = True
+        self._parsers: dict[Addr, Any] = {}
+        self._writer: _PinnedWriter | None = None
+        self._udp: socket.socket | None = None
+        self._verifier: SignatureVerifier | None = None
+        self._unsigned_ok: frozenset[str] | None = None
+        self._told: set[tuple[str, object]] = set()
 
     def __repr__(self) -> str:
         names = ", ".join(f"{v.name}={s}" for s, v in self._vehicles.items())
@@ -149,8 +202,16 @@ class Link:
             # bursts from many vehicles behind one port overflow the default ~200 kB buffer
             with contextlib.suppress(OSError):
                 sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, UDP_RCVBUF)
+            if self.peers is not None:
+                # we read and address this socket ourselves: pinned peers, never "whoever spoke"
+                self._udp = sock
+                self._writer = _PinnedWriter(sock)
+                self._conn.mav.file = self._writer
         fd = getattr(self._conn, "fd", None)
-        if isinstance(fd, int) and fd >= 0:
+        if self._udp is not None:
+            self._loop.add_reader(self._udp.fileno(), self._drain_udp)
+            self._reader_fd = self._udp.fileno()
+        elif isinstance(fd, int) and fd >= 0:
             self._loop.add_reader(fd, self._drain)
             self._reader_fd = fd
         else:
@@ -261,7 +322,78 @@ class Link:
             except Exception:
                 log.exception("link %s: tap %r failed", self.url, tap)
 
+    def add_event_listener(self, listener: EventListener) -> Callable[[], None]:
+        """``listener(text)`` for every link event from now on (called on the loop thread)."""
+        self._listeners.append(listener)
+
+        def remove() -> None:
+            if listener in self._listeners:
+                self._listeners.remove(listener)
+
+        return remove
+
+    def _event(self, text: str, level: int = logging.WARNING) -> None:
+        text = f"link {self.url}: {text}"
+        self.events.append(text)
+        log.log(level, "%s", text)
+        for listener in list(self._listeners):
+            try:
+                listener(text)
+            except Exception:
+                log.exception("link %s: event listener %r failed", self.url, listener)
+
+    def _once(self, key: tuple[str, object], text: str) -> None:
+        if key not in self._told:
+            self._told.add(key)
+            self._event(text)
+
+    def _name(self, sysid: int) -> str:
+        st = self._vehicles.get(sysid)
+        return st.name if st is not None else f"sysid {sysid}"
+
+    @property
+    def dropped(self) -> int:
+        """Every packet or datagram this link refused: strangers, spoofs, signing."""
+        peers = self.peers.dropped if self.peers is not None else 0
+        return peers + self.bad_signatures + self.unsigned_rejected
+
+    def drop_report(self) -> list[dict[str, Any]]:
+        """One row per source address that had datagrams or packets dropped (udpin links)."""
+        if self.peers is None:
+            return []
+        names = {s: v.name for s, v in self._vehicles.items()}
+        return [
+            {
+                "link": self.url,
+                "source": _addr_text(src.address),
+                "datagrams": src.datagrams,
+                "spoofs": src.spoofs,
+                "claimed": [names.get(s, f"sysid {s}") for s in sorted(src.claimed)],
+                "text": src.describe(names),
+            }
+            for src in sorted(self.peers.sources.values(), key=lambda s: -s.datagrams - s.spoofs)
+        ]
+
+    def _count_drop(self) -> None:
+        if self._burst.hit(self.clock.now()):
+            self._event(
+                f"{self.guard.drop_burst} or more packets dropped within 1 s "
+                f"({self.dropped} in all so far)"
+            )
+
     # -- sending --------------------------------------------------------------------------------
+    def _destinations(self, msg: Any, state: VehicleState | None) -> tuple[Addr, ...]:
+        assert self.peers is not None
+        sysid = state.sysid if state is not None else None
+        if sysid is None:
+            target = getattr(msg, "target_system", 0)
+            if isinstance(target, int) and target in self._vehicles:
+                sysid = target
+        if sysid is not None:
+            addr = self.peers.address.get(sysid)
+            return () if addr is None else (addr,)
+        return self.peers.destinations
+
     def send(self, msg: Any, vehicle: VehicleState | int | None = None) -> None:
         """Encode (sign, if enabled) and send ``msg``; safe from any thread or task.
 
@@ -271,11 +403,14 @@ class Link:
         conn = self._conn
         if conn is None:
             raise LinkOpenError(self.url, "link is not open")
-        if getattr(conn, "udp_server", False) and not conn.clients:
-            return  # udpin before any peer spoke: nowhere to send, so nothing was sent
         state = self._vehicles.get(vehicle) if isinstance(vehicle, int) else vehicle
         mtype = msg.get_type()
         with self._lock:
+            if self._writer is not None:
+                to = self._destinations(msg, state)
+                if not to:
+                    return  # that vehicle's address is not pinned yet: nothing was sent
+                self._writer.to = to
             conn.mav.send(msg)
             raw = bytes(msg.get_msgbuf())
             if mtype not in _NEVER_TAPPED and self._taps:
@@ -305,9 +440,16 @@ class Link:
                 await self.clock.sleep(period)
 
     # -- signing --------------------------------------------------------------------------------
-    def enable_signing(self, key: SigningKey, link_id: int, accept_unsigned: bool = False) -> None:
-        """Sign every packet we send with ``key``; reject unsigned or badly signed incoming
-        packets unless ``accept_unsigned`` (then only badly signed ones are dropped)."""
+    def enable_signing(
+        self,
+        key: SigningKey,
+        link_id: int,
+        accept_unsigned: bool | list[str] | frozenset[str] = False,
+    ) -> None:
+        """Sign every packet we send with ``key``; drop incoming packets that are badly signed
+        (or replayed), and unsigned ones except RADIO_STATUS and what ``accept_unsigned`` names
+        (``True``: every unsigned packet, for a migration). From now on a vehicle's address is
+        pinned and re-pinned on signed HEARTBEATs only."""
         from gcs.link.signing import signing_timestamp
 
         if not 0 <= link_id <= 255:
@@ -319,9 +461,10 @@ class Link:
             s.sign_outgoing = True
             # signing timestamps are real UTC on both ends (replay protection), not the scaled clock
             s.timestamp = max(s.timestamp, signing_timestamp(time.time()))
-            s.allow_unsigned_callback = (
-                (lambda _mav_obj, _msg_id: True) if accept_unsigned else None
-            )
+            # incoming packets are checked by our own verifier, on our own parser
+            s.allow_unsigned_callback = None
+            self._verifier = SignatureVerifier(key)
+            self._unsigned_ok = unsigned_allowance(accept_unsigned)
         self.signing_enabled = True
 
     def send_setup_signing(self, vehicle: VehicleState, key: SigningKey) -> None:
@@ -354,35 +497,166 @@ class Link:
                         # readable yet empty: the stream's peer closed it
                         raise ConnectionError("connection closed by the peer")
                     return
-                with self._lock:
-                    msgs = conn.mav.parse_buffer(data)
-                for m in msgs or ():
-                    self._dispatch(m)
+                for m in self._parser.parse_buffer(data) or ():
+                    self._dispatch(m, None)
         except Exception as e:  # a dead socket or device: stop reading, keep the error
-            log.error("link %s: read failed: %s", self.url, e)
-            self.error = e
-            if self._reader_fd is not None and self._loop is not None:
-                self._loop.remove_reader(self._reader_fd)
-                self._reader_fd = None
-            for t in self._tasks:
-                if t.get_name().startswith("poll "):
-                    t.cancel()
+            self._read_failed(e)
 
-    def _dispatch(self, msg: Any) -> None:
+    def _read_failed(self, e: BaseException) -> None:
+        log.error("link %s: read failed: %s", self.url, e)
+        self.error = e
+        if self._reader_fd is not None and self._loop is not None:
+            self._loop.remove_reader(self._reader_fd)
+            self._reader_fd = None
+        for t in self._tasks:
+            if t.get_name().startswith("poll "):
+                t.cancel()
+
+    def _drain_udp(self) -> None:
+        """A udpin link's reader: the source address decides before any byte is parsed."""
+        sock, peers = self._udp, self.peers
+        if sock is None or peers is None or self._conn is None:
+            return
+        try:
+            for _ in range(MAX_READS_PER_WAKEUP):
+                try:
+                    data, raw_addr = sock.recvfrom(UDP_DATAGRAM_MAX)
+                except (BlockingIOError, InterruptedError):
+                    return
+                except ConnectionRefusedError:
+                    continue  # ICMP for an earlier send to an address that has gone
+                addr: Addr = (raw_addr[0], raw_addr[1])
+                now = self.clock.now()
+                if peers.sysids_at(addr) is None:
+                    if peers.is_pending(addr):
+                        for sysid, old in peers.promote(addr, now):
+                            self._repinned(sysid, old, addr, "its pinned address fell silent")
+                    if peers.sysids_at(addr) is None:
+                        self._from_unpinned(addr, data, now)
+                        continue
+                peers.heard(addr, now)
+                parser = self._parsers.get(addr)
+                if parser is None:
+                    parser = self._parsers[addr] = _mav.MAVLink(None)
+                    parser.robust_parsing = True
+                for m in parser.parse_buffer(data) or ():
+                    self._dispatch(m, addr)
+        except Exception as e:
+            self._read_failed(e)
+
+    def _from_unpinned(self, addr: Addr, data: bytes, now: float) -> None:
+        """A datagram from an address no vehicle is pinned at: dropped unread, unless it may
+        carry a HEARTBEAT of an attached vehicle and the probe budget allows decoding it."""
+        assert self.peers is not None
+        routed = False
+        beats = _heartbeat_sysids(data)
+        if beats and len(self.peers.address) < len(self._vehicles):
+            # a vehicle is still unpinned: say which system ids do call here (a wrong sysid)
+            for s in beats:
+                if s not in self._vehicles and s != self.source_system:
+                    self.unknown_systems[s] = self.unknown_systems.get(s, 0) + 1
+        if any(s in self._vehicles for s in beats) and self.peers.may_probe(now):
+            parser = _mav.MAVLink(None)  # a fresh parser: a stranger's bytes never mix in
+            parser.robust_parsing = True
+            for m in parser.parse_buffer(data) or ():
+                routed = self._dispatch(m, addr) or routed
+        if routed:
+            return
+        if self.peers.drop(addr, len(data), now):
+            self._event(f"dropping datagrams from {_addr_text(addr)}: not a pinned vehicle address")
+        self._count_drop()
+
+    def _repinned(self, sysid: int, old: Addr, new: Addr, why: str) -> None:
+        self._parsers.pop(old, None)
+        self._event(
+            f"{self._name(sysid)} re-pinned from {_addr_text(old)} to {_addr_text(new)} ({why})"
+        )
+
+    def _signature_ok(self, msg: Any, mtype: str, addr: Addr | None) -> bool:
+        """On a signing link: whether ``msg`` may reach a vehicle (and mark it signed)."""
+        assert self._verifier is not None
+        verdict = self._verifier.check(bytes(msg.get_msgbuf()), time.time())
+        if verdict is Verdict.OK:
+            msg._signed = True
+            return True
+        if verdict is Verdict.UNSIGNED:
+            if self._unsigned_ok is None or mtype in self._unsigned_ok:
+                return True
+            self.unsigned_rejected += 1
+        else:
+            self.bad_signatures += 1
+        who = self._name(msg.get_srcSystem())
+        self._once(
+            ("signing", (verdict, addr, msg.get_srcSystem())),
+            f"{verdict.value} {mtype} claiming {who} from {_addr_text(addr)} dropped "
+            "(signing); further ones are counted",
+        )
+        self._count_drop()
+        return False
+
+    def _admit(self, msg: Any, mtype: str, sysid: int, addr: Addr) -> bool:
+        """udpin: whether a packet of attached ``sysid`` from ``addr`` is that vehicle's."""
+        peers = self.peers
+        assert peers is not None
+        pinned = peers.address.get(sysid)
+        if pinned == addr:
+            return True
+        now = self.clock.now()
+        if mtype == "HEARTBEAT":
+            # a signing link pins on signed HEARTBEATs, unless the mission accepts them unsigned
+            need_signed = self._verifier is not None and (
+                self._unsigned_ok is not None and "HEARTBEAT" not in self._unsigned_ok
+            )
+            offer = peers.offer(sysid, addr, now, signing=need_signed, signed=msg.get_signed())
+            if offer is Offer.PINNED:
+                self._parsers.pop(addr, None)
+                self._event(f"{self._name(sysid)} pinned at {_addr_text(addr)}", logging.INFO)
+                return True
+            if offer is Offer.REPINNED:
+                assert pinned is not None
+                why = (
+                    "signed HEARTBEAT"
+                    if msg.get_signed()
+                    else f"HEARTBEAT after {peers.silence(pinned, now):.1f} s of silence"
+                )
+                self._repinned(sysid, pinned, addr, why)
+                return True
+            if offer is Offer.UNSIGNED and pinned is None:
+                self.early_drops += 1
+                return False
+        elif pinned is None:
+            self.early_drops += 1  # its telemetry before its first HEARTBEAT: not yet its own
+            return False
+        first = peers.spoof(addr, sysid, now)
+        if first:
+            forbidden = " (re-pinning is off)" if not self.guard.repin else ""
+            self._event(
+                f"{_addr_text(addr)} claims {self._name(sysid)}'s system id {sysid} "
+                f"({self._name(sysid)} is pinned at {_addr_text(pinned)}): dropped{forbidden}"
+            )
+        self._count_drop()
+        return False
+
+    def _dispatch(self, msg: Any, addr: Addr | None) -> bool:
+        """Route one decoded packet; True if it reached an attached vehicle."""
         mtype = msg.get_type()
         if mtype == "BAD_DATA":
             self.bad_packets += 1
-            if "signature" in str(getattr(msg, "reason", "")).lower():
-                self.bad_signatures += 1
-            return
-        if mtype not in _NEVER_TAPPED and self._taps:
-            self._tap("in", bytes(msg.get_msgbuf()))
+            return False
+        if self._verifier is not None and not self._signature_ok(msg, mtype, addr):
+            return False
         sysid = msg.get_srcSystem()
         state = self._vehicles.get(sysid)
         if state is None:
+            if addr is not None and self.peers is not None and self.peers.sysids_at(addr) is None:
+                return False  # an unpinned address's other traffic: counted as its datagram
             if sysid != self.source_system:  # another GCS, or our own echo: not a vehicle
                 self.unknown_systems[sysid] = self.unknown_systems.get(sysid, 0) + 1
-            return
+            return False
+        if addr is not None and self.peers is not None and not self._admit(msg, mtype, sysid, addr):
+            return False
+        if mtype not in _NEVER_TAPPED and self._taps:
+            self._tap("in", bytes(msg.get_msgbuf()))
         now = self.clock.now()
         stats = state.stats
         stats.on_packet(msg.get_srcComponent(), msg.get_seq(), now)
@@ -401,3 +675,4 @@ class Link:
                         handler(state, msg)
                     except Exception:
                         log.exception("link %s: handler for %s failed", self.url, mtype)
+        return True

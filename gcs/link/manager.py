@@ -11,8 +11,9 @@ from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
 
 from gcs.clock import Clock
-from gcs.link.connection import HEARTBEAT_HZ, Link, Tap, normalize_url
+from gcs.link.connection import HEARTBEAT_HZ, EventListener, Link, Tap, normalize_url
 from gcs.link.errors import VehicleNotFound, VehiclesNotFound
+from gcs.link.peers import DEFAULT_GUARD, LinkGuardConfig
 from gcs.link.vehicle import Vehicle
 
 if TYPE_CHECKING:
@@ -25,19 +26,27 @@ if TYPE_CHECKING:
 class LinkManager:
     """The mission's links and vehicles."""
 
-    def __init__(self, clock: Clock, *, heartbeat_hz: float = HEARTBEAT_HZ) -> None:
+    def __init__(
+        self,
+        clock: Clock,
+        *,
+        heartbeat_hz: float = HEARTBEAT_HZ,
+        guard: LinkGuardConfig = DEFAULT_GUARD,
+    ) -> None:
         self.clock = clock
         self.heartbeat_hz = heartbeat_hz
+        self.guard = guard
         self.links: dict[str, Link] = {}
         self.vehicles: dict[str, Vehicle] = {}
         self._taps: list[Tap] = []
-        self._signing: tuple[SigningKey, int, bool] | None = None
+        self._listeners: list[EventListener] = []
+        self._signing: tuple[SigningKey, int, bool | list[str]] | None = None
 
     @classmethod
     def from_mission(
         cls, mission: MissionConfig, clock: Clock, *, heartbeat_hz: float = HEARTBEAT_HZ
     ) -> LinkManager:
-        mgr = cls(clock, heartbeat_hz=heartbeat_hz)
+        mgr = cls(clock, heartbeat_hz=heartbeat_hz, guard=mission.link_guard)
         for name, v in mission.vehicles.items():
             mgr.add_vehicle(name, v.link, v.sysid, v.autopilot)
         return mgr
@@ -48,9 +57,11 @@ class LinkManager:
         key = normalize_url(url)
         link = self.links.get(key)
         if link is None:
-            link = Link(key, clock=self.clock, heartbeat_hz=self.heartbeat_hz)
+            link = Link(key, clock=self.clock, heartbeat_hz=self.heartbeat_hz, guard=self.guard)
             for tap in self._taps:
                 link.add_tap(tap)
+            for listener in self._listeners:
+                link.add_event_listener(listener)
             self.links[key] = link
         veh = Vehicle(name, link, sysid, autopilot)
         self.vehicles[name] = veh
@@ -76,8 +87,21 @@ class LinkManager:
 
         return remove
 
+    def add_event_listener(self, listener: EventListener) -> None:
+        """``listener(text)`` for every event of every link (see ``Link.add_event_listener``)."""
+        self._listeners.append(listener)
+        for link in self.links.values():
+            link.add_event_listener(listener)
+
+    def drop_report(self) -> list[dict[str, object]]:
+        """Every link's dropped sources (``Link.drop_report``), busiest first per link."""
+        return [row for link in self.links.values() for row in link.drop_report()]
+
     def enable_signing(
-        self, key: SigningKey, first_link_id: int = 0, accept_unsigned: bool = False
+        self,
+        key: SigningKey,
+        first_link_id: int = 0,
+        accept_unsigned: bool | list[str] = False,
     ) -> None:
         """Sign on every link; link ids ``first_link_id``, +1 per link in URL order."""
         self._signing = (key, first_link_id, accept_unsigned)

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import base64
 import binascii
+import enum
 import hashlib
 import hmac
 from pathlib import Path
 
 from pydantic import Field, SecretStr, ValidationInfo, field_validator, model_validator
+from pymavlink import mavutil
 
 from gcs.config.loader import FrozenModel, relative_to_file
 from gcs.link.errors import SigningKeyError
@@ -25,6 +27,14 @@ SIGNATURE_LEN = 13
 """link_id (1) + timestamp (6) + signature (6) appended to a signed MAVLink 2 packet."""
 _EPOCH_2015 = 1420070400
 _IFLAG_SIGNED = 0x01
+_NEW_STREAM_LAG = 60 * 100_000
+"""A new signed stream may start one minute behind our clock (10 us units), as in pymavlink."""
+ALWAYS_UNSIGNED = frozenset({"RADIO_STATUS"})
+_MESSAGE_NAMES = frozenset(
+    name[len("MAVLINK_MSG_ID_") :]
+    for name in dir(mavutil.mavlink)
+    if name.startswith("MAVLINK_MSG_ID_")
+)
 
 
 class SigningKey:
@@ -107,8 +117,10 @@ class SigningConfig(FrozenModel):
         default=None, description="file holding the key; relative to the mission file"
     )
     link_id: int = Field(default=0, ge=0, le=255, description="first link id; +1 per link")
-    accept_unsigned: bool = Field(
-        default=False, description="also accept unsigned packets from vehicles (migration)"
+    accept_unsigned: bool | list[str] = Field(
+        default=False,
+        description="unsigned packets still accepted from vehicles: true (all: migration), or a "
+        "list of message names; RADIO_STATUS always is",
     )
     setup_vehicles: bool = Field(
         default=False, description="send SETUP_SIGNING to every vehicle when connecting"
@@ -120,6 +132,20 @@ class SigningConfig(FrozenModel):
         if v is None:
             return None
         return str(relative_to_file(v, info))
+
+    @field_validator("accept_unsigned")
+    @classmethod
+    def _message_names(cls, v: bool | list[str]) -> bool | list[str]:
+        if isinstance(v, bool):
+            return v
+        unknown = [n for n in v if n.upper() not in _MESSAGE_NAMES]
+        if unknown:
+            raise ValueError(f"not MAVLink message names: {', '.join(unknown)}")
+        return [n.upper() for n in v]
+
+    def unsigned_ok(self) -> frozenset[str] | None:
+        """Message names accepted unsigned (None: every one)."""
+        return unsigned_allowance(self.accept_unsigned)
 
     @model_validator(mode="after")
     def _one_source(self) -> SigningConfig:
@@ -140,6 +166,51 @@ class SigningConfig(FrozenModel):
         if base_dir is not None and not p.is_absolute():
             p = Path(base_dir) / p
         return SigningKey.from_file(p)
+
+
+def unsigned_allowance(accept_unsigned: bool | list[str] | frozenset[str]) -> frozenset[str] | None:
+    """The message names a signing link accepts unsigned: None for all (``True``), else
+    RADIO_STATUS (MAVLink's own exception: radios inject it unsigned) plus those named."""
+    if accept_unsigned is True:
+        return None
+    named = frozenset() if accept_unsigned is False else frozenset(accept_unsigned)
+    return ALWAYS_UNSIGNED | named
+
+
+class Verdict(enum.Enum):
+    OK = "ok"
+    UNSIGNED = "unsigned"
+    BAD_SIGNATURE = "bad signature"
+    REPLAY = "replayed timestamp"
+
+
+class SignatureVerifier:
+    """Checks incoming packets against the mission key, with MAVLink's replay protection.
+
+    A timestamp must grow per (link id, system, component) stream, and a new stream may start at
+    most a minute behind our clock. Unlike pymavlink's own check, a stream's timestamp moves only
+    on a good signature: a forged packet with a far-future timestamp cannot lock a vehicle out.
+    """
+
+    def __init__(self, key: SigningKey) -> None:
+        self._key = key.secret()
+        self._last: dict[tuple[int, int, int], int] = {}
+
+    def check(self, raw: bytes, t_wall: float) -> Verdict:
+        if not is_signed(raw) or len(raw) < 12 + SIGNATURE_LEN:
+            return Verdict.UNSIGNED
+        if not hmac.compare_digest(hashlib.sha256(self._key + raw[:-6]).digest()[:6], raw[-6:]):
+            return Verdict.BAD_SIGNATURE
+        stream = (raw[-13], raw[5], raw[6])
+        stamp = int.from_bytes(raw[-12:-6], "little")
+        last = self._last.get(stream)
+        if last is None:
+            if stamp + _NEW_STREAM_LAG < signing_timestamp(t_wall):
+                return Verdict.REPLAY
+        elif stamp <= last:
+            return Verdict.REPLAY
+        self._last[stream] = stamp
+        return Verdict.OK
 
 
 def signing_timestamp(t_wall: float) -> int:
