@@ -187,8 +187,11 @@ class Fleet:
                 raise ValueError(f"vehicle {spec.name!r}: {exc}") from None
             link = self._links.get(spec.link)
             if link is None:
+                # vehicles behind one port share its socket: the first one's firmware rules it
+                rules = PERSONALITIES[spec.autopilot]
+                policy = rules.udp_listen_peer if ep.kind == "udp_listen" else rules.udp_send_peer
                 try:
-                    link = Link(ep)
+                    link = Link(ep, policy)
                 except OSError as exc:
                     raise ValueError(
                         f"vehicle {spec.name!r}: cannot open {ep.describe()} ({exc.strerror})"
@@ -356,7 +359,7 @@ class Fleet:
                 url, link = self._sock_link.get(sock, ("", None))
                 if link is None:
                     continue
-                for peer, data in link.read(sock):
+                for peer, data in link.read(sock, now):
                     self._ingest(url, peer, data, now)
                 # An accepted TCP client is a new socket to watch.
                 for s in link.sockets():
@@ -526,6 +529,21 @@ class Fleet:
             else:
                 self._handle(m, item, now)
 
+    def move_port(self, name: str, port: int = 0) -> tuple[str, int]:
+        """Move ``name``'s UDP socket (and every vehicle behind it) to another local port, as a
+        vehicle whose address changes; its partner stays. Returns the new local address."""
+        with self._lock:
+            m = self._members[name]
+            if m.link is None or m.link.udp is None:
+                raise ValueError(f"vehicle {name!r} has no UDP link to move")
+            entry = self._sock_link.pop(m.link.udp, None)
+            _old, new = m.link.rebind(port)
+            if entry is not None:
+                self._sock_link[new] = entry
+            addr = m.link.local_address
+            self._record(name, "fault", f"link moved to {addr[0]}:{addr[1]}", 4)
+            return addr
+
     def _close_links(self) -> None:
         for link in self._links.values():
             link.close()
@@ -583,6 +601,10 @@ class VehicleHandle:
             self._m.faults.cut = True
         with self._fleet._lock:
             self._fleet._record(self.name, "fault", "link cut", _M.MAV_SEVERITY_WARNING)
+
+    def move_port(self, port: int = 0) -> tuple[str, int]:
+        """Send from another local port from now on (see ``Fleet.move_port``)."""
+        return self._fleet.move_port(self.name, port)
 
     def restore_link(self) -> None:
         with self._m.faults.lock:

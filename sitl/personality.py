@@ -13,6 +13,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 from sitl.params import ParamSpec
+from sitl.transport import PeerPolicy
 
 
 class Behaviour(enum.Enum):
@@ -62,6 +63,9 @@ class Personality(ABC):
     # Firmware version reported in AUTOPILOT_VERSION (major, minor, patch).
     version: tuple[int, int, int]
     capabilities: int
+    # Whom a UDP port talks to when the vehicle sends first (udp_send) or listens (udp_listen).
+    udp_send_peer: PeerPolicy
+    udp_listen_peer: PeerPolicy
 
     @abstractmethod
     def modes(self) -> tuple[Mode, ...]: ...

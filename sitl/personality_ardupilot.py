@@ -11,6 +11,7 @@ from pymavlink import mavutil
 
 from sitl.params import ARDUPILOT_PARAMS
 from sitl.personality import Behaviour, Failsafe, Mode, Personality
+from sitl.transport import PeerPolicy
 
 _M = mavutil.mavlink
 
@@ -58,6 +59,10 @@ class ArduPilotPersonality(Personality):
     params_bytewise = False
     sysid_param = "SYSID_THISMAV"
     refuse_result = _M.MAV_RESULT_FAILED
+    # SITL's udpclient: port is a connect()ed socket (UARTDriver::_udp_start_client); a
+    # UDP_SERVER port (AP_Networking) answers the last sender after 3 s of silence.
+    udp_send_peer = PeerPolicy.CONNECTED
+    udp_listen_peer = PeerPolicy.FOLLOW_AFTER_SILENCE
     version = (4, 5, 7)
     capabilities = (
         _M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT

@@ -12,6 +12,7 @@ from pymavlink import mavutil
 
 from sitl.params import PX4_PARAMS
 from sitl.personality import Behaviour, Failsafe, Mode, Personality
+from sitl.transport import PeerPolicy
 
 _M = mavutil.mavlink
 
@@ -80,6 +81,10 @@ class PX4Personality(Personality):
     params_bytewise = True
     sysid_param = "MAV_SYS_ID"
     refuse_result = _M.MAV_RESULT_TEMPORARILY_REJECTED
+    # mavlink_receiver.cpp: the first datagram's sender becomes the partner for good (the
+    # configured -o port until then); datagrams from anyone are parsed.
+    udp_send_peer = PeerPolicy.PIN_FIRST
+    udp_listen_peer = PeerPolicy.PIN_FIRST
     version = (1, 14, 3)
     capabilities = (
         _M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT

@@ -163,8 +163,10 @@ def test_signed_link_against_a_signing_vehicle(same_key: bool) -> None:
                     await veh.arm()  # the vehicle took our signed command
                     assert veh.state.armed
                 else:
-                    # its packets fail our check, and ours fail its check
+                    # its packets fail our check, so its address is never pinned and nothing
+                    # of ours ever reaches it (a GCS talks only to vehicles it authenticated)
                     assert not heard and link.bad_signatures > 0
+                    assert link.peers is not None and link.peers.address == {}
                     with pytest.raises(CommandTimeout):
                         await veh.command(
                             _mav.MAV_CMD_COMPONENT_ARM_DISARM,
@@ -172,6 +174,6 @@ def test_signed_link_against_a_signing_vehicle(same_key: bool) -> None:
                             policy=CommandPolicy(timeout=0.5, attempts=2),
                         )
                     assert not fleet["alpha"].state().armed
-                    assert fleet["alpha"].signing_rejected > 0
+                    assert fleet["alpha"].signing_rejected == 0
 
     asyncio.run(main())
