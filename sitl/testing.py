@@ -148,3 +148,72 @@ def run_for(fleet: Any, seconds: float, dt: float = 0.01) -> None:
     """Advance a lock-step fleet by ``seconds`` of sim time in ``dt`` steps."""
     for _ in range(round(seconds / dt)):
         fleet.step(dt)
+
+
+JUNK = b"\x00junk!"
+"""Six bytes that are not MAVLink (the issue's first try)."""
+
+
+class Stranger:
+    """Someone on another UDP port of 127.0.0.1 sending to ``target`` every ``period_s`` wall
+    seconds: junk, a valid MAVLink packet of a system nobody flies (``valid``), and a HEARTBEAT
+    claiming ``spoof_sysid`` (``spoof``); it keeps whatever comes back in ``received``."""
+
+    def __init__(
+        self,
+        target: tuple[str, int],
+        spoof_sysid: int,
+        period_s: float = 0.02,
+        kinds: tuple[str, ...] = ("junk", "valid", "spoof"),
+    ) -> None:
+        self.target = target
+        self.period_s = period_s
+        self.kinds = kinds
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.setblocking(False)
+        self.address = self.sock.getsockname()[:2]
+        self._spoof = _M.MAVLink(None, srcSystem=spoof_sysid, srcComponent=1)
+        self._other = _M.MAVLink(None, srcSystem=200, srcComponent=1)
+        self.sent = dict.fromkeys(kinds, 0)
+        self.received: list[bytes] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="stranger", daemon=True)
+
+    def packet(self, kind: str) -> bytes:
+        if kind == "junk":
+            return JUNK
+        if kind == "valid":
+            return bytes(self._other.system_time_encode(0, 0).pack(self._other))
+        hb = self._spoof.heartbeat_encode(
+            _M.MAV_TYPE_QUADROTOR, _M.MAV_AUTOPILOT_PX4, 0, 0, _M.MAV_STATE_ACTIVE
+        )
+        return bytes(hb.pack(self._spoof))
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.period_s):
+            for kind in self.kinds:
+                with contextlib.suppress(OSError):
+                    self.sock.sendto(self.packet(kind), self.target)
+                    self.sent[kind] += 1
+            while True:
+                try:
+                    self.received.append(self.sock.recv(65536))
+                except OSError:
+                    break
+
+    def start(self) -> Stranger:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(2.0)
+        self.sock.close()
+
+    def __enter__(self) -> Stranger:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()

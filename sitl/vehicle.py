@@ -151,6 +151,8 @@ class Vehicle:
         self.link_errors = 0
         self.outbox: list[Message] = []
         self.signing_rejected = 0
+        self.setpoints_received = 0
+        """Setpoints accepted since start-up (a reboot keeps counting)."""
         self.mocap_dropout = False
         self._start_time = now
         self._reset(now)
@@ -678,6 +680,7 @@ class Vehicle:
         self.setpoint = Setpoint(pos, vel, acc, yaw_v, rate_v, now)
         self._setpoint_times.append(now)
         self._setpoint_lost = False
+        self.setpoints_received += 1
 
     # ------------------------------------------------------------ parameters
     def _param_value(self, name: str) -> Message:

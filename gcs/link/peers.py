@@ -35,6 +35,9 @@ Addr = tuple[str, int]
 
 PENDING_S = 2.0
 """How long a HEARTBEAT from a new address stays a re-pin candidate, clock seconds."""
+REPORT_AFTER_S = 1.5
+"""A source is reported once it has been dropped for this long, clock seconds: a vehicle's own
+telemetry before its first HEARTBEAT (at most a heartbeat period) is not a stranger."""
 _MAX_FRAMES = 64
 
 
@@ -89,6 +92,7 @@ class Source:
     claimed: set[int] = field(default_factory=set)
     first_t: float = 0.0
     last_t: float = 0.0
+    reported: bool = False
 
     def describe(self, names: dict[int, str]) -> str:
         host, port = self.address
@@ -138,6 +142,8 @@ class PeerTable:
         self._pending: dict[int, _Pending] = {}
         self._pending_addrs: set[Addr] = set()
         self.sources: dict[Addr, Source] = {}
+        self.early = 0
+        """Datagrams dropped from an address before a HEARTBEAT pinned a vehicle there."""
         self.repins = 0
         self._tokens = guard.probe_hz
         self._tokens_t: float | None = None
@@ -160,15 +166,17 @@ class PeerTable:
 
     # -- dropping -------------------------------------------------------------------------------
     def drop(self, addr: Addr, nbytes: int, now: float) -> bool:
-        """Count a dropped datagram from ``addr``; True if this is the first from it."""
+        """Count a dropped datagram from ``addr``; True once, when it is time to report it."""
         src = self.sources.get(addr)
-        first = src is None
         if src is None:
             src = self.sources[addr] = Source(addr, first_t=now)
         src.datagrams += 1
         src.bytes += nbytes
         src.last_t = now
-        return first
+        if not src.reported and now - src.first_t >= REPORT_AFTER_S:
+            src.reported = True
+            return True
+        return False
 
     def spoof(self, addr: Addr, sysid: int, now: float) -> bool:
         """Count a packet from ``addr`` claiming ``sysid``; True the first time for that pair."""
@@ -249,6 +257,10 @@ class PeerTable:
                     del self._by_addr[old]
         self.address[sysid] = addr
         self._by_addr.setdefault(addr, set()).add(sysid)
+        # what this address sent before its HEARTBEAT was the vehicle's own, not a stranger's
+        src = self.sources.pop(addr, None)
+        if src is not None:
+            self.early += src.datagrams
         self._heard[addr] = now
         self._pending.pop(sysid, None)
         self._pending_addrs = {p.address for p in self._pending.values()}

@@ -109,6 +109,10 @@ class FlightReport:
     vehicles: dict[str, dict[str, Any]] = field(default_factory=dict)
     failsafes: list[str] = field(default_factory=list)
     events: list[str] = field(default_factory=list)
+    link_drops: list[dict[str, Any]] = field(default_factory=list)
+    """Per link and source address: datagrams and spoofed packets dropped (``Link.drop_report``)."""
+    signing_drops: dict[str, dict[str, int]] = field(default_factory=dict)
+    """Per link: unsigned and badly signed packets dropped on a signing mission."""
     loop: LoopFigures | None = None
     flight_time_s: float = 0.0
 
@@ -219,6 +223,8 @@ class MissionRunner:
         self._ctl_log = folder.controller_log
         manager = LinkManager.from_mission(self.mission, self.clock)
         manager.add_tap(folder.tlog.tap)
+        # pins, re-pins, strangers, spoofs and drop bursts go to the events log and the report
+        manager.add_event_listener(self.note)
         self.manager = manager
         if self.opts.install_signals:
             self.abort.install()
@@ -269,6 +275,11 @@ class MissionRunner:
         manager = self.manager
         assert manager is not None
         self.phase = "connecting"
+        signing = self.mission.signing
+        if signing is not None and not signing.setup_vehicles:
+            # Vehicles that hold the key already: check signatures from the first packet on, so
+            # that a vehicle's address is pinned on a signed HEARTBEAT only.
+            manager.start_signing(signing, self.mission_path.parent)
         self.note(
             f"waiting up to {f.connect_timeout_s:g} s for a heartbeat from "
             + ", ".join(
@@ -279,9 +290,10 @@ class MissionRunner:
             f.connect_timeout_s,
             on_heard=lambda v: self.note(f"{v.name}: heard ({v.strategy.name}, sysid {v.sysid})"),
         )
-        if self.mission.signing is not None:
-            # The key is loaded here and handed to the links only; it is never printed or logged.
-            manager.start_signing(self.mission.signing, self.mission_path.parent)
+        if signing is not None:
+            if signing.setup_vehicles:
+                # The key is loaded here and handed to the links only; never printed or logged.
+                manager.start_signing(signing, self.mission_path.parent)
             self.note("MAVLink 2 signing on for every link")
         for name in self.names:
             _ = self.vehicle(name).strategy  # WrongAutopilot names the vehicle
@@ -639,6 +651,12 @@ class MissionRunner:
     def _final_states(self) -> None:
         if self.manager is None:
             return
+        self.report.link_drops = self.manager.drop_report()
+        self.report.signing_drops = {
+            link.url: {"unsigned": link.unsigned_rejected, "bad_signature": link.bad_signatures}
+            for link in self.manager.links.values()
+            if link.unsigned_rejected or link.bad_signatures
+        }
         for name in self.names:
             veh = self.manager.vehicle(name)
             st = veh.state

@@ -67,7 +67,24 @@ def status_table(r: MissionRunner, width: int = WIDE_COLUMNS) -> Table:
         link = "never" if age == float("inf") else f"{age:.1f} s {st.stats.loss_pct:.0f}%"
         cells = [pos_s, sp_s] if wide else [f"{pos_s}\n{sp_s}"]
         t.add_row(name, state, st.mode if veh.connected else "-", battery, *cells, link)
+    t.caption = dropped_caption(r)
     return t
+
+
+def dropped_caption(r: MissionRunner) -> str | None:
+    """What the links dropped so far, busiest source first (None when nothing was)."""
+    if r.manager is None:
+        return None
+    rows = r.manager.drop_report()
+    signing = sum(ln.unsigned_rejected + ln.bad_signatures for ln in r.manager.links.values())
+    if not rows and not signing:
+        return None
+    parts = [f"{row['text']}" for row in rows[:3]]
+    if len(rows) > 3:
+        parts.append(f"{len(rows) - 3} more sources")
+    if signing:
+        parts.append(f"{signing} unsigned or badly signed packets")
+    return "dropped: " + "; ".join(parts)
 
 
 async def live_status(runner: MissionRunner) -> None:

@@ -68,6 +68,14 @@ def print_summary(report: FlightReport, console: Console | None = None) -> None:
             f"median {lp.latency_median_ms:.2f} ms, p99 {lp.latency_p99_ms:.2f} ms, "
             f"{lp.overruns} late ticks"
         )
+    if report.link_drops or report.signing_drops:
+        console.print("dropped at the links (not from a pinned vehicle address, or not signed):")
+        for row in report.link_drops:
+            console.print(f"  - {row['link']}: {row['text']}")
+        for url, n in report.signing_drops.items():
+            console.print(
+                f"  - {url}: {n['unsigned']} unsigned, {n['bad_signature']} badly signed packets"
+            )
     if report.failsafes:
         console.print("failsafes and safety events:")
         for f in report.failsafes:
