@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import socket
 import time
 
 import pytest
@@ -11,7 +13,7 @@ from gcs.clock import ScaledClock
 from sitl.config import FaultConfig, VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.testing import Gcs, free_udp_ports, wait_until
-from sitl.transport import Endpoint, endpoint_for
+from sitl.transport import Endpoint, Link, PeerPolicy, endpoint_for
 
 M = mavutil.mavlink
 KEY_HEX = "11" * 32
@@ -182,3 +184,132 @@ def test_duplicates_send_each_packet_twice() -> None:
                 acks.append(m)
         # Each direction duplicates: 2 commands in, each ACKed, each ACK sent twice.
         assert len(acks) == 4
+
+
+# -- who a vehicle's UDP socket talks to (the firmware's rule, sitl.transport.PeerPolicy) --------
+def _sock() -> tuple[socket.socket, tuple[str, int]]:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    s.settimeout(0.2)
+    return s, s.getsockname()[:2]
+
+
+def _heard(s: socket.socket) -> bool:
+    try:
+        return bool(s.recv(65536))
+    except OSError:
+        return False
+
+
+def _read(link: Link, now: float) -> list[tuple[tuple[str, int], bytes]]:
+    assert link.udp is not None
+    out: list[tuple[tuple[str, int], bytes]] = []
+    wait_until(lambda: bool(out.extend(link.read(link.udp, now)) or out), 1.0)  # type: ignore[arg-type]
+    return out
+
+
+@pytest.mark.parametrize("stranger_first", [False, True])
+def test_px4_pins_its_first_sender_for_good_and_reads_anyone(stranger_first: bool) -> None:
+    gcs, gcs_addr = _sock()
+    stranger, stranger_addr = _sock()
+    (local,) = free_udp_ports(1)
+    link = Link(Endpoint("udp_send", ("127.0.0.1", local), gcs_addr), PeerPolicy.PIN_FIRST)
+    try:
+        link.send(b"before anyone spoke")
+        assert _heard(gcs)  # PX4 streams to its configured partner port from the start
+        first, second = (stranger, gcs) if stranger_first else (gcs, stranger)
+        first.sendto(b"first", link.local_address)
+        assert _read(link, 0.0)
+        second.sendto(b"second", link.local_address)
+        got = _read(link, 1.0)
+        assert got and got[0][1] == b"second"  # parsed, whoever sent it
+        link.send(b"telemetry")
+        assert _heard(first) and not _heard(second)
+    finally:
+        link.close()
+        gcs.close()
+        stranger.close()
+    assert link.partner == (stranger_addr if stranger_first else gcs_addr)
+
+
+def test_ardupilot_udpclient_is_a_connected_socket_that_never_reads_strangers() -> None:
+    gcs, gcs_addr = _sock()
+    stranger, _ = _sock()
+    (local,) = free_udp_ports(1)
+    link = Link(Endpoint("udp_send", ("127.0.0.1", local), gcs_addr), PeerPolicy.CONNECTED)
+    try:
+        stranger.sendto(b"junk", link.local_address)
+        gcs.sendto(b"gcs", link.local_address)
+        got = _read(link, 0.0)
+        assert [d for _, d in got] == [b"gcs"]
+        link.send(b"telemetry")
+        assert _heard(gcs) and not _heard(stranger)
+        assert link.partner == gcs_addr
+    finally:
+        link.close()
+        gcs.close()
+        stranger.close()
+
+
+def test_ardupilot_udp_server_moves_to_a_new_sender_after_three_silent_seconds() -> None:
+    a, a_addr = _sock()
+    b, b_addr = _sock()
+    (local,) = free_udp_ports(1)
+    link = Link(Endpoint("udp_listen", ("127.0.0.1", local)), PeerPolicy.FOLLOW_AFTER_SILENCE)
+    try:
+        link.send(b"nobody yet")  # a server has no partner before the first datagram
+        a.sendto(b"a", link.local_address)
+        assert _read(link, 0.0)
+        b.sendto(b"b", link.local_address)
+        assert _read(link, 2.9)  # read (ArduPilot parses it) but a is still the partner
+        assert link.partner == a_addr
+        b.sendto(b"b", link.local_address)
+        assert _read(link, 3.1)
+        assert link.partner == b_addr
+        link.send(b"telemetry")
+        assert _heard(b) and not _heard(a)
+    finally:
+        link.close()
+        a.close()
+        b.close()
+
+
+def test_a_moved_socket_keeps_its_partner_and_sends_from_the_new_port() -> None:
+    gcs, gcs_addr = _sock()
+    (local,) = free_udp_ports(1)
+    link = Link(Endpoint("udp_send", ("127.0.0.1", local), gcs_addr), PeerPolicy.PIN_FIRST)
+    try:
+        link.rebind(0)
+        assert link.local_address[1] != local
+        link.send(b"from the new port")
+        data, src = gcs.recvfrom(65536)
+        assert data == b"from the new port" and src[1] == link.local_address[1]
+    finally:
+        link.close()
+        gcs.close()
+
+
+def test_simulated_px4_sends_nothing_to_a_stranger_while_its_gcs_keeps_receiving() -> None:
+    # golden/README.md: a process on another port that sent PX4 junk and then a GCS HEARTBEAT
+    # received nothing in 3 s, while the partner kept receiving
+    gcs_port, local = free_udp_ports(2)
+    spec = _spec(f"udpin:127.0.0.1:{gcs_port}", 1, local_port=local)
+    with Fleet([spec], clock=ScaledClock(1)), Gcs(f"udpin:127.0.0.1:{gcs_port}") as gcs:
+        assert gcs.heartbeat_from(1) is not None
+        gcs.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        stranger, _ = _sock()
+        try:
+            stranger.sendto(b"\x00junk!", ("127.0.0.1", local))
+            enc = M.MAVLink(None, srcSystem=254, srcComponent=190)
+            hb = enc.heartbeat_encode(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            stranger.sendto(bytes(hb.pack(enc)), ("127.0.0.1", local))
+            stranger.settimeout(1.0)
+            deadline = time.monotonic() + 3.0
+            got = 0
+            while time.monotonic() < deadline:
+                with contextlib.suppress(OSError):
+                    got += len(stranger.recv(65536))
+            assert got == 0
+            assert gcs.recv("HEARTBEAT", 2.0) is not None  # the partner still hears it
+        finally:
+            stranger.close()
