@@ -400,8 +400,13 @@ class Fleet:
     def _receive(self, m: _Member, msg: Message, now: float) -> None:
         if m.checker is not None:
             verdict = m.checker.check(msg.get_msgbuf())
+            # ArduPilot's callback accepts anything at all on channel 0, which is what the
+            # simulated TCP server stands for (SITL's SERIAL0, 5760 + 10i)
+            serial0 = m.vehicle.personality.unsigned_ok_on_serial0 and (
+                m.link is not None and m.link.endpoint.kind == "tcp_serve"
+            )
             if verdict is not Verdict.OK and not (
-                verdict is Verdict.UNSIGNED and msg.get_type() in _UNSIGNED_OK
+                (verdict is Verdict.UNSIGNED and msg.get_type() in _UNSIGNED_OK) or serial0
             ):
                 m.vehicle.signing_rejected += 1
                 if now - m.last_reject_report >= 1.0:

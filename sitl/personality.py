@@ -66,6 +66,8 @@ class Personality(ABC):
     # Whom a UDP port talks to when the vehicle sends first (udp_send) or listens (udp_listen).
     udp_send_peer: PeerPolicy
     udp_listen_peer: PeerPolicy
+    # Whether a signing vehicle still takes every unsigned packet on its first MAVLink port.
+    unsigned_ok_on_serial0: bool = False
 
     @abstractmethod
     def modes(self) -> tuple[Mode, ...]: ...

@@ -63,6 +63,9 @@ class ArduPilotPersonality(Personality):
     # UDP_SERVER port (AP_Networking) answers the last sender after 3 s of silence.
     udp_send_peer = PeerPolicy.CONNECTED
     udp_listen_peer = PeerPolicy.FOLLOW_AFTER_SILENCE
+    # GCS_Signing.cpp accept_unsigned_callback: "always accept channel 0, assumed to be secure
+    # channel" (USB on a flight controller; SITL's TCP 5760, the port simulated here).
+    unsigned_ok_on_serial0 = True
     version = (4, 5, 7)
     capabilities = (
         _M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT

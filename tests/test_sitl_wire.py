@@ -12,7 +12,7 @@ from pymavlink import mavutil
 from gcs.clock import ScaledClock
 from sitl.config import FaultConfig, VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
-from sitl.testing import Gcs, free_udp_ports, wait_until
+from sitl.testing import Gcs, free_tcp_port, free_udp_ports, wait_until
 from sitl.transport import Endpoint, Link, PeerPolicy, endpoint_for
 
 M = mavutil.mavlink
@@ -113,6 +113,20 @@ def test_signing_rejects_unsigned_and_badly_signed_commands() -> None:
 
 def _any(*_: object) -> bool:
     return True
+
+
+def test_a_signing_ardupilot_takes_unsigned_commands_on_serial0_as_the_firmware_does() -> None:
+    # GCS_Signing.cpp: accept_unsigned_callback "always accept[s] channel 0" (USB on a board,
+    # TCP 5760 in SITL): signing protects ArduPilot only on its other MAVLink ports
+    port = free_tcp_port()
+    spec = VehicleSpec(
+        "v1", "ardupilot", 1, f"tcp:127.0.0.1:{port}", sim=VehicleSim(signing_key=f"hex:{KEY_HEX}")
+    )
+    with Fleet([spec], clock=ScaledClock(5)) as fleet, Gcs(f"tcp:127.0.0.1:{port}") as gcs:
+        assert gcs.heartbeat_from(1) is not None
+        result = gcs.command(1, M.MAV_CMD_DO_SET_MODE, 1, 4)  # GUIDED, unsigned
+        assert result == M.MAV_RESULT_ACCEPTED
+        assert fleet["v1"].signing_rejected == 0
 
 
 def _count(gcs: Gcs, msg_type: str, seconds: float) -> int:
