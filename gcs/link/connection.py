@@ -51,8 +51,9 @@ POLL_HZ = 200.0
 MAX_READS_PER_WAKEUP = 256
 """Datagrams drained per readiness callback, so one busy link cannot starve the loop."""
 DEFAULT_BAUD = 57600
-UDP_RCVBUF = 1 << 21
-"""Receive buffer asked for on UDP sockets (the kernel may cap it at net.core.rmem_max)."""
+UDP_RCVBUF = 1 << 23
+"""Receive buffer asked for on UDP sockets (the kernel caps it at net.core.rmem_max): the more
+a flood from a stranger can queue, the fewer of the vehicles' own datagrams it pushes out."""
 
 UDP_DATAGRAM_MAX = 65535
 Tap = Callable[[str, bytes, float], None]
@@ -374,8 +375,8 @@ class Link:
             for src in sorted(self.peers.sources.values(), key=lambda s: -s.datagrams - s.spoofs)
         ]
 
-    def _count_drop(self) -> None:
-        if self._burst.hit(self.clock.now()):
+    def _count_drop(self, now: float | None = None) -> None:
+        if self._burst.hit(self.clock.now() if now is None else now):
             self._event(
                 f"{self.guard.drop_burst} or more packets dropped within 1 s "
                 f"({self.dropped} in all so far)"
@@ -517,16 +518,16 @@ class Link:
         sock, peers = self._udp, self.peers
         if sock is None or peers is None or self._conn is None:
             return
+        # one clock reading per wake-up: a batch takes well under a millisecond
+        now = self.clock.now()
         try:
             for _ in range(MAX_READS_PER_WAKEUP):
                 try:
-                    data, raw_addr = sock.recvfrom(UDP_DATAGRAM_MAX)
+                    data, addr = sock.recvfrom(UDP_DATAGRAM_MAX)
                 except (BlockingIOError, InterruptedError):
                     return
                 except ConnectionRefusedError:
                     continue  # ICMP for an earlier send to an address that has gone
-                addr: Addr = (raw_addr[0], raw_addr[1])
-                now = self.clock.now()
                 if peers.sysids_at(addr) is None:
                     if peers.is_pending(addr):
                         for sysid, old in peers.promote(addr, now):
@@ -562,9 +563,12 @@ class Link:
                 routed = self._dispatch(m, addr) or routed
         if routed:
             return
-        if self.peers.drop(addr, len(data), now):
+        peers = self.peers
+        if peers.drop(addr, len(data), now):
             self._event(f"dropping datagrams from {_addr_text(addr)}: not a pinned vehicle address")
-        self._count_drop()
+        if peers.sources[addr].reported:
+            # a vehicle's own datagrams before its first HEARTBEAT are no burst of strangers
+            self._count_drop(now)
 
     def _repinned(self, sysid: int, old: Addr, new: Addr, why: str) -> None:
         self._parsers.pop(old, None)
