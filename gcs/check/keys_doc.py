@@ -52,6 +52,7 @@ EXTRA: dict[str, str] = {
     "vehicles.NAME.sim.faults.mocap_dropout": "a window with the vehicle invisible to mocap",
     "flight": "how the mission is flown",
     "safety": "hard limits of the safety filter and the failsafes",
+    "link_guard": "how udpin links pin each vehicle's address (docs/link.md, Pinned peers)",
     "sim": "fleet-wide simulator settings (dry runs only)",
     "sim.origin": "geodetic position of the simulated arena origin",
     "sim.origin.lat_deg": "degrees",

@@ -63,6 +63,8 @@ EventListener = Callable[[str], None]
 """``listener(text)`` for every link event (a pin, a re-pin, a stranger, a spoof, a burst)."""
 
 _NEVER_TAPPED = frozenset({"SETUP_SIGNING"})
+_FRAME_STARTS = (b"\xfd", b"\xfe")
+"""The first byte of a MAVLink 2 and a MAVLink 1 frame (as one-byte slices)."""
 _MAVLINK2_MAGIC = 0xFD
 
 
@@ -548,27 +550,42 @@ class Link:
     def _from_unpinned(self, addr: Addr, data: bytes, now: float) -> None:
         """A datagram from an address no vehicle is pinned at: dropped unread, unless it may
         carry a HEARTBEAT of an attached vehicle and the probe budget allows decoding it."""
+        peers = self.peers
+        assert peers is not None
+        if data[:1] in _FRAME_STARTS:  # junk (the common flood) never reaches the walk
+            beats = _heartbeat_sysids(data)
+            if beats and self._from_unpinned_beats(addr, data, beats, now):
+                return
+        src = peers.sources.get(addr)
+        if src is not None and src.reported:
+            # a known stranger's flood: the counters and the burst alarm, nothing more
+            src.datagrams += 1
+            src.bytes += len(data)
+            src.last_t = now
+            self._count_drop(now)
+            return
+        if peers.drop(addr, len(data), now):
+            self._event(f"dropping datagrams from {_addr_text(addr)}: not a pinned vehicle address")
+            # (a vehicle's own datagrams before its first HEARTBEAT are not counted as a burst)
+            self._count_drop(now)
+
+    def _from_unpinned_beats(self, addr: Addr, data: bytes, beats: list[int], now: float) -> bool:
+        """The datagram seems to hold HEARTBEATs of ``beats``: decode it if one is a flown
+        vehicle's and the probe budget allows; True if a packet reached a vehicle."""
         assert self.peers is not None
-        routed = False
-        beats = _heartbeat_sysids(data)
-        if beats and len(self.peers.address) < len(self._vehicles):
+        if len(self.peers.address) < len(self._vehicles):
             # a vehicle is still unpinned: say which system ids do call here (a wrong sysid)
             for s in beats:
                 if s not in self._vehicles and s != self.source_system:
                     self.unknown_systems[s] = self.unknown_systems.get(s, 0) + 1
-        if any(s in self._vehicles for s in beats) and self.peers.may_probe(now):
-            parser = _mav.MAVLink(None)  # a fresh parser: a stranger's bytes never mix in
-            parser.robust_parsing = True
-            for m in parser.parse_buffer(data) or ():
-                routed = self._dispatch(m, addr) or routed
-        if routed:
-            return
-        peers = self.peers
-        if peers.drop(addr, len(data), now):
-            self._event(f"dropping datagrams from {_addr_text(addr)}: not a pinned vehicle address")
-        if peers.sources[addr].reported:
-            # a vehicle's own datagrams before its first HEARTBEAT are no burst of strangers
-            self._count_drop(now)
+        if not any(s in self._vehicles for s in beats) or not self.peers.may_probe(now):
+            return False
+        parser = _mav.MAVLink(None)  # a fresh parser: a stranger's bytes never mix in
+        parser.robust_parsing = True
+        routed = False
+        for m in parser.parse_buffer(data) or ():
+            routed = self._dispatch(m, addr) or routed
+        return routed
 
     def _repinned(self, sysid: int, old: Addr, new: Addr, why: str) -> None:
         self._parsers.pop(old, None)
