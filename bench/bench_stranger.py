@@ -87,6 +87,61 @@ def per_datagram(n: int = 20_000) -> dict[str, tuple[float, float]]:
     return out
 
 
+def per_datagram_read(n: int = 5000) -> dict[str, tuple[float, float]]:
+    """Kind -> (the udpin reader on a real socket, us; the pymavlink way: recvfrom(65535) and
+    parse_buffer, as the reader did for every datagram before pinning), best of 5 fills of
+    ``n`` datagrams queued in the kernel (the syscall included)."""
+
+    async def main() -> dict[str, tuple[float, float]]:
+        (port,) = free_udp_ports(1)
+        link = Link(f"udpin:127.0.0.1:{port}", clock=ScaledClock(1.0), heartbeat_hz=0)
+        link.attach(1, "alpha")
+        out = {}
+        async with link:
+            assert link.peers is not None and link._udp is not None and link._reader_fd is not None
+            asyncio.get_running_loop().remove_reader(link._reader_fd)  # we drive the reader
+            link.peers.offer(1, ("127.0.0.1", 14580), 0.0, signing=False, signed=False)
+            link.peers._tokens, link.peers._tokens_t = 0.0, link.clock.now()
+            tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            sock, target = link._udp, ("127.0.0.1", port)
+            for kind, data in _samples().items():
+                best_reader = best_plain = float("inf")
+                for _ in range(5):
+                    for way in ("reader", "plain"):
+                        # alpha keeps talking from its pin, and the probe budget is spent
+                        link.peers.heard(("127.0.0.1", 14580), link.clock.now())
+                        link.peers._tokens, link.peers._tokens_t = 0.0, link.clock.now()
+                        for _ in range(n):
+                            tx.sendto(data, target)
+                        parser = M.MAVLink(None)
+                        parser.robust_parsing = True
+                        got, t0 = 0, time.perf_counter()
+                        if way == "reader":
+                            before = link.peers.dropped
+                            while True:
+                                link._drain_udp()
+                                if link.peers.dropped - before == got:
+                                    break
+                                got = link.peers.dropped - before
+                        else:
+                            while True:
+                                try:
+                                    parser.parse_buffer(sock.recvfrom(65535)[0])
+                                    got += 1
+                                except BlockingIOError:
+                                    break
+                        dt = (time.perf_counter() - t0) / max(got, 1)
+                        if way == "reader":
+                            best_reader = min(best_reader, dt)
+                        else:
+                            best_plain = min(best_plain, dt)
+                out[kind] = (best_reader * 1e6, best_plain * 1e6)
+            tx.close()
+        return out
+
+    return asyncio.run(main())
+
+
 # -- in flight ------------------------------------------------------------------------------------
 def _barrage(target: tuple[str, int], frames: int, rate: float, go: Any, done: Any) -> None:
     """The stranger's process: ``frames`` datagrams at ``target`` once ``go`` is set, at
@@ -252,10 +307,14 @@ def main() -> None:
     )
     args = ap.parse_args()
     logging.getLogger("gcs.link").setLevel(logging.ERROR)  # the events are counted, not shown
-    print("per datagram from an unpinned address (best of 5 batches of 20000):")
+    print("per datagram from an unpinned address, the decision only (best of 5 batches of 20000):")
     print(f"  {'kind':6} {'reader drops it':>16} {'pymavlink decode':>17} {'ratio':>6}")
     for kind, (drop, parse) in per_datagram().items():
         print(f"  {kind:6} {drop:13.2f} us {parse:14.2f} us {parse / drop:6.1f}")
+    print("per datagram read from a socket (best of 5 fills of 5000, the syscall included):")
+    print(f"  {'kind':6} {'udpin reader':>16} {'recvfrom+decode':>17} {'ratio':>6}")
+    for kind, (ours, plain) in per_datagram_read().items():
+        print(f"  {kind:6} {ours:13.2f} us {plain:14.2f} us {plain / ours:6.1f}")
     print(f"indoor mission, 3 PX4 in this process's simulator, real time, loop {RATE_HZ:.0f} Hz")
     for rate in (float(r) for r in args.rates.split(",")):
         for elsewhere in (False, True):

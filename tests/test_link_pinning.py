@@ -21,7 +21,15 @@ from gcs.config import ConfigError
 from gcs.config.loader import load_yaml_model
 from gcs.config.mission import MissionConfig
 from gcs.link import Link, SigningConfig, SigningKey
-from gcs.link.peers import PENDING_S, LinkGuardConfig, Offer, PeerTable, heartbeat_sysids
+from gcs.link.peers import (
+    MAX_SOURCES,
+    OTHERS,
+    PENDING_S,
+    LinkGuardConfig,
+    Offer,
+    PeerTable,
+    heartbeat_sysids,
+)
 from gcs.link.signing import SignatureVerifier, Verdict, signing_timestamp
 from sitl.testing import free_udp_ports
 
@@ -171,6 +179,14 @@ def test_drops_are_counted_by_source_and_reported_once_they_last() -> None:
     t.drop(A, 10, 0.0)
     t.offer(5, A, 0.5, signing=False, signed=False)
     assert A not in t.sources and t.early == 1
+
+
+def test_a_flood_from_ever_new_addresses_is_counted_in_bounded_memory() -> None:
+    t = PeerTable()
+    for i in range(MAX_SOURCES + 500):
+        t.drop(("127.0.0.1", 1 + i), 6, 0.0)
+    assert len(t.sources) == MAX_SOURCES + 1
+    assert t.sources[OTHERS].datagrams == 500 and t.dropped == MAX_SOURCES + 500
 
 
 def test_the_probe_budget_refills_at_its_rate() -> None:

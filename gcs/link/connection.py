@@ -25,6 +25,7 @@ import math
 import socket
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -33,6 +34,7 @@ from pymavlink import mavutil
 from gcs.clock import Clock
 from gcs.link.errors import LinkOpenError, VehicleNotFound
 from gcs.link.peers import DEFAULT_GUARD, Addr, LinkGuardConfig, Offer, PeerTable, RateAlarm
+from gcs.link.peers import OTHERS as _OTHERS
 from gcs.link.peers import heartbeat_sysids as _heartbeat_sysids
 from gcs.link.signing import SignatureVerifier, Verdict, unsigned_allowance
 from gcs.link.vehicle_state import VehicleState
@@ -56,6 +58,8 @@ UDP_RCVBUF = 1 << 23
 a flood from a stranger can queue, the fewer of the vehicles' own datagrams it pushes out."""
 
 UDP_DATAGRAM_MAX = 65535
+MAX_EVENTS = 1000
+"""Link events kept on the link itself (listeners get every one)."""
 Tap = Callable[[str, bytes, float], None]
 """``tap(direction, raw_bytes, t_wall)``; direction is ``'in'`` or ``'out'``."""
 Subscriber = Callable[[VehicleState, Any], None]
@@ -63,8 +67,8 @@ EventListener = Callable[[str], None]
 """``listener(text)`` for every link event (a pin, a re-pin, a stranger, a spoof, a burst)."""
 
 _NEVER_TAPPED = frozenset({"SETUP_SIGNING"})
-_FRAME_STARTS = (b"\xfd", b"\xfe")
-"""The first byte of a MAVLink 2 and a MAVLink 1 frame (as one-byte slices)."""
+_FRAME_STARTS = (0xFD, 0xFE)
+"""The first byte of a MAVLink 2 and a MAVLink 1 frame."""
 _MAVLINK2_MAGIC = 0xFD
 
 
@@ -163,7 +167,7 @@ class Link:
         """The pinned vehicle addresses of a udpin link (None for other kinds of link)."""
         self.early_drops = 0
         """Packets of an attached vehicle dropped because its address was not pinned yet."""
-        self.events: list[str] = []
+        self.events: deque[str] = deque(maxlen=MAX_EVENTS)
         self._listeners: list[EventListener] = []
         self._burst = RateAlarm(guard.drop_burst)
         self._parser: Any = _mav.MAVLink(None)
@@ -171,6 +175,8 @@ class Link:
         self._parsers: dict[Addr, Any] = {}
         self._writer: _PinnedWriter | None = None
         self._udp: socket.socket | None = None
+        self._rxbuf = bytearray(UDP_DATAGRAM_MAX)
+        self._rxview = memoryview(self._rxbuf)
         self._verifier: SignatureVerifier | None = None
         self._unsigned_ok: frozenset[str] | None = None
         self._told: set[tuple[str, object]] = set()
@@ -338,7 +344,8 @@ class Link:
     def _event(self, text: str, level: int = logging.WARNING) -> None:
         text = f"link {self.url}: {text}"
         self.events.append(text)
-        log.log(level, "%s", text)
+        # with a listener (the runner's events log) the log is not where an operator looks
+        log.log(logging.INFO if self._listeners else level, "%s", text)
         for listener in list(self._listeners):
             try:
                 listener(text)
@@ -346,7 +353,7 @@ class Link:
                 log.exception("link %s: event listener %r failed", self.url, listener)
 
     def _once(self, key: tuple[str, object], text: str) -> None:
-        if key not in self._told:
+        if key not in self._told and len(self._told) < MAX_EVENTS:
             self._told.add(key)
             self._event(text)
 
@@ -522,10 +529,13 @@ class Link:
             return
         # one clock reading per wake-up: a batch takes well under a millisecond
         now = self.clock.now()
+        # into one buffer: recvfrom(65535) allocates (and shrinks) 64 kB per datagram, which
+        # was most of what a stranger's junk cost; it is copied only when it is to be parsed
+        buf, view = self._rxbuf, self._rxview
         try:
             for _ in range(MAX_READS_PER_WAKEUP):
                 try:
-                    data, addr = sock.recvfrom(UDP_DATAGRAM_MAX)
+                    n, addr = sock.recvfrom_into(buf)
                 except (BlockingIOError, InterruptedError):
                     return
                 except ConnectionRefusedError:
@@ -535,8 +545,9 @@ class Link:
                         for sysid, old in peers.promote(addr, now):
                             self._repinned(sysid, old, addr, "its pinned address fell silent")
                     if peers.sysids_at(addr) is None:
-                        self._from_unpinned(addr, data, now)
+                        self._from_unpinned(addr, view[:n], now)
                         continue
+                data = bytes(view[:n])
                 peers.heard(addr, now)
                 parser = self._parsers.get(addr)
                 if parser is None:
@@ -547,16 +558,16 @@ class Link:
         except Exception as e:
             self._read_failed(e)
 
-    def _from_unpinned(self, addr: Addr, data: bytes, now: float) -> None:
+    def _from_unpinned(self, addr: Addr, data: bytes | memoryview, now: float) -> None:
         """A datagram from an address no vehicle is pinned at: dropped unread, unless it may
         carry a HEARTBEAT of an attached vehicle and the probe budget allows decoding it."""
         peers = self.peers
         assert peers is not None
-        if data[:1] in _FRAME_STARTS:  # junk (the common flood) never reaches the walk
+        if len(data) and data[0] in _FRAME_STARTS:  # junk never reaches the frame walk
             beats = _heartbeat_sysids(data)
-            if beats and self._from_unpinned_beats(addr, data, beats, now):
+            if beats and self._from_unpinned_beats(addr, bytes(data), beats, now):
                 return
-        src = peers.sources.get(addr)
+        src = peers.sources.get(addr) or peers.sources.get(_OTHERS)
         if src is not None and src.reported:
             # a known stranger's flood: the counters and the burst alarm, nothing more
             src.datagrams += 1

@@ -39,6 +39,10 @@ REPORT_AFTER_S = 1.5
 """A source is reported once it has been dropped for this long, clock seconds: a vehicle's own
 telemetry before its first HEARTBEAT (at most a heartbeat period) is not a stranger."""
 _MAX_FRAMES = 64
+MAX_SOURCES = 1024
+"""Sources counted one by one; past that, the rest are counted together under ``OTHERS``, so a
+flood from ever new addresses cannot grow the table without bound."""
+OTHERS: Addr = ("other addresses", 0)
 
 
 class LinkGuardConfig(FrozenModel):
@@ -96,7 +100,8 @@ class Source:
 
     def describe(self, names: dict[int, str]) -> str:
         host, port = self.address
-        text = f"{host}:{port}: {self.datagrams} datagrams"
+        where = host if self.address == OTHERS else f"{host}:{port}"
+        text = f"{where}: {self.datagrams} datagrams"
         if self.spoofs:
             who = ", ".join(names.get(s, f"sysid {s}") for s in sorted(self.claimed))
             text += f" ({self.spoofs} packets claiming {who})"
@@ -167,9 +172,7 @@ class PeerTable:
     # -- dropping -------------------------------------------------------------------------------
     def drop(self, addr: Addr, nbytes: int, now: float) -> bool:
         """Count a dropped datagram from ``addr``; True once, when it is time to report it."""
-        src = self.sources.get(addr)
-        if src is None:
-            src = self.sources[addr] = Source(addr, first_t=now)
+        src = self._source(addr, now)
         src.datagrams += 1
         src.bytes += nbytes
         src.last_t = now
@@ -180,14 +183,22 @@ class PeerTable:
 
     def spoof(self, addr: Addr, sysid: int, now: float) -> bool:
         """Count a packet from ``addr`` claiming ``sysid``; True the first time for that pair."""
-        src = self.sources.get(addr)
-        if src is None:
-            src = self.sources[addr] = Source(addr, first_t=now)
+        src = self._source(addr, now)
         src.spoofs += 1
         src.last_t = now
         first = sysid not in src.claimed
         src.claimed.add(sysid)
         return first
+
+    def _source(self, addr: Addr, now: float) -> Source:
+        src = self.sources.get(addr)
+        if src is None:
+            if len(self.sources) >= MAX_SOURCES:
+                addr = OTHERS
+                src = self.sources.get(addr)
+            if src is None:
+                src = self.sources[addr] = Source(addr, first_t=now)
+        return src
 
     @property
     def dropped(self) -> int:
@@ -266,7 +277,7 @@ class PeerTable:
         self._pending_addrs = {p.address for p in self._pending.values()}
 
 
-def heartbeat_sysids(data: bytes) -> list[int]:
+def heartbeat_sysids(data: bytes | memoryview) -> list[int]:
     """The system ids of the HEARTBEAT frames ``data`` (one datagram) seems to hold.
 
     Walks the MAVLink 1/2 frame headers by their length bytes without decoding anything; junk
@@ -296,6 +307,6 @@ def heartbeat_sysids(data: bytes) -> list[int]:
     return out
 
 
-def may_hold_heartbeat(data: bytes, sysids: Container[int]) -> bool:
+def may_hold_heartbeat(data: bytes | memoryview, sysids: Container[int]) -> bool:
     """Whether ``data`` may hold a HEARTBEAT of one of ``sysids`` (``heartbeat_sysids``)."""
     return any(s in sysids for s in heartbeat_sysids(data))

@@ -66,6 +66,12 @@ class Vehicle:
             return
         heard = sorted(self.link.unknown_systems)
         extra = f"; heard system id(s) {heard} there instead" if heard else ""
+        link = self.link
+        if link.unsigned_rejected or link.bad_signatures:
+            extra += (
+                f"; dropped {link.unsigned_rejected} unsigned and {link.bad_signatures} badly "
+                "signed packets there (does the vehicle hold the mission's key?)"
+            )
         raise VehicleNotFound(
             self.name,
             f"no heartbeat from sysid {self.sysid} on {self.link.url} in {timeout:g} s{extra}",
