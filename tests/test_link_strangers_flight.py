@@ -5,6 +5,7 @@ Every socket is on 127.0.0.1 and every port a free one (``mission_variant``, ``S
 
 from __future__ import annotations
 
+import asyncio
 import io
 import threading
 from pathlib import Path
@@ -17,6 +18,7 @@ from rich.console import Console
 
 from gcs.mission.dry_run import DryRunResult
 from gcs.mission.runner import RunOptions
+from gcs.mission.status_view import status_table
 from gcs.mission.summary import print_summary
 from gcs.record.controller_log import read_controller_log
 from sitl.fleet import Fleet
@@ -79,9 +81,22 @@ class Watch:
         return float((c1 - c0) / (t1 - t0))
 
 
-def fly(mission: Path, tmp_path: Path, watch: Watch) -> DryRunResult:
+def fly(
+    mission: Path, tmp_path: Path, watch: Watch, views: list[str] | None = None
+) -> DryRunResult:
+    opts = quiet(tmp_path)
+    if views is not None:
+
+        async def view(runner: Any) -> None:  # the live status view, rendered to text
+            console = Console(width=120, record=True, file=io.StringIO())
+            while True:
+                console.print(status_table(runner))
+                views.append(console.export_text())
+                await asyncio.sleep(0.25)
+
+        opts.status = view
     try:
-        return dry_run_on_a_busy_machine(mission, SPEED, quiet(tmp_path), fleet_hook=watch.hook)
+        return dry_run_on_a_busy_machine(mission, SPEED, opts, fleet_hook=watch.hook)
     finally:
         watch.done.set()
 
@@ -113,8 +128,9 @@ def test_a_stranger_on_another_port_cannot_steer_or_starve_a_vehicle(tmp_path: P
         lambda fleet: Stranger(("127.0.0.1", port), spoof_sysid=1).start(),
         finish=lambda stranger: stranger.stop(),
     )
+    views: list[str] = []
     try:
-        result = fly(mission, tmp_path, watch)
+        result = fly(mission, tmp_path, watch, views)
     finally:
         if watch.result is not None:
             watch.result.stop()
@@ -145,6 +161,8 @@ def test_a_stranger_on_another_port_cannot_steer_or_starve_a_vehicle(tmp_path: P
     assert row["spoofs"] >= 0.95 * stranger.sent["spoof"] and row["claimed"] == ["alpha"]
     text = summary_text(result)
     assert src in text and "claiming alpha" in text
+    # and the live view named it while it happened
+    assert any(src in v and "dropped" in v for v in views)
     assert any(src in e and "not a pinned vehicle address" in e for e in r.events)
     assert any(src in e and "claims alpha's system id 1" in e for e in r.events)
     folder = r.folder
