@@ -22,14 +22,19 @@ def enabled() -> bool:
     return os.environ.get("GCS_TEST_HOLD_SITL_PORTS", "1") != "0"
 
 
-@contextlib.contextmanager
-def hold_sitl_ports() -> Iterator[dict[str, list[int]]]:
-    """Bind every SITL port on 127.0.0.1 that is free; yields which ones this process holds."""
-    socks: list[socket.socket] = []
-    held: dict[str, list[int]] = {"udp": [], "tcp": []}
-    try:
+class PortHolder:
+    """The SITL ports this process holds; ``refresh`` takes any that became free since."""
+
+    def __init__(self) -> None:
+        self._socks: dict[tuple[str, int], socket.socket] = {}
+
+    def refresh(self) -> None:
+        """Bind every SITL port on 127.0.0.1 that is free now (another test run on the machine
+        may have held one when this session started and let it go since)."""
         for kind, ports in (("udp", UDP_PORTS), ("tcp", TCP_PORTS)):
             for port in ports:
+                if (kind, port) in self._socks:
+                    continue
                 s = socket.socket(
                     socket.AF_INET, socket.SOCK_DGRAM if kind == "udp" else socket.SOCK_STREAM
                 )
@@ -38,14 +43,28 @@ def hold_sitl_ports() -> Iterator[dict[str, list[int]]]:
                     if kind == "tcp":
                         s.listen(1)
                 except OSError:
-                    s.close()  # taken already: by a real SITL, or another test run
+                    s.close()  # taken: by a real SITL, or another test run
                     continue
-                socks.append(s)
-                held[kind].append(port)
-        yield held
-    finally:
-        for s in socks:
+                self._socks[(kind, port)] = s
+
+    def held(self, kind: str) -> list[int]:
+        return sorted(p for k, p in self._socks if k == kind)
+
+    def close(self) -> None:
+        for s in self._socks.values():
             s.close()
+        self._socks.clear()
+
+
+@contextlib.contextmanager
+def hold_sitl_ports() -> Iterator[PortHolder]:
+    """Hold every free SITL port for the duration (see ``PortHolder``)."""
+    holder = PortHolder()
+    holder.refresh()
+    try:
+        yield holder
+    finally:
+        holder.close()
 
 
 def port_is_taken(kind: str, port: int) -> bool:
