@@ -215,6 +215,8 @@ class MissionRunner:
             self.names,
             root=self.opts.flight_root,
             qtable_path=self.mission.qtable,
+            # Links stamp the tlog and events.log with clock.wall(), ticks carry clock.now().
+            clock_offset_s=self.clock.wall() - self.clock.now(),
         )
         self._folder = folder
         self.report.folder = folder.path

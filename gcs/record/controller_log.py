@@ -3,7 +3,9 @@
 Layout (all little-endian), see docs/recording.md:
 
 * line 1: ``RLBOIDS-CONTROLLER-LOG 1``; line 2: a JSON object with ``vehicles`` (names, in
-  array order) and ``created_wall``;
+  array order), ``created_wall`` and, when the writer knew it, ``clock_offset_s``: the flight
+  clock's UNIX time minus its seconds (``clock.wall() - clock.now()``), which puts the tick
+  times and the tlog's and events.log's UNIX stamps on one time base;
 * then records: ``b"TICK"``, ``uint32`` payload length, the payload, ``uint32`` CRC-32 of the
   payload. Payload: ``t, state, action, k_coh, k_rep, leader[3]`` (``d q q d d 3d``), ``active``
   (N bytes), ``positions, velocities, commanded, sent`` (4 x N x 3 float64), then the events as
@@ -16,6 +18,7 @@ CRC let the reader stop cleanly at a record cut short or torn by ``kill -9``.
 from __future__ import annotations
 
 import json
+import math
 import struct
 import threading
 import time
@@ -91,6 +94,7 @@ class ControllerLogWriter(DurableWriter):
         vehicle_names: Sequence[str],
         flush_period: float = FLUSH_PERIOD_S,
         created_wall: float | None = None,
+        clock_offset_s: float | None = None,
     ) -> None:
         names = list(vehicle_names)
         if not names:
@@ -103,10 +107,12 @@ class ControllerLogWriter(DurableWriter):
         self._lock = threading.Lock()
         self.ticks = 0
         self.dropped = 0
-        header = {
+        header: dict[str, object] = {
             "vehicles": names,
             "created_wall": time.time() if created_wall is None else created_wall,
         }
+        if clock_offset_s is not None:
+            header["clock_offset_s"] = float(clock_offset_s)
         self._out.append(MAGIC_LINE + json.dumps(header).encode("utf-8") + b"\n")
         self._out.flush()
         if self._out.failing:  # before takeoff: refuse, rather than fly unrecorded
@@ -138,12 +144,17 @@ class ControllerLogWriter(DurableWriter):
 
 @dataclass(frozen=True)
 class ControllerLog:
-    """A controller log read back: header, whole ticks, and how many trailing bytes were torn."""
+    """A controller log read back: header, whole ticks, and how many trailing bytes were torn.
+
+    ``clock_offset_s`` (None in logs written before it was recorded): UNIX time minus flight
+    clock time, so ``tick.t + clock_offset_s`` is the tick's time on the tlog's clock.
+    """
 
     vehicle_names: tuple[str, ...]
     created_wall: float
     ticks: tuple[TickRecord, ...]
     torn_bytes: int
+    clock_offset_s: float | None = None
 
     def arrays(self) -> dict[str, np.ndarray]:
         """Columns: ``t`` (T,), ``state``/``action`` (T,), ``positions`` (T,N,3), ... ."""
@@ -178,6 +189,8 @@ def load_controller_log(path: str | Path) -> ControllerLog:
         header = json.loads(data[len(MAGIC_LINE) : end].decode("utf-8"))
         names = tuple(str(v) for v in header["vehicles"])
         created = float(header.get("created_wall", 0.0))
+        offset = header.get("clock_offset_s")
+        offset = float(offset) if offset is not None else None
     except (ValueError, KeyError, TypeError) as exc:
         raise RecordingError(f"{path}: controller log header is not valid ({exc})") from None
     n = len(names)
@@ -199,7 +212,11 @@ def load_controller_log(path: str | Path) -> ControllerLog:
             break
         off = stop
     return ControllerLog(
-        vehicle_names=names, created_wall=created, ticks=tuple(ticks), torn_bytes=len(data) - off
+        vehicle_names=names,
+        created_wall=created,
+        ticks=tuple(ticks),
+        torn_bytes=len(data) - off,
+        clock_offset_s=offset if offset is not None and math.isfinite(offset) else None,
     )
 
 

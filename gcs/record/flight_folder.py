@@ -178,15 +178,20 @@ class FlightFolder:
         qtable_path: str | Path | None = None,
         min_free_bytes: int = DEFAULT_MIN_FREE_BYTES,
         t_wall: float | None = None,
+        clock_offset_s: float | None = None,
     ) -> FlightFolder:
-        """Everything before takeoff in one call: check, create, copy configs, open both logs."""
+        """Everything before takeoff in one call: check, create, copy configs, open both logs.
+
+        ``clock_offset_s`` (``clock.wall() - clock.now()`` of the flight's clock) goes into the
+        controller log's header, so replay puts every record on the flight clock.
+        """
         folder = cls.create(root, mission_name, t_wall=t_wall, min_free_bytes=min_free_bytes)
         try:
             folder.copy_mission(mission_path)
             if qtable_path is not None:
                 folder.copy_qtable(qtable_path)
             folder.open_tlog()
-            folder.open_controller_log(vehicle_names)
+            folder.open_controller_log(vehicle_names, clock_offset_s)
         except BaseException:
             folder.close()
             raise
@@ -250,9 +255,13 @@ class FlightFolder:
         who = self.sysid_names.get(header.sysid, f"sys{header.sysid}")
         self.events.write(who, f"STATUSTEXT {severity}: {text.rstrip(chr(0))}", t_wall)
 
-    def open_controller_log(self, vehicle_names: Sequence[str]) -> ControllerLogWriter:
+    def open_controller_log(
+        self, vehicle_names: Sequence[str], clock_offset_s: float | None = None
+    ) -> ControllerLogWriter:
         if self.controller_log is None:
-            self.controller_log = ControllerLogWriter(self.controller_log_path, vehicle_names)
+            self.controller_log = ControllerLogWriter(
+                self.controller_log_path, vehicle_names, clock_offset_s=clock_offset_s
+            )
         return self.controller_log
 
     def copy_mission(self, mission_path: str | Path) -> Path:
