@@ -83,6 +83,9 @@ def random_tick(
     )
 
 
+FLIGHT_T0 = 100.0  # flight clock at the synthetic flight's first tick
+
+
 def synthetic_flight(
     folder: Path,
     mission: Path,
@@ -91,10 +94,14 @@ def synthetic_flight(
     duration: float = 20.0,
     rate_hz: float = 10.0,
     t_wall0: float = 1_765_000_000.0,
+    record_offset: bool = True,
 ) -> list[TickRecord]:
     """A flight folder with a plausible formation flight: tlog, controller log, mission copy.
 
     Vehicles circle a leader that flies the mission's first path leg; returns the ticks written.
+    The flight clock reads ``FLIGHT_T0`` at the first tick, when the tlog's wall clock reads
+    ``t_wall0``; ``record_offset=False`` leaves that out of the controller log's header (as
+    logs written before it was recorded), so only events.log ties the two together.
     """
     from gcs.record.controller_log import ControllerLogWriter
     from gcs.record.flight_folder import FlightFolder
@@ -104,7 +111,11 @@ def synthetic_flight(
     ff = FlightFolder(folder)
     ff.copy_mission(mission)
     tlog = TlogWriter(folder / "mavlink.tlog")
-    ctl = ControllerLogWriter(folder / "controller.log", names)
+    ctl = ControllerLogWriter(
+        folder / "controller.log",
+        names,
+        clock_offset_s=t_wall0 - FLIGHT_T0 if record_offset else None,
+    )
     vehicles = [encoder(s) for s in sysids]
     gcs = encoder(255, 190)
     n = len(names)
@@ -127,7 +138,7 @@ def synthetic_flight(
         state = 0 if t < duration / 2 else 2
         events = ("alpha: geofence margin",) if k == steps // 3 else ()
         rec = TickRecord(
-            t=100.0 + t,
+            t=FLIGHT_T0 + t,
             positions=pos,
             velocities=vel,
             active=np.ones(n, bool),
@@ -150,7 +161,8 @@ def synthetic_flight(
             tlog.write(setpoint(gcs, sysids[i], int(1000 * t), sent[i]), tw + 0.001)
         if k == steps // 3:
             tlog.write(statustext(vehicles[0], ML.MAV_SEVERITY_WARNING, "Geofence margin"), tw)
-            ff.events.write("alpha", "geofence margin", tw)
+            ff.events.write("alpha", "STATUSTEXT WARNING: Geofence margin", tw)
+            ff.events.write("gcs", "alpha: geofence margin", tw + 0.0005)  # as the runner notes
     tlog.close()
     ctl.close()
     ff.close()

@@ -15,6 +15,7 @@ from gcs.record import replay as rp_mod
 from gcs.record.controller_metrics import ReplayParams
 from gcs.record.tlog_metrics import pair_distances
 from tests.test_record_helpers import (
+    FLIGHT_T0,
     ML,
     encoder,
     heartbeat,
@@ -130,7 +131,11 @@ def test_flight_folder_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert c["min_separation_m"] == pytest.approx(d.min(), abs=1e-4)
     assert c["collisions"]["too_close"] >= 1  # the formation contracts below 0.9 m
     assert [(s["state"], s["action"]) for s in c["decisions"]] == [("S1", "A9"), ("S3", "A10")]
-    assert c["events"] == [{"t_s": pytest.approx(6.6), "event": "alpha: geofence margin"}]
+    # One time base: the flight clock (the first tick is at FLIGHT_T0).
+    assert c["events"] == [
+        {"t_s": pytest.approx(FLIGHT_T0 + 6.6), "event": "alpha: geofence margin"}
+    ]
+    assert m["time_base"]["aligned"] and m["time_base"]["label"] == "flight time (s)"
     assert 0 < c["coverage_pct"] < 100
     assert m["thresholds"] == {"d0_m": 1.0, "hard_min_m": 0.9}
     assert "S3 A10" in out and "geofence margin" in out

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from typing import TYPE_CHECKING
 
@@ -25,15 +26,18 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--no-plots", action="store_true", help="print metrics only")
     p.add_argument("--animate", action="store_true", help="also write an animated top view (GIF)")
     p.add_argument(
-        "--frames", type=int, default=150, help="GIF frames with --animate (default 150)"
+        "--frames",
+        type=_frames,
+        default=150,
+        help=f"GIF frames with --animate, {MIN_FRAMES}-{MAX_FRAMES} (default 150)",
     )
     p.add_argument(
         "--d0",
-        type=float,
+        type=_metres,
         help="cohesion/repulsion balance distance, m (default: mission, else 1.0)",
     )
     p.add_argument(
-        "--hard-min", type=float, help="hard minimum separation, m (default: mission, else 0.5)"
+        "--hard-min", type=_metres, help="hard minimum separation, m (default: mission, else 0.5)"
     )
     p.add_argument("--json", action="store_true", help="print the metrics as JSON instead of text")
     p.add_argument(
@@ -43,6 +47,32 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     p.add_argument("--qtable", help="with --rerun: use this Q-table instead of the recorded one")
     p.set_defaults(func=run)
+
+
+MIN_FRAMES = 2  # a GIF that moves
+MAX_FRAMES = 3000  # bounds the time and memory --animate may take (5 min at 10 fps)
+
+
+def _frames(text: str) -> int:
+    """``--frames``: a whole number of GIF frames within bounds (argparse reports the error)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if not MIN_FRAMES <= n <= MAX_FRAMES:
+        raise argparse.ArgumentTypeError(f"must be {MIN_FRAMES} to {MAX_FRAMES}, got {n}")
+    return n
+
+
+def _metres(text: str) -> float:
+    """A distance option: a finite number of metres greater than 0."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(x) and x > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite distance > 0 m, got {text}")
+    return x
 
 
 def run(args: argparse.Namespace) -> int:

@@ -45,7 +45,8 @@ def write_animation(
         else None
     )
     title = fig.text(0.5, 0.96, "", ha="center", va="top", fontsize=10)
-    ax.legend(loc="upper right", fontsize=7)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper right", fontsize=7)
 
     def frame(k: int) -> None:
         now = times[k]
@@ -61,7 +62,7 @@ def write_animation(
         if leader is not None and data.leader is not None and len(data.leader):
             j = max(1, int(np.searchsorted(data.leader.t, now, side="right")))
             leader.set_data([data.leader.v[j - 1, 1]], [data.leader.v[j - 1, 0]])
-        title.set_text(f"{data.title}  t = {now - data.t0:6.1f} s")
+        title.set_text(f"{data.title}  {data.time_label.removesuffix(' (s)')} {now:6.1f} s")
 
     # Blitting: the static figure (walls, obstacles, axes, legend) is drawn once and only the
     # moving artists are redrawn per frame, which makes a frame ~20x cheaper than a full draw.

@@ -1,4 +1,8 @@
-"""``FlightData``: the arrays replay plots and prints, gathered from a tlog and a controller log."""
+"""``FlightData``: the arrays replay plots and prints, gathered from a tlog and a controller log.
+
+Every time in it is already on replay's one time base (``gcs.record.timebase``), named by
+``time_label``; ``t_range`` spans all of them, so every figure's time axis is the same.
+"""
 
 from __future__ import annotations
 
@@ -34,9 +38,23 @@ class FlightData:
     state: Series | None = None
     action: Series | None = None
     gains: Series | None = None  # (K, 2): k_coh, k_rep
-    events: list[tuple[float, str, str]] = field(default_factory=list)  # (t, who, text)
+    events: list[tuple[float, str, str, str]] = field(default_factory=list)  # t, who, text, kind
     world: World | None = None
     altitude: float | None = None
     d0: float = 1.0
     hard_min: float = 0.5
-    t0: float = 0.0  # times are shown relative to this
+    time_label: str = "time (s)"
+    t_range: tuple[float, float] | None = None  # the span of every series and event
+
+    def span(self) -> tuple[float, float] | None:
+        """The smallest and largest time of any series or event (None without any)."""
+        lo, hi = float("inf"), float("-inf")
+        groups = (self.trajectories, self.speeds, self.battery_v, self.battery_pct, self.distances)
+        series = [s for g in groups for s in g.values()]
+        series += [s for s in (self.leader, self.state, self.action, self.gains) if s is not None]
+        for s in series:
+            if len(s):
+                lo, hi = min(lo, float(np.min(s.t))), max(hi, float(np.max(s.t)))
+        for t, *_ in self.events:
+            lo, hi = min(lo, t), max(hi, t)
+        return (lo, hi) if lo <= hi else None

@@ -2,15 +2,15 @@
 
 A flight folder gives the full picture (tlog + controller log + mission world); a bare tlog,
 ours or another ground station's with several vehicles, gives what telemetry alone can tell.
-Times on figures are seconds since the start of the log they come from (the controller log
-runs on the mission clock, the tlog on wall time).
+Every time printed or drawn is on one time base (``gcs.record.timebase``): seconds on the flight
+clock for a flight folder, seconds since the first record for a bare tlog. A log with no
+MAVLink message, or a folder with nothing recorded, is a RecordingError naming the file.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,6 +21,7 @@ from gcs.config.loader import ConfigError, read_yaml, validate_model
 from gcs.config.mission import MissionConfig
 from gcs.config.world import World
 from gcs.record import flight_folder as ff
+from gcs.record import timebase as tb_mod
 from gcs.record.controller_log import ControllerLog, load_controller_log
 from gcs.record.controller_metrics import (
     ControllerMetrics,
@@ -29,7 +30,10 @@ from gcs.record.controller_metrics import (
     pair_series,
 )
 from gcs.record.errors import RecordingError
+from gcs.record.event_kinds import PHASE, event_kind, on_timeline
 from gcs.record.flight_data import FlightData, Series
+from gcs.record.records import TickRecord
+from gcs.record.timebase import EventLine, TimeBase
 from gcs.record.tlog import TlogScan, read_tlog_raw
 from gcs.record.tlog_metrics import PairDistances, TlogAnalysis, analyse_tlog, pair_distances
 
@@ -46,6 +50,7 @@ class Flight:
     world: World | None = None
     mission_raw: dict[str, Any] | None = None
     events: list[str] = field(default_factory=list)
+    event_lines: list[EventLine] = field(default_factory=list)
     summary: dict[str, Any] | None = None
     notes: list[str] = field(default_factory=list)
 
@@ -87,6 +92,7 @@ def load_flight(path: str | Path) -> Flight:
     events = p / ff.EVENTS_NAME
     if events.is_file():
         fl.events = events.read_text(encoding="utf-8", errors="replace").splitlines()
+        fl.event_lines = tb_mod.parse_events_log(fl.events)
     summary = p / ff.SUMMARY_JSON
     if summary.is_file():
         try:
@@ -181,17 +187,85 @@ class Replay:
     tlog_pairs: PairDistances | None
     controller: ControllerMetrics | None
     data: FlightData
+    timebase: TimeBase
 
     def name(self, sysid: int) -> str:
         return self.names.get(sysid, f"sys{sysid}")
 
 
+def tick_event_onsets(ticks: tuple[TickRecord, ...] | list[TickRecord]) -> list[tuple[float, str]]:
+    """(flight time, text) of each controller event when it starts (ticks repeat held events).
+
+    The same rule as the runner's, which notes each onset in events.log.
+    """
+    out: list[tuple[float, str]] = []
+    active: set[str] = set()
+    for r in ticks:
+        out += [(r.t, e) for e in r.events if e not in active]
+        active = set(r.events)
+    return out
+
+
+def resolve_timebase(fl: Flight, tlog_t0: float | None) -> TimeBase:
+    """The time base of this flight's figures and text (see ``gcs.record.timebase``)."""
+    ctl = fl.controller
+    if ctl is not None and ctl.clock_offset_s is not None:
+        return tb_mod.flight_clock(ctl.clock_offset_s, "by the clock offset in controller.log")
+    gcs_lines = [(e.t_unix, e.text) for e in fl.event_lines if e.who == "gcs"]
+    if ctl is not None:
+        found = tb_mod.match_offset(tick_event_onsets(ctl.ticks), gcs_lines)
+        if found is not None:
+            return tb_mod.flight_clock(
+                found[0], f"by {found[1]} controller event(s) also in events.log"
+            )
+    found = tb_mod.match_offset(tb_mod.summary_events(fl.summary), gcs_lines)
+    if found is not None:
+        return tb_mod.flight_clock(
+            found[0], f"by {found[1]} event(s) of summary.json also in events.log (to 0.01 s)"
+        )
+    firsts = [t for t in (tlog_t0, *(e.t_unix for e in fl.event_lines[:1])) if t is not None]
+    if ctl is not None and ctl.ticks:
+        if not firsts:
+            return tb_mod.flight_clock(0.0, "(controller log only)")
+        return tb_mod.unaligned(min(firsts))
+    return tb_mod.first_record(min(firsts) if firsts else 0.0)
+
+
+def _nothing_recorded(fl: Flight, scan: TlogScan | None, analysis: TlogAnalysis | None) -> None:
+    """Raise RecordingError when there is nothing to replay: no message, or no vehicle."""
+    if fl.controller is not None and fl.controller.ticks:
+        return
+    tlog = fl.tlog
+    if tlog is None or scan is None or analysis is None:
+        ctl = fl.source / ff.CONTROLLER_LOG_NAME
+        raise RecordingError(f"{ctl}: no control tick recorded, and no {ff.TLOG_NAME}")
+    size = tlog.stat().st_size
+    where = f"; {ff.CONTROLLER_LOG_NAME} has no tick either" if fl.folder is not None else ""
+    if size == 0:
+        raise RecordingError(f"{tlog}: empty file, no MAVLink message recorded{where}")
+    if analysis.records == 0:
+        raise RecordingError(
+            f"{tlog}: no MAVLink message in {size} bytes (not a telemetry log?){where}"
+        )
+    if not analysis.vehicles:
+        ground = ", ".join(str(s) for s in sorted(analysis.sources)) or "none"
+        raise RecordingError(
+            f"{tlog}: {analysis.records} MAVLink messages, none from a vehicle "
+            f"(only system id {ground}): no vehicle was heard{where}"
+        )
+
+
 def analyse(fl: Flight, params: ReplayParams) -> Replay:
+    """Metrics and figure data of ``fl``; RecordingError when it holds nothing to replay."""
     names = vehicle_names(fl)
     analysis = scan = pairs = None
     if fl.tlog is not None:
         scan = TlogScan()
         analysis = analyse_tlog(read_tlog_raw(fl.tlog, scan))
+    _nothing_recorded(fl, scan, analysis)
+    if fl.tlog is not None and scan is not None and analysis is not None:
+        if analysis.records == 0:
+            fl.notes.append(f"{fl.tlog.name}: no MAVLink message in it")
         if scan.truncated_bytes:
             fl.notes.append(f"tlog: last {scan.truncated_bytes} bytes were cut short (crash?)")
         if scan.bad_crc or scan.skipped_bytes:
@@ -206,18 +280,28 @@ def analyse(fl: Flight, params: ReplayParams) -> Replay:
     if ctl is not None and ctl.ticks:
         alt = fl.mission.flight.altitude if fl.mission is not None else None
         cm = controller_metrics(list(ctl.ticks), ctl.vehicle_names, fl.world, params, alt)
-    rp = Replay(fl, params, analysis, scan, names, pairs, cm, FlightData(title=fl.title))
+    tb = resolve_timebase(fl, analysis.t0 if analysis is not None and analysis.records else None)
+    if not tb.aligned:
+        fl.notes.append(tb.description.removeprefix("times: "))
+    rp = Replay(fl, params, analysis, scan, names, pairs, cm, FlightData(title=fl.title), tb)
     rp.data = build_flight_data(rp)
     return rp
 
 
 def build_flight_data(rp: Replay) -> FlightData:
     fl = rp.flight
-    data = FlightData(title=fl.title, world=fl.world, d0=rp.params.d0, hard_min=rp.params.hard_min)
+    tb = rp.timebase
+    data = FlightData(
+        title=fl.title,
+        world=fl.world,
+        d0=rp.params.d0,
+        hard_min=rp.params.hard_min,
+        time_label=tb.label,
+    )
     if fl.mission is not None:
         data.altitude = fl.mission.flight.altitude
     a = rp.tlog
-    t_tlog0 = a.t0 if a is not None and a.records else 0.0
+    t_tlog0 = tb.unix_offset
     if a is not None:
         for sysid, tr in a.vehicles.items():
             name = rp.name(sysid)
@@ -238,7 +322,7 @@ def build_flight_data(rp: Replay) -> FlightData:
     if ctl is not None and ctl.ticks:
         ticks = list(ctl.ticks)
         cols = ctl.arrays()
-        t = cols["t"] - cols["t"][0]
+        t = cols["t"] - tb.flight_offset
         # The controller's own view of the flight replaces telemetry for trajectories and
         # distances: it is what the decisions were made from.
         data.trajectories = {}
@@ -257,8 +341,32 @@ def build_flight_data(rp: Replay) -> FlightData:
         data.state = Series(t, cols["state"])
         data.action = Series(t, cols["action"])
         data.gains = Series(t, np.column_stack([cols["k_coh"], cols["k_rep"]]))
-        data.events = [(r.t - ticks[0].t, "controller", e) for r in ticks for e in r.events]
+    data.events = timeline_events(rp)
+    data.t_range = data.span()
     return data
+
+
+def all_events(rp: Replay) -> list[tuple[float, str, str, str]]:
+    """(time, who, text, kind) of every events.log line and every controller event the runner
+    did not note there, on the time base, in time order."""
+    tb = rp.timebase
+    out = [
+        (tb.from_unix(e.t_unix), e.who, e.text, event_kind(e.text)) for e in rp.flight.event_lines
+    ]
+    noted = {text for _, who, text, _ in out if who == "gcs"}
+    if rp.flight.controller is not None:
+        out += [
+            (tb.from_flight(t), "controller", e, event_kind(e))
+            for t, e in tick_event_onsets(rp.flight.controller.ticks)
+            if e not in noted
+        ]
+    return sorted(out, key=lambda ev: ev[0])
+
+
+def timeline_events(rp: Replay) -> list[tuple[float, str, str, str]]:
+    """The events worth a mark on the timeline: the ground's notes, the controller's events
+    and STATUSTEXT of WARNING or worse."""
+    return [ev for ev in all_events(rp) if ev[1] == "controller" or on_timeline(ev[1], ev[2])]
 
 
 def _ms(x: float) -> float:
@@ -269,6 +377,15 @@ def metrics_dict(rp: Replay) -> dict[str, Any]:
     """The replay's numbers as a JSON-ready mapping (also printed)."""
     out: dict[str, Any] = {"source": str(rp.flight.source), "mission": rp.flight.title}
     out["thresholds"] = {"d0_m": rp.params.d0, "hard_min_m": rp.params.hard_min}
+    tb = rp.timebase
+    span = rp.data.t_range
+    out["time_base"] = {
+        "label": tb.label,
+        "description": tb.description,
+        "aligned": tb.aligned,
+        "unix_offset_s": tb.unix_offset,
+        "range_s": [round(span[0], 3), round(span[1], 3)] if span is not None else None,
+    }
     a = rp.tlog
     if a is not None and rp.scan is not None:
         out["tlog"] = {
@@ -318,7 +435,7 @@ def metrics_dict(rp: Replay) -> dict[str, Any]:
                 )
             if tr.texts:
                 v["statustext"] = [
-                    {"t_s": round(t - a.t0, 3), "severity": sev, "text": text}
+                    {"t_s": round(tb.from_unix(t), 3), "severity": sev, "text": text}
                     for t, sev, text in tr.texts
                 ]
             vehicles[rp.name(sysid)] = v
@@ -327,12 +444,13 @@ def metrics_dict(rp: Replay) -> dict[str, Any]:
         if m is not None:
             out["telemetry_min_separation"] = {
                 "m": round(m[0], 3),
-                "t_s": round(m[1] - a.t0, 3),
+                "t_s": round(tb.from_unix(m[1]), 3),
                 "pair": f"{rp.name(m[2][0])}-{rp.name(m[2][1])}",
             }
     cm = rp.controller
     if cm is not None:
-        t_first = rp.flight.controller.ticks[0].t if rp.flight.controller else 0.0
+        t_first = tb.flight_offset
+        onsets = tick_event_onsets(rp.flight.controller.ticks) if rp.flight.controller else []
         out["controller"] = {
             "ticks": cm.ticks,
             "duration_s": round(cm.duration, 3),
@@ -358,10 +476,16 @@ def metrics_dict(rp: Replay) -> dict[str, Any]:
                 }
                 for s in cm.segments
             ],
-            "events": [{"t_s": round(t - t_first, 3), "event": e} for t, e in cm.events],
+            "events": [{"t_s": round(t - t_first, 3), "event": e} for t, e in onsets],
         }
     if rp.flight.events:
         out["events_log"] = rp.flight.events
+    events = all_events(rp)
+    if events:
+        out["events"] = [
+            {"t_s": round(t, 3), "who": who, "event": text, "kind": kind}
+            for t, who, text, kind in events
+        ]
     if rp.flight.notes:
         out["notes"] = rp.flight.notes
     return out
@@ -380,6 +504,7 @@ def render_text(rp: Replay, metrics: dict[str, Any]) -> str:
         lines += ["  " + ln for ln in shown.rstrip("\n").splitlines()]
     th = metrics["thresholds"]
     lines.append(f"thresholds: d0 {th['d0_m']:g} m, hard minimum {th['hard_min_m']:g} m")
+    lines.append(metrics["time_base"]["description"])
     tl = metrics.get("tlog")
     if tl:
         lines.append(f"tlog: {tl['records']} messages over {tl['duration_s']:.1f} s")
@@ -430,12 +555,19 @@ def render_text(rp: Replay, metrics: dict[str, Any]) -> str:
             lines.append(f"    {d['t_s']:8.2f} - {d['until_s']:8.2f} s  {d['state']} {d['action']}")
         if len(c["decisions"]) > 30:
             lines.append(f"    ... {len(c['decisions']) - 30} more")
-        for f in c["events"][:50]:
-            lines.append(f"  event [{f['t_s']:8.2f} s] {f['event']}")
-        if len(c["events"]) > 50:
-            lines.append(f"  ... {len(c['events']) - 50} more events")
-    for ev in metrics.get("events_log", [])[:50]:
-        lines.append(f"  event: {_event_line(ev)}")
+    # STATUSTEXT is listed per vehicle above when the tlog was read.
+    events = [
+        e
+        for e in metrics.get("events", [])
+        if not (tl and e["event"].startswith("STATUSTEXT ") and e["who"] != "gcs")
+    ]
+    if events:
+        lines.append(f"events ({len(events)}):")
+    for e in events[:60]:
+        tag = "" if e["kind"] == PHASE else f" [{e['kind']}]"
+        lines.append(f"  [{e['t_s']:8.2f} s] {e['who']}: {e['event']}{tag}")
+    if len(events) > 60:
+        lines.append(f"  ... {len(events) - 60} more events (all in metrics.json)")
     for note in metrics.get("notes", []):
         lines.append(f"note: {note}")
     return "\n".join(lines)
@@ -449,16 +581,6 @@ def _shorten(value: Any, limit: int = 12) -> Any:
         more = [f"... {len(value) - limit} more"] if len(value) > limit else []
         return [_shorten(v, limit) for v in value[:limit]] + more
     return value
-
-
-def _event_line(line: str) -> str:
-    """``events.log`` line with its UNIX time shown as UTC clock time."""
-    stamp, _, rest = line.partition(" ")
-    try:
-        t = float(stamp)
-    except ValueError:
-        return line
-    return time.strftime("%H:%M:%S", time.gmtime(t)) + f".{int(t % 1 * 1000):03d}Z {rest}"
 
 
 def default_out_dir(fl: Flight) -> Path:
