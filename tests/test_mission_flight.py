@@ -19,7 +19,7 @@ from gcs.mission.status_view import status_table
 from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.record.controller_adapter import controller_factory
 from gcs.record.controller_log import read_controller_log
-from gcs.record.replay import load_flight
+from gcs.record.replay import analyse, load_flight, metrics_dict, resolve_params
 from gcs.record.rerun import rerun
 from gcs.record.tlog import read_tlog
 from tests.flight_helpers import ROOT as MISSIONS
@@ -123,6 +123,21 @@ def test_low_battery_lands_that_vehicle(tmp_path: Path) -> None:
     assert r.vehicles["charlie"]["status"] == "landing"
     assert r.completed, r.error
     assert_all_down(result)
+    # Replay shows each note at the flight time the runner stamped it, the failsafe in red's
+    # kind and "formed up" as a phase change.
+    assert r.folder is not None
+    rp = analyse(load_flight(r.folder), resolve_params(load_flight(r.folder)))
+    m = metrics_dict(rp)
+    assert m["time_base"]["aligned"] and "clock offset" in m["time_base"]["description"]
+    shown = [e for e in m["events"] if e["who"] == "gcs"]
+    assert [e["event"] for e in shown] == [stamped[10:] for stamped in r.events]
+    for e, stamped in zip(shown, r.events, strict=True):
+        assert e["t_s"] == pytest.approx(float(stamped[1:8]), abs=0.011), stamped
+    kinds = {e["event"].split(" (")[0]: e["kind"] for e in shown}
+    assert kinds["formed up"] == "phase"
+    assert any(e["kind"] == "failsafe" for e in shown if e["event"].startswith("charlie: LAND:"))
+    lo, hi = m["time_base"]["range_s"]
+    assert 0 <= lo < float(r.events[0][1:8]) and hi >= float(r.events[-1][1:8]) - 0.011
 
 
 def test_packet_loss_everywhere_completes_or_ends_safely(tmp_path: Path) -> None:

@@ -136,7 +136,7 @@ def synthetic_flight(
         cmd = vel + rng.normal(scale=0.05, size=vel.shape)
         sent = np.clip(cmd, -0.5, 0.5)
         state = 0 if t < duration / 2 else 2
-        events = ("alpha: geofence margin",) if k == steps // 3 else ()
+        events = ("geofence breach: alpha stopped",) if k == steps // 3 else ()
         rec = TickRecord(
             t=FLIGHT_T0 + t,
             positions=pos,
@@ -162,7 +162,9 @@ def synthetic_flight(
         if k == steps // 3:
             tlog.write(statustext(vehicles[0], ML.MAV_SEVERITY_WARNING, "Geofence margin"), tw)
             ff.events.write("alpha", "STATUSTEXT WARNING: Geofence margin", tw)
-            ff.events.write("gcs", "alpha: geofence margin", tw + 0.0005)  # as the runner notes
+            ff.events.write(
+                "gcs", "geofence breach: alpha stopped", tw + 0.0005
+            )  # the runner's note
     tlog.close()
     ctl.close()
     ff.close()

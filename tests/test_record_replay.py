@@ -133,12 +133,12 @@ def test_flight_folder_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert [(s["state"], s["action"]) for s in c["decisions"]] == [("S1", "A9"), ("S3", "A10")]
     # One time base: the flight clock (the first tick is at FLIGHT_T0).
     assert c["events"] == [
-        {"t_s": pytest.approx(FLIGHT_T0 + 6.6), "event": "alpha: geofence margin"}
+        {"t_s": pytest.approx(FLIGHT_T0 + 6.6), "event": "geofence breach: alpha stopped"}
     ]
     assert m["time_base"]["aligned"] and m["time_base"]["label"] == "flight time (s)"
     assert 0 < c["coverage_pct"] < 100
     assert m["thresholds"] == {"d0_m": 1.0, "hard_min_m": 0.9}
-    assert "S3 A10" in out and "geofence margin" in out
+    assert "S3 A10" in out and "geofence breach: alpha stopped [safety]" in out
     for name in ("top_view.png", "distances.png", "timeline.png", "speed_battery.png"):
         assert (folder / "replay" / name).stat().st_size > 10_000
 

@@ -27,17 +27,17 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--animate", action="store_true", help="also write an animated top view (GIF)")
     p.add_argument(
         "--frames",
-        type=_frames,
+        type=int,
         default=150,
         help=f"GIF frames with --animate, {MIN_FRAMES}-{MAX_FRAMES} (default 150)",
     )
     p.add_argument(
         "--d0",
-        type=_metres,
+        type=float,
         help="cohesion/repulsion balance distance, m (default: mission, else 1.0)",
     )
     p.add_argument(
-        "--hard-min", type=_metres, help="hard minimum separation, m (default: mission, else 0.5)"
+        "--hard-min", type=float, help="hard minimum separation, m (default: mission, else 0.5)"
     )
     p.add_argument("--json", action="store_true", help="print the metrics as JSON instead of text")
     p.add_argument(
@@ -53,26 +53,14 @@ MIN_FRAMES = 2  # a GIF that moves
 MAX_FRAMES = 3000  # bounds the time and memory --animate may take (5 min at 10 fps)
 
 
-def _frames(text: str) -> int:
-    """``--frames``: a whole number of GIF frames within bounds (argparse reports the error)."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if not MIN_FRAMES <= n <= MAX_FRAMES:
-        raise argparse.ArgumentTypeError(f"must be {MIN_FRAMES} to {MAX_FRAMES}, got {n}")
-    return n
-
-
-def _metres(text: str) -> float:
-    """A distance option: a finite number of metres greater than 0."""
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(x) and x > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite distance > 0 m, got {text}")
-    return x
+def option_error(args: argparse.Namespace) -> str | None:
+    """What is wrong with the numeric options (one line naming the option), or None."""
+    if not MIN_FRAMES <= args.frames <= MAX_FRAMES:
+        return f"--frames: must be {MIN_FRAMES} to {MAX_FRAMES}, got {args.frames}"
+    for opt, x in (("--d0", args.d0), ("--hard-min", args.hard_min)):
+        if x is not None and not (math.isfinite(x) and x > 0):
+            return f"{opt}: must be a finite distance > 0 m, got {x:g}"
+    return None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -82,6 +70,10 @@ def run(args: argparse.Namespace) -> int:
     # figures should not slow the others down.
     from gcs.record import replay as rp_mod
 
+    problem = option_error(args)
+    if problem is not None:
+        print(f"gcs replay: {problem}", file=sys.stderr)
+        return 2
     if args.qtable and not args.rerun:
         print("gcs replay: --qtable only applies with --rerun", file=sys.stderr)
         return 2
