@@ -3,6 +3,7 @@ different Q-table shows up as listed differences (``gcs replay --rerun [--qtable
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,7 @@ import yaml
 from gcs.config.mission import load_mission
 from gcs.mission.controller import Controller
 from gcs.record.flight_folder import FlightFolder
-from tests.test_record_helpers import replay_cli
+from tests.test_record_helpers import encoder, heartbeat, replay_cli
 
 ROOT = Path(__file__).parent.parent / "mission_configs"
 TABLE = ROOT / "qtables" / "paper-table-a1.yaml"
@@ -73,8 +74,12 @@ def test_rerun_with_another_table_lists_the_differences(
 def test_rerun_of_a_bare_tlog_says_what_it_needs(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    tlog = tmp_path / "x.tlog"
-    tlog.write_bytes(b"")
+    tlog = tmp_path / "x.tlog"  # a vehicle's heartbeats: telemetry, but nothing to rerun
+    tlog.write_bytes(
+        b"".join(
+            struct.pack(">Q", int((1.7e9 + k) * 1e6)) + heartbeat(encoder(1)) for k in range(3)
+        )
+    )
     assert replay_cli(["replay", str(tlog), "--rerun", "--no-plots"]) == 2
     assert "needs the flight's mission.yaml" in capsys.readouterr().err
 
