@@ -151,6 +151,10 @@ def test_the_console_stays_clean(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""
     assert "times: seconds on the flight clock" in r.stdout
+    r = replay(folder / "mavlink.tlog")  # no mission: no world, the GIF fixes its own limits
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == ""
+    assert "times: seconds since the first record" in r.stdout
 
 
 @pytest.fixture

@@ -36,7 +36,7 @@ def write_animation(
     if data.world is None:
         ax.set_xlim(all_pos[:, 1].min() - 1, all_pos[:, 1].max() + 1)
         ax.set_ylim(all_pos[:, 0].min() - 1, all_pos[:, 0].max() + 1)
-    _finish_top(ax, data.world)
+    _finish_top(ax, data.world, limits_set=data.world is None)
     dots = {n: ax.plot([], [], "o", ms=6, label=n)[0] for n in tracks}
     trails = {n: ax.plot([], [], "-", lw=1, color=dots[n].get_color())[0] for n in tracks}
     leader = (

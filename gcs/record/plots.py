@@ -65,10 +65,14 @@ def draw_world(ax: Axes, world: World | None, altitude: float | None) -> None:
     ax.plot(wps[:, 1], wps[:, 0], "k--", lw=1, marker="x", label="leader path (plan)")
 
 
-def _finish_top(ax: Axes, world: World | None) -> None:
+def _finish_top(ax: Axes, world: World | None, limits_set: bool = False) -> None:
+    """Axis labels, equal scales and the arena's extent; ``limits_set``: the caller fixed them."""
     ax.set_xlabel("east (m)")
     ax.set_ylabel("north (m)")
-    if world is not None:
+    if world is None and limits_set:
+        # Fixed limits with adjustable data limits is a contradiction matplotlib logs about.
+        ax.set_aspect("equal", adjustable="box")
+    elif world is not None:
         ax.set_aspect("equal", adjustable="box")
         ar = world.arena
         pad = 0.3

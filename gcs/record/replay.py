@@ -210,7 +210,9 @@ def resolve_timebase(fl: Flight, tlog_t0: float | None) -> TimeBase:
     """The time base of this flight's figures and text (see ``gcs.record.timebase``)."""
     ctl = fl.controller
     if ctl is not None and ctl.clock_offset_s is not None:
-        return tb_mod.flight_clock(ctl.clock_offset_s, "by the clock offset in controller.log")
+        nothing_to_align = fl.tlog is None and not fl.event_lines
+        how = None if nothing_to_align else "by the clock offset in controller.log"
+        return tb_mod.flight_clock(ctl.clock_offset_s, how)
     gcs_lines = [(e.t_unix, e.text) for e in fl.event_lines if e.who == "gcs"]
     if ctl is not None:
         found = tb_mod.match_offset(tick_event_onsets(ctl.ticks), gcs_lines)
@@ -226,7 +228,7 @@ def resolve_timebase(fl: Flight, tlog_t0: float | None) -> TimeBase:
     firsts = [t for t in (tlog_t0, *(e.t_unix for e in fl.event_lines[:1])) if t is not None]
     if ctl is not None and ctl.ticks:
         if not firsts:
-            return tb_mod.flight_clock(0.0, "(controller log only)")
+            return tb_mod.flight_clock(0.0, None)
         return tb_mod.unaligned(min(firsts))
     return tb_mod.first_record(min(firsts) if firsts else 0.0)
 

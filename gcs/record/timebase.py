@@ -106,13 +106,15 @@ class TimeBase:
         return t - self.flight_offset
 
 
-def flight_clock(offset: float, how: str) -> TimeBase:
+def flight_clock(offset: float, how: str | None) -> TimeBase:
+    """The flight clock; ``how`` the tlog and events.log were aligned (None: there are none)."""
+    aligned = f"; tlog and events.log aligned to it {how}" if how else ""
     return TimeBase(
         unix_offset=offset,
         flight_offset=0.0,
         label=FLIGHT_LABEL,
         description="times: seconds on the flight clock (0 = start of the flight, as in the "
-        f"live view); tlog and events.log aligned to it {how}",
+        f"live view){aligned}",
     )
 
 
