@@ -76,6 +76,13 @@ def _garbage_folder(tmp: Path) -> tuple[Path, Path, str]:
     return p, p / "mavlink.tlog", "no MAVLink message in 3000 bytes"
 
 
+def _garbage_controller_log_only(tmp: Path) -> tuple[Path, Path, str]:
+    p = tmp / "torn"
+    p.mkdir()
+    (p / "controller.log").write_bytes(b"\x00garbage" * 10)
+    return p, p / "controller.log", "not a controller log"
+
+
 def _nothing_recorded(tmp: Path) -> tuple[Path, Path, str]:
     """A flight that never connected: an empty tlog and a controller log with no tick."""
     p = tmp / "never-connected"
@@ -103,6 +110,7 @@ BAD_LOGS = [
     _empty_folder,
     _foreign_folder,
     _garbage_folder,
+    _garbage_controller_log_only,
     _nothing_recorded,
     _ground_only,
 ]

@@ -83,6 +83,8 @@ def load_flight(path: str | Path) -> Flight:
                     f"{ctl.name}: last {fl.controller.torn_bytes} bytes were cut short (crash?)"
                 )
         except RecordingError as exc:
+            if fl.tlog is None:  # nothing else to replay: this is the error
+                raise RecordingError(f"{exc}; and no {ff.TLOG_NAME} in the folder") from None
             fl.notes.append(str(exc))
     if fl.tlog is None and fl.controller is None:
         raise RecordingError(
