@@ -137,7 +137,9 @@ def test_low_battery_lands_that_vehicle(tmp_path: Path) -> None:
     assert kinds["formed up"] == "phase"
     assert any(e["kind"] == "failsafe" for e in shown if e["event"].startswith("charlie: LAND:"))
     lo, hi = m["time_base"]["range_s"]
-    assert 0 <= lo < float(r.events[0][1:8]) and hi >= float(r.events[-1][1:8]) - 0.011
+    # The range spans every note (stamps are rounded to 0.01 s).
+    assert 0 <= lo <= float(r.events[0][1:8]) + 0.011
+    assert hi >= float(r.events[-1][1:8]) - 0.011
 
 
 def test_packet_loss_everywhere_completes_or_ends_safely(tmp_path: Path) -> None:
