@@ -28,7 +28,7 @@ class Clock(Protocol):
         ...
 
     def wall(self) -> float:
-        """UNIX time in seconds, advancing at the clock's rate (for log timestamps)."""
+        """UNIX time in seconds for log timestamps: ``now()`` plus a constant (replay relies on it)."""
         ...
 
     async def sleep(self, dt: float) -> None:

@@ -182,6 +182,9 @@ class MissionRunner:
         self._landing_tasks: dict[str, asyncio.Task[None]] = {}
         self._ctl_log: ControllerLogWriter | None = None
         self._folder: FlightFolder | None = None
+        # Links stamp the tlog with clock.wall(), ticks carry clock.now(); the difference is
+        # constant, recorded in the controller log and used for events.log.
+        self._clock_offset_s = self.clock.wall() - self.clock.now()
         self._active_events: set[str] = set()
         self._disarming: set[str] = set()
         self._run_task: asyncio.Task[Any] | None = None
@@ -199,12 +202,15 @@ class MissionRunner:
         return self.manager.vehicle(name)
 
     def note(self, text: str, failsafe: bool = False) -> None:
-        stamp = f"[{self.clock.now():7.2f}] {text}"
+        now = self.clock.now()
+        stamp = f"[{now:7.2f}] {text}"
         self.report.events.append(stamp)
         if failsafe:
             self.report.failsafes.append(text)
         if self._folder is not None:
-            self._folder.events.write("gcs", text, t_wall=self.clock.wall())
+            # One reading of the clock for both stamps: a second one, under load, came tens of
+            # milliseconds later and the summary and events.log disagreed.
+            self._folder.events.write("gcs", text, t_wall=now + self._clock_offset_s)
         self.opts.notify(stamp)
 
     # -- the flight ------------------------------------------------------------------------------
@@ -215,8 +221,7 @@ class MissionRunner:
             self.names,
             root=self.opts.flight_root,
             qtable_path=self.mission.qtable,
-            # Links stamp the tlog and events.log with clock.wall(), ticks carry clock.now().
-            clock_offset_s=self.clock.wall() - self.clock.now(),
+            clock_offset_s=self._clock_offset_s,
         )
         self._folder = folder
         self.report.folder = folder.path
