@@ -126,6 +126,12 @@ SCENARIO_COMMANDS = {
 }
 
 
+def _folder(f: Files, name: str) -> Path:
+    d = f.root / name
+    d.mkdir()
+    return d
+
+
 def _option_cases(f: Files) -> dict[str, tuple[list[str], str]]:
     mission = f.mission()
     sc = str(SCENARIO)
@@ -157,6 +163,12 @@ def _option_cases(f: Files) -> dict[str, tuple[list[str], str]]:
         "evaluate garbage --trained": (["evaluate", "--trained", garbage, "--out", f"{out}/r"], "garbage.yaml"),
         "evaluate to an unwritable folder": (["evaluate", "--out", f"{unwritable}/r.md"], "--out"),
         "replay a missing flight": (["replay", str(f.root / "no-such-flight")], "no-such-flight"),
+        "replay random bytes named .tlog": (["replay", f.write("random.tlog", BINARY)], "random.tlog"),
+        "replay an empty .tlog": (["replay", f.write("empty.tlog", b"")], "empty.tlog"),
+        "replay an empty folder": (["replay", str(_folder(f, "empty-flight"))], "empty-flight"),
+        "replay --animate --frames 0": (["replay", mission, "--animate", "--frames", "0"], "--frames"),
+        "replay --d0 -1": (["replay", mission, "--d0", "-1"], "--d0"),
+        "replay --hard-min nan": (["replay", mission, "--hard-min", "nan"], "--hard-min"),
         "replay --qtable without --rerun": (["replay", str(f.root), "--qtable", garbage], "--rerun"),
         "unknown option": (["dry-run", mission, "--sped", "2"], "--sped"),
         "unknown command": (["fli", mission], "fli"),
@@ -243,7 +255,9 @@ OPTION_CASE_NAMES = [
     "train --seed -1", "train to an unwritable folder", "simulate --seed -1",
     "simulate garbage --qtable", "simulate to an unwritable folder", "evaluate --seeds 0",
     "evaluate --tuning-seeds 0", "evaluate garbage --trained", "evaluate to an unwritable folder",
-    "replay a missing flight", "replay --qtable without --rerun", "unknown option",
+    "replay a missing flight", "replay random bytes named .tlog", "replay an empty .tlog",
+    "replay an empty folder", "replay --animate --frames 0", "replay --d0 -1",
+    "replay --hard-min nan", "replay --qtable without --rerun", "unknown option",
     "unknown command",
 ]  # fmt: skip
 
