@@ -8,10 +8,12 @@ import sys
 from pathlib import Path
 
 from gcs.commands._args import positive_float
+from gcs.config.mission import load_mission
 from gcs.errors import UsageError
 from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
 from gcs.mission.summary import print_summary
+from gcs.web.cli import add_web_argument, open_live_web
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -24,6 +26,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     p.add_argument("--flights", type=Path, default=Path("flights"), help="flight log folder")
     p.add_argument("--quiet", action="store_true", help="no live status view")
+    add_web_argument(p, "the dry run")
     p.set_defaults(func=run)
 
 
@@ -36,7 +39,14 @@ def run(args: argparse.Namespace) -> int:
         flight_root=args.flights,
         status=None if args.quiet or not sys.stdout.isatty() else live_status,
     )
-    result = dry_run(args.mission, speed=args.speed, options=opts)
+    mission = load_mission(args.mission)
+    web = open_live_web(args.web, mission, opts)  # a bad --web stops here, before anything flies
+    result = None
+    try:
+        result = dry_run(args.mission, speed=args.speed, options=opts, mission=mission)
+    finally:
+        if web is not None:
+            web.finish(result.report if result is not None else None)
     print_summary(result.report)
     for ev in result.collisions:
         print(f"simulator: COLLISION {ev.vehicle}: {ev.text}", file=sys.stderr)

@@ -17,6 +17,7 @@ from gcs.config.mission import MissionConfig, load_mission
 from gcs.mission.runner import MissionRunner, RunOptions
 from gcs.mission.summary import print_summary
 from gcs.record.errors import RecordingError
+from gcs.web.cli import WebError, add_web_argument, open_live_web
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -25,6 +26,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--yes", action="store_true", help="do not ask for confirmation")
     p.add_argument("--flights", type=Path, default=Path("flights"), help="flight log folder")
     p.add_argument("--quiet", action="store_true", help="no live status view")
+    add_web_argument(p, "the flight")
     p.set_defaults(func=run)
 
 
@@ -75,9 +77,18 @@ def run(args: argparse.Namespace) -> int:
         status=None if args.quiet or not sys.stdout.isatty() else live_status,
     )
     try:
+        web = open_live_web(args.web, mission, opts)
+    except WebError as exc:
+        print(f"gcs fly: {exc}", file=sys.stderr)
+        return 2
+    report = None
+    try:
         report = asyncio.run(MissionRunner(mission, args.mission, RealClock(), opts).run())
     except (ConfigError, RecordingError) as exc:
         print(f"gcs fly: {exc}", file=sys.stderr)
         return 2
+    finally:
+        if web is not None:
+            web.finish(report)
     print_summary(report, console)
     return 0 if report.ok else 1

@@ -145,6 +145,9 @@ class RunOptions:
     # The parameter audit of ``gcs check``: "refuse" any fail (gcs fly), "warn" (report only),
     # or "off".
     audit: str = "refuse"
+    # Called after every control tick with the runner and the clock time; it must return at
+    # once (the web view publishes a snapshot from here at a bounded rate).
+    on_tick: Callable[[MissionRunner, float], None] | None = None
 
 
 class MissionRunner:
@@ -588,6 +591,8 @@ class MissionRunner:
             self._tick(now)
             latency = time.perf_counter() - pose_wall if pose_wall is not None else None
             self.stats.tick(now, latency, overrun)
+            if self.opts.on_tick is not None:
+                self.opts.on_tick(self, now)
 
     def _tick(self, now: float) -> None:
         assert self.poses is not None
