@@ -9,8 +9,10 @@ import sys
 from typing import TYPE_CHECKING
 
 from gcs.record.errors import RecordingError
+from gcs.web.cli import WebError, add_web_argument
 
 if TYPE_CHECKING:
+    from gcs.record.controller_metrics import ReplayParams
     from gcs.record.replay import Flight
 
 
@@ -46,6 +48,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="feed the recorded poses through the controller and list where decisions differ",
     )
     p.add_argument("--qtable", help="with --rerun: use this Q-table instead of the recorded one")
+    add_web_argument(p, "the recorded flight, with a time slider, until Ctrl+C")
     p.set_defaults(func=run)
 
 
@@ -97,8 +100,30 @@ def run(args: argparse.Namespace) -> int:
             print(f"gcs replay: cannot write figures to {out}: {exc}", file=sys.stderr)
             return 2
         print(f"figures: {out}/ (" + ", ".join(f.name for f in files) + ", metrics.json)")
-    if args.rerun:
-        return _rerun(fl, args.qtable)
+    status = _rerun(fl, args.qtable) if args.rerun else 0
+    if args.web:
+        return _serve(fl, params, args.web) or status
+    return status
+
+
+def _serve(fl: Flight, params: ReplayParams, spec: str) -> int:
+    import threading
+
+    from gcs.web.address import parse_address
+    from gcs.web.hook import start_replay_web
+
+    try:
+        server = start_replay_web(fl, params, parse_address(spec))
+    except (WebError, RecordingError) as exc:
+        print(f"gcs replay --web: {exc}", file=sys.stderr)
+        return 2
+    print("web view: serving until Ctrl+C")
+    try:
+        threading.Event().wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
     return 0
 
 

@@ -1,4 +1,5 @@
-"""The glue between a flight and the web view: ``LiveWeb`` for ``gcs fly``/``gcs dry-run``.
+"""The glue between a flight and the web view: ``LiveWeb`` for ``gcs fly``/``gcs dry-run``,
+``start_replay_web`` for ``gcs replay``.
 
 The runner calls ``on_tick`` after every control tick (``RunOptions.on_tick``); it publishes a
 snapshot at the publisher's bounded rate and returns. "Land all" comes in on the server's
@@ -22,6 +23,8 @@ from gcs.web.snapshot import LiveSnapshots, mission_scene
 if TYPE_CHECKING:
     from gcs.config.mission import MissionConfig
     from gcs.mission.runner import FlightReport, MissionRunner
+    from gcs.record.controller_metrics import ReplayParams
+    from gcs.record.replay import Flight
 
 END_LINGER_S = 0.5  # wall seconds the server stays up after a flight so pages see its end
 
@@ -113,3 +116,23 @@ class LiveWeb:
             return
         r.note(f"Land all pressed on the web page ({who})")
         r.abort.request("Land all (web page)")
+
+
+def start_replay_web(
+    fl: Flight, params: ReplayParams, address: WebAddress, notify: Callable[[str], None] = print
+) -> WebServer:
+    """Serve the recorded flight ``fl`` at ``address`` (started); raises RecordingError, WebError."""
+    from gcs.web.replay_frames import replay_payload, replay_scene
+
+    payload = replay_payload(fl, params)
+    server = WebServer(
+        address,
+        replay_scene(fl, params),
+        Feed(),
+        token=token_for(address),
+        replay=payload,
+        notify=notify,
+    )
+    server.start()
+    announce(server, notify)
+    return server

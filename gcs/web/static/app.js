@@ -257,7 +257,8 @@ function startReplay(msg) {
     const trail = frames.slice(0, lo + 1).filter((f) => f.t >= t - TRAIL_S);
     $("rtime").textContent = `${fmt(t, 1, " s")} / ${fmt(end, 1, " s")}`;
     scrub.value = t;
-    showEvents(msg.events.filter((e) => e.t <= t));
+    // At the end, the events after the last control tick (landing) are shown too.
+    showEvents(t >= end ? msg.events : msg.events.filter((e) => e.t <= t));
     render(state, trail);
   };
   scrub.oninput = () => { view.replay.t = Number(scrub.value); show(); };
