@@ -14,6 +14,7 @@ the one command (only when ``on_land_all`` is given). With a token, ``/``, ``/ws
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import threading
 from collections.abc import Callable
@@ -56,6 +57,7 @@ class WebServer:
         on_land_all: LandAll | None = None,
         send_hz: float = SEND_HZ,
         notify: Callable[[str], None] = print,
+        send_timeout_s: float = SEND_TIMEOUT_S,
     ) -> None:
         self.address = address
         self.scene = scene
@@ -64,6 +66,7 @@ class WebServer:
         self.replay = replay
         self.on_land_all = on_land_all
         self.send_period_s = 1.0 / send_hz
+        self.send_timeout_s = send_timeout_s
         self.notify = notify
         self.port: int | None = None
         self.clients = 0
@@ -98,7 +101,8 @@ class WebServer:
 
     def stop(self, timeout_s: float = 5.0) -> None:
         if self._loop is not None and self._stop is not None:
-            self._loop.call_soon_threadsafe(self._stop.set)
+            with contextlib.suppress(RuntimeError):  # its loop has ended (stopped, or never ran)
+                self._loop.call_soon_threadsafe(self._stop.set)
         if self._thread is not None:
             self._thread.join(timeout_s)
 
@@ -172,13 +176,14 @@ class WebServer:
         ws = web.WebSocketResponse(heartbeat=10.0)
         await ws.prepare(request)
         self.clients += 1
+        dropped_before = self.dropped
         reader = asyncio.create_task(self._drain(ws))
         try:
             first = {"type": "scene", **self.scene, "token_required": self.token is not None}
-            if not await self._send(ws, first):
+            if not await self._send(ws, first, request.remote):
                 return ws
             replay = {"type": "replay", **(self.replay or {})}
-            if self.replay is not None and not await self._send(ws, replay, timeout_s=30.0):
+            if self.replay is not None and not await self._send(ws, replay, request.remote, 30.0):
                 return ws
             seen_seq, seen_event = -1, 0
             while not ws.closed and not reader.done():
@@ -188,14 +193,18 @@ class WebServer:
                     msg = {"type": "update", "state": r.snapshot, "events": r.events}
                     if r.ended is not None:
                         msg["ended"] = r.ended
-                    if not await self._send(ws, msg):
+                    if not await self._send(ws, msg, request.remote):
                         break
                 await asyncio.sleep(self.send_period_s)
         finally:
             reader.cancel()
             self.clients -= 1
-            if not ws.closed:
-                await ws.close()
+            if dropped_before != self.dropped and request.transport is not None:
+                request.transport.abort()  # its buffers are full: a closing handshake would wait
+            elif not ws.closed:
+                with contextlib.suppress(TimeoutError):
+                    async with asyncio.timeout(self.send_timeout_s):
+                        await ws.close()
         return ws
 
     async def _drain(self, ws: web.WebSocketResponse) -> None:
@@ -205,18 +214,20 @@ class WebServer:
                 break
 
     async def _send(
-        self, ws: web.WebSocketResponse, msg: dict[str, Any], timeout_s: float = SEND_TIMEOUT_S
+        self,
+        ws: web.WebSocketResponse,
+        msg: dict[str, Any],
+        who: str | None,
+        timeout_s: float | None = None,
     ) -> bool:
         """Send ``msg``; a client that cannot take it in time is dropped (False)."""
         try:
-            async with asyncio.timeout(timeout_s):
+            async with asyncio.timeout(timeout_s or self.send_timeout_s):
                 await ws.send_str(_json(msg))
             return True
         except TimeoutError:
             self.dropped += 1
-            self.notify(
-                f"web view: dropped a client that did not keep up ({ws._req and ws._req.remote})"
-            )
+            self.notify(f"web view: dropped a page at {who or '?'} that did not keep up")
         except (ConnectionError, RuntimeError):
             pass  # the page went away
         return False
