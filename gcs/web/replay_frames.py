@@ -133,7 +133,10 @@ def replay_scene(fl: Flight, params: ReplayParams) -> dict[str, Any]:
     names = (
         list(fl.controller.vehicle_names) if fl.controller else sorted(vehicle_names(fl).values())
     )
-    return scene(fl.title, names, fl.world, "replay", params.hard_min, land_all=False)
+    # The page measures against the hard minimum the flight's safety filter enforced, as the
+    # live page did; replay's own default applies only when the mission cannot be read.
+    hard_min = fl.mission.safety.min_separation if fl.mission is not None else params.hard_min
+    return scene(fl.title, names, fl.world, "replay", hard_min, land_all=False)
 
 
 def replay_payload(

@@ -85,7 +85,7 @@ function draw(state, trail) {
     const lx = X(state.leader), ly = Y(state.leader);
     g.strokeStyle = "#1d232b"; g.lineWidth = 1.5; g.beginPath();
     g.moveTo(lx, ly - 8); g.lineTo(lx + 8, ly); g.lineTo(lx, ly + 8); g.lineTo(lx - 8, ly); g.closePath(); g.stroke();
-    g.fillStyle = "#66707c"; g.fillText("leader", lx + 10, ly + 4);
+    g.fillStyle = "#66707c"; g.fillText("leader", lx - 44, ly + 18);
   }
   const byName = Object.fromEntries(state.vehicles.map((v) => [v.name, v]));
   if (state.nearest) {
@@ -118,7 +118,7 @@ function draw(state, trail) {
       }
     }
     g.fillStyle = col; g.font = "13px system-ui";
-    g.fillText(`${v.name} ${fmt(v.pos[2], 1, " m")}`, x + 8, y - 8);
+    g.fillText(v.name, x + 8, y - 8);
   }
 }
 
@@ -145,7 +145,9 @@ function panels(state) {
   body.replaceChildren();
   for (const v of state.vehicles) {
     const tr = document.createElement("tr"); tr.dataset.vehicle = v.name;
-    tr.append(cell(v.name, vehicleClass(v)), cell(v.mode), cell(v.armed ? "armed" : "disarmed"),
+    tr.append(cell(v.name, vehicleClass(v)), cell(v.mode),
+      cell(v.armed === null ? "–" : v.armed ? "armed" : "disarmed"),
+      cell(v.pos ? fmt(v.pos[2], 2, " m") : "–"),
       cell(v.battery_pct === null ? "–" : `${v.battery_pct.toFixed(0)}%`, v.battery_pct !== null && v.battery_pct < BATTERY_LOW_PCT ? "warn" : ""),
       cell(v.heard_age_s === undefined ? "–" : `${fmt(v.heard_age_s, 1, " s")}, ${fmt(v.loss_pct, 1, "%")} lost`,
         v.heard_age_s !== null && v.heard_age_s > LINK_STALE_S ? "warn" : ""),
@@ -186,6 +188,7 @@ function onScene(msg) {
   $("kind").textContent = msg.mode === "replay" ? "REPLAY" : "LIVE";
   document.title = `${msg.title} – gcs`;
   $("land").hidden = !msg.land_all;
+  if (msg.mode === "live" && !view.current) $("phase").textContent = "waiting for the control loop (connecting, preflight)";
   render(null, []);
 }
 
