@@ -25,6 +25,7 @@ from tests.flight_helpers import mission_variant
 
 pytestmark = pytest.mark.slow
 SPEED = 4.0
+LAND = {"X-GCS-Command": "land-all"}
 WATCH_TIMEOUT_S = 240.0  # wall seconds for the whole flight, generous for a loaded machine
 
 
@@ -41,7 +42,7 @@ async def _watch(url: str, w: Watched) -> None:
     base = url.rstrip("/")
     async with aiohttp.ClientSession() as s:
         # Before the control loop runs there is nothing airborne to land.
-        async with s.post(f"{base}/land-all") as r:
+        async with s.post(f"{base}/land-all", headers=LAND) as r:
             w.early_answer = {"status": r.status, **(await r.json())}
         t0 = time.monotonic()
         states: set[str] = set()
@@ -55,7 +56,7 @@ async def _watch(url: str, w: Watched) -> None:
                 # The indoor path's situations: near the start wall, then single obstacles
                 # and the obstacle field; land once the page has shown three of them.
                 if len(states) >= 3 and w.land_answer is None:
-                    async with s.post(f"{base}/land-all") as r:
+                    async with s.post(f"{base}/land-all", headers=LAND) as r:
                         w.land_answer = {"status": r.status, **(await r.json())}
                 if data.get("ended"):
                     break

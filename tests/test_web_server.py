@@ -20,6 +20,7 @@ from gcs.web.server import WebServer
 from sitl.testing import wait_until
 
 SCENE = {"mode": "live", "title": "t", "vehicles": ["a", "b"], "land_all": True}
+LAND = {"X-GCS-Command": "land-all"}
 LOCAL = WebAddress("127.0.0.1", 0)  # port 0: the system picks a free one
 
 
@@ -105,12 +106,40 @@ def test_land_all_is_a_post_and_reports_the_answer(
             async with s.get(server.url + "land-all") as r:
                 get_status = r.status
             async with s.post(server.url + "land-all") as r:
-                return get_status, r.status, await r.json()
+                bare_status = r.status
+            async with s.post(server.url + "land-all", headers=LAND) as r:
+                return get_status, bare_status, r.status, await r.json()
 
-    get_status, status, body = run(go())
+    get_status, bare_status, status, body = run(go())
     assert get_status == 405  # a GET (a link, a prefetch) never lands anything
+    assert bare_status == 403  # a plain form POST (what another site can make) neither
     assert (status, body) == (200, {"ok": True, "message": "landing every vehicle"})
     assert presses == ["127.0.0.1"]
+
+
+def test_another_sites_page_can_neither_watch_nor_land(
+    served: tuple[WebServer, Feed, list[str]],
+) -> None:
+    server, _, presses = served
+    evil = {"Origin": "http://example.org"}
+    own = {"Origin": f"http://127.0.0.1:{server.port}"}
+
+    async def go() -> dict[str, int]:
+        out = {}
+        async with aiohttp.ClientSession() as s:
+            async with s.post(server.url + "land-all", headers={**LAND, **evil}) as r:
+                out["land"] = r.status
+            try:
+                async with s.ws_connect(server.url + "ws", headers=evil):
+                    out["ws"] = 101
+            except aiohttp.WSServerHandshakeError as exc:
+                out["ws"] = exc.status
+            async with s.ws_connect(server.url + "ws", headers=own) as ws:
+                out["ws-own"] = 101 if (await ws.receive_json())["type"] == "scene" else 0
+        return out
+
+    assert run(go()) == {"land": 403, "ws": 403, "ws-own": 101}
+    assert presses == []
 
 
 def test_no_land_all_without_a_command() -> None:
@@ -150,8 +179,11 @@ def test_with_a_token_nothing_is_served_without_it() -> None:
                     ("land", "land-all"),
                     ("land-ok", f"land-all?token={token}"),
                 ):
-                    method = s.post if name.startswith("land") else s.get
-                    async with method(base + path) as r:
+                    if name.startswith("land"):
+                        req = s.post(base + path, headers=LAND)
+                    else:
+                        req = s.get(base + path)
+                    async with req as r:
                         out[name] = r.status
                 try:
                     async with s.ws_connect(base + "ws"):

@@ -102,6 +102,8 @@ class LiveWeb:
             return False, "the flight is over"
         if self._runner is None or self._loop is None:
             return False, "nothing is airborne yet (the control loop has not started)"
+        if self._runner.phase == "done":
+            return False, "the flight is over"
         try:
             self._loop.call_soon_threadsafe(self._land_all, who)
         except RuntimeError:  # the loop has closed: the flight just ended
@@ -111,6 +113,8 @@ class LiveWeb:
     def _land_all(self, who: str) -> None:
         r = self._runner
         assert r is not None
+        if r.phase == "done":
+            return  # landed and tearing down: an abort now would only cut the teardown short
         if r.abort.level:
             r.note(f"Land all pressed on the web page ({who}): already landing ({r.abort.reason})")
             return

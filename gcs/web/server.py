@@ -7,8 +7,9 @@ newest state and the events it has not seen; a client whose socket does not take
 within ``SEND_TIMEOUT_S`` is dropped rather than waited for.
 
 Routes: ``/`` the page, ``/static/*`` its code, ``/ws`` the push channel, ``POST /land-all``
-the one command (only when ``on_land_all`` is given). With a token, ``/``, ``/ws`` and
-``/land-all`` refuse requests that do not carry ``?token=``.
+the one command (only when ``on_land_all`` is given, and only with the ``X-GCS-Command:
+land-all`` header). With a token, ``/``, ``/ws`` and ``/land-all`` refuse requests that do not
+carry ``?token=``; without one too, they refuse requests made by another site's page.
 """
 
 from __future__ import annotations
@@ -29,10 +30,25 @@ from gcs.web.feed import Feed
 SEND_TIMEOUT_S = 1.0
 SEND_HZ = 20.0
 START_TIMEOUT_S = 10.0
+# A custom header makes a browser ask before sending a cross-site POST (and we never say yes).
+COMMAND_HEADER = "X-GCS-Command"
 STATIC_TYPES = {".js": "text/javascript", ".css": "text/css", ".html": "text/html"}
 
 LandAll = Callable[[str], tuple[bool, str]]
 """``on_land_all(who) -> (accepted, message)``; called on the server's thread."""
+
+
+def same_origin(request: web.Request) -> bool:
+    """False for a request another site's page made (its Origin names another host).
+
+    Browsers send Origin with every WebSocket handshake and cross-site POST; a page elsewhere
+    must neither read the swarm's telemetry nor press Land all. Requests without Origin (not
+    from a browser page) are judged by the token alone.
+    """
+    origin = request.headers.get("Origin")
+    if origin is None:
+        return True
+    return origin.split("://", 1)[-1].rstrip("/") == request.host
 
 
 def _static(name: str) -> bytes:
@@ -143,7 +159,7 @@ class WebServer:
 
     # -- handlers --------------------------------------------------------------------------------
     def _allowed(self, request: web.Request) -> bool:
-        return authorised(self.token, request.query.get("token"))
+        return authorised(self.token, request.query.get("token")) and same_origin(request)
 
     async def _index(self, request: web.Request) -> web.StreamResponse:
         if not self._allowed(request):
@@ -164,8 +180,8 @@ class WebServer:
     async def _land_all(self, request: web.Request) -> web.StreamResponse:
         if self.on_land_all is None:
             raise web.HTTPNotFound()
-        if not self._allowed(request):
-            return web.json_response({"ok": False, "message": "token required"}, status=403)
+        if not self._allowed(request) or request.headers.get(COMMAND_HEADER) != "land-all":
+            return web.json_response({"ok": False, "message": "not allowed"}, status=403)
         who = request.remote or "?"
         ok, message = self.on_land_all(who)
         return web.json_response({"ok": ok, "message": message}, status=200 if ok else 409)

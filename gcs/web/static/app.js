@@ -234,7 +234,7 @@ $("land-yes").onclick = async () => {
   $("land-confirm").hidden = true; $("land-ask").hidden = false;
   const q = token ? `?token=${encodeURIComponent(token)}` : "";
   try {
-    const r = await fetch(`land-all${q}`, { method: "POST" });
+    const r = await fetch(`land-all${q}`, { method: "POST", headers: { "X-GCS-Command": "land-all" } });
     const body = await r.json();
     $("land-result").textContent = body.message; $("land-result").className = body.ok ? "" : "warn";
   } catch (err) {
