@@ -164,3 +164,18 @@ def test_swarm_fields_name_the_decision() -> None:
     assert f["leader"] == [1.0, 2.0, 1.2]
     none = swarm_fields(-1, -1, 1.0, 1.0, np.full(3, np.nan))
     assert none["state"] is None and none["action"] is None and none["leader"] is None
+
+
+@given(st.lists(st.floats(0.0, 0.2), min_size=0, max_size=200), st.floats(0.1, 5.0))
+@example([], 2.0)
+@example([0.0, 0.0], 2.0)
+def test_recent_rate_is_the_loop_stats_rate(gaps: list[float], window: float) -> None:
+    from gcs.mission.loop_stats import LoopStats
+    from gcs.web.snapshot import recent_rate
+
+    stats = LoopStats()
+    t = 0.0
+    for g in gaps:
+        t += g
+        stats.tick(t, None, False)
+    assert recent_rate(stats.tick_times, window) == pytest.approx(stats.rate(window=window))

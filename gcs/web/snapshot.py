@@ -9,6 +9,7 @@ the publisher's bounded rate, and never writes to it.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
@@ -86,14 +87,16 @@ def mission_scene(mission: MissionConfig, land_all: bool = True) -> dict[str, An
 
 def nearest_pair(names: Sequence[str], positions: np.ndarray) -> tuple[str, str, float] | None:
     """The closest two vehicles (3-D centre distance) among those with a known position."""
-    p = np.asarray(positions, dtype=float)
-    known = [i for i in range(len(names)) if np.all(np.isfinite(p[i]))]
+    # Plain floats and math.dist: for a handful of vehicles numpy's per-call overhead (and its
+    # BLAS threads, contended by the simulator's) cost more than the arithmetic.
+    rows = np.asarray(positions, dtype=float).tolist()
+    known = [(names[i], p) for i, p in enumerate(rows) if all(math.isfinite(x) for x in p)]
     best: tuple[str, str, float] | None = None
-    for a, i in enumerate(known):
-        for j in known[a + 1 :]:
-            d = float(np.linalg.norm(p[i] - p[j]))
+    for a, (na, pa) in enumerate(known):
+        for nb, pb in known[a + 1 :]:
+            d = math.dist(pa, pb)
             if best is None or d < best[2]:
-                best = (names[i], names[j], d)
+                best = (na, nb, d)
     return best
 
 
@@ -117,6 +120,23 @@ def pair_fields(names: Sequence[str], positions: np.ndarray) -> dict[str, Any]:
     if pair is None:
         return {"nearest": None}
     return {"nearest": {"pair": [pair[0], pair[1]], "m": _r(pair[2])}}
+
+
+def recent_rate(tick_times: Sequence[float], window_s: float) -> float:
+    """Ticks per second over the last ``window_s`` of ``tick_times`` (oldest first).
+
+    Walks back from the newest tick only as far as the window: the loop keeps 20,000 tick
+    times, and copying them all at every snapshot would cost the loop more than the rest.
+    """
+    if not tick_times:
+        return 0.0
+    newest = tick_times[-1]
+    oldest, n = newest, 0
+    for t in reversed(tick_times):
+        if newest - t > window_s:
+            break
+        oldest, n = t, n + 1
+    return (n - 1) / (newest - oldest) if n >= 2 and newest > oldest else 0.0
 
 
 class LiveSnapshots:
@@ -159,7 +179,7 @@ class LiveSnapshots:
             )
         c = r.controller
         leader = c.leader.position if c.leader is not None else None
-        lat = list(r.stats.latencies)[-200:]
+        lat = sorted(itertools.islice(reversed(r.stats.latencies), 200))
         return {
             "type": "state",
             "t": _r(now, 2),
@@ -169,9 +189,9 @@ class LiveSnapshots:
             **swarm_fields(c.state, c.action, c.k_coh, c.k_rep, leader),
             **pair_fields(names, positions),
             "loop": {
-                "rate_hz": _r(r.stats.rate(window=2.0), 1),
+                "rate_hz": _r(recent_rate(r.stats.tick_times, 2.0), 1),
                 "target_hz": r.mission.flight.rate_hz,
-                "latency_ms": _r(1e3 * sorted(lat)[len(lat) // 2], 2) if lat else None,
+                "latency_ms": _r(1e3 * lat[len(lat) // 2], 2) if lat else None,
                 "overruns": r.stats.overruns,
             },
         }
