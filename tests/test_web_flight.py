@@ -186,3 +186,19 @@ def test_the_recorded_flight_replays_on_the_same_page(watched: Watched) -> None:
     # The events are on the flight clock: the press comes after the first frame.
     press = next(e for e in replay["events"] if "Land all pressed" in e["text"])
     assert frames[0]["t"] <= press["t"] <= frames[-1]["t"] + 1.0
+
+
+def test_replay_web_errors_are_one_line(
+    watched: Watched, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from gcs.cli import main
+
+    folder = watched.result.report.folder
+    assert folder is not None
+    assert main(["replay", str(folder), "--no-plots", "--web", "nope"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["gcs replay --web: --web nope: port 'nope' is not a number"]
+    # A bare tlog has no controller log: nothing to draw, and the command says so.
+    assert main(["replay", str(folder / "mavlink.tlog"), "--no-plots", "--web", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no controller log ticks" in err[0]
