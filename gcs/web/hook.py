@@ -31,6 +31,8 @@ END_LINGER_S = 0.5  # wall seconds the server stays up after a flight so pages s
 
 def announce(server: WebServer, notify: Callable[[str], None]) -> None:
     notify(f"web view: {server.url}")
+    if server.address.host in ("0.0.0.0", "::"):
+        notify("web view: from another machine, use this machine's address in place of that host")
     if server.token is not None:
         notify(
             f"web view: {server.address.host} is reachable from other machines, so the page "

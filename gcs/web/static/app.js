@@ -203,7 +203,7 @@ function onUpdate(msg) {
   }
   if (msg.ended) {
     view.ended = msg.ended;
-    $("conn").textContent = `flight ended: ${msg.ended.outcome}`;
+    $("conn").textContent = `flight ended: ${msg.ended.outcome}${msg.ended.error ? ` (${msg.ended.error})` : ""}`;
     $("conn").className = msg.ended.ok === false ? "conn bad" : "conn";
     $("land").hidden = true;
   }
