@@ -20,6 +20,7 @@ from typing import Any
 
 import pytest
 
+from gcs.clock import ElasticClock
 from gcs.config.mission import load_mission
 from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
@@ -176,7 +177,10 @@ def test_a_dry_run_in_chromium(tmp_path: Path) -> None:
 
     def fly() -> None:
         try:
-            box["result"] = dry_run(mission_path, speed=SPEED, options=opts, mission=mission)
+            # An elastic clock, as in the other flight tests: a moment without CPU on a loaded
+            # machine must not turn into a stale pose or a link outage.
+            clock = ElasticClock(SPEED)
+            box["result"] = dry_run(mission_path, SPEED, opts, mission=mission, clock=clock)
         except BaseException as exc:
             FLIGHT["error"] = exc
             raise

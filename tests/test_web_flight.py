@@ -16,6 +16,8 @@ from typing import Any
 import aiohttp
 import pytest
 
+from gcs.clock import ElasticClock
+from gcs.config.mission import load_mission
 from gcs.mission.dry_run import DryRunResult, dry_run
 from gcs.mission.runner import RunOptions
 from gcs.record import replay as rp
@@ -68,8 +70,6 @@ def watched(tmp_path_factory: pytest.TempPathFactory) -> Watched:
     tmp = tmp_path_factory.mktemp("webflight")
     mission_path = mission_variant(tmp)
     opts = RunOptions(flight_root=tmp / "flights", notify=lambda s: None, install_signals=False)
-    from gcs.config.mission import load_mission
-
     mission = load_mission(mission_path)
     view = LiveWeb(mission, WebAddress("127.0.0.1", 0), notify=lambda s: None)
     url = view.start()
@@ -78,7 +78,10 @@ def watched(tmp_path_factory: pytest.TempPathFactory) -> Watched:
 
     def fly() -> None:
         try:
-            box["result"] = dry_run(mission_path, speed=SPEED, options=opts, mission=mission)
+            # An elastic clock, as in the other flight tests: a moment without CPU on a loaded
+            # machine must not turn into a stale pose or a link outage.
+            clock = ElasticClock(SPEED)
+            box["result"] = dry_run(mission_path, SPEED, opts, mission=mission, clock=clock)
         finally:
             view.finish(box["result"].report if "result" in box else None, linger_s=2.0)
 
@@ -195,9 +198,11 @@ def test_replay_web_errors_are_one_line(
 
     folder = watched.result.report.folder
     assert folder is not None
-    assert main(["replay", str(folder), "--no-plots", "--web", "nope"]) == 2
+    with pytest.raises(SystemExit) as stop:
+        main(["replay", str(folder), "--no-plots", "--web", "nope"])
+    assert stop.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["gcs replay --web: --web nope: port 'nope' is not a number"]
+    assert len(err) == 1 and err[0].startswith("gcs replay: argument --web: 'nope'"), err
     # A bare tlog has no controller log: nothing to draw, and the command says so.
     assert main(["replay", str(folder / "mavlink.tlog"), "--no-plots", "--web", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -38,7 +38,7 @@ def test_address_forms(text: str, host: str, port: int) -> None:
 
 @pytest.mark.parametrize(
     ("text", "says"),
-    [("web", "not a number"), ("70000", "outside"), ("::1:80", "brackets"), (":80", "empty host")],
+    [("web", "is no port"), ("70000", "outside"), ("::1:80", "brackets"), (":80", "no host")],
 )
 def test_bad_addresses_name_the_problem(text: str, says: str) -> None:
     with pytest.raises(AddressError, match=says) as err:

@@ -17,7 +17,7 @@ from gcs.config.mission import MissionConfig, load_mission
 from gcs.mission.runner import MissionRunner, RunOptions
 from gcs.mission.summary import print_summary
 from gcs.record.errors import RecordingError
-from gcs.web.cli import WebError, add_web_argument, open_live_web
+from gcs.web.cli import add_web_argument, open_live_web
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -76,11 +76,7 @@ def run(args: argparse.Namespace) -> int:
         flight_root=args.flights,
         status=None if args.quiet or not sys.stdout.isatty() else live_status,
     )
-    try:
-        web = open_live_web(args.web, mission, opts)
-    except WebError as exc:
-        print(f"gcs fly: {exc}", file=sys.stderr)
-        return 2
+    web = open_live_web(args.web, mission, opts)  # a taken address stops here, before linking
     report = None
     try:
         report = asyncio.run(MissionRunner(mission, args.mission, RealClock(), opts).run())

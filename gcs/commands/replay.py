@@ -9,11 +9,12 @@ import sys
 from typing import TYPE_CHECKING
 
 from gcs.record.errors import RecordingError
-from gcs.web.cli import WebError, add_web_argument
+from gcs.web.cli import add_web_argument
 
 if TYPE_CHECKING:
     from gcs.record.controller_metrics import ReplayParams
     from gcs.record.replay import Flight
+    from gcs.web.address import WebAddress
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -106,17 +107,12 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-def _serve(fl: Flight, params: ReplayParams, spec: str) -> int:
+def _serve(fl: Flight, params: ReplayParams, address: WebAddress) -> int:
     import threading
 
-    from gcs.web.address import parse_address
     from gcs.web.hook import start_replay_web
 
-    try:
-        server = start_replay_web(fl, params, parse_address(spec))
-    except (WebError, RecordingError) as exc:
-        print(f"gcs replay --web: {exc}", file=sys.stderr)
-        return 2
+    server = start_replay_web(fl, params, address)  # RecordingError, WebError: exit 2
     print("web view: serving until Ctrl+C")
     try:
         threading.Event().wait()

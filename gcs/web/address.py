@@ -12,10 +12,12 @@ import ipaddress
 import secrets
 from dataclasses import dataclass
 
+from gcs.errors import UserError
+
 DEFAULT_HOST = "127.0.0.1"
 
 
-class WebError(RuntimeError):
+class WebError(UserError, RuntimeError):
     """The web view cannot start: a bad ``--web`` value, or an address that cannot be served."""
 
 
@@ -42,15 +44,15 @@ def parse_address(text: str) -> WebAddress:
     elif host.startswith("[") and host.endswith("]"):
         host = host[1:-1]
     elif ":" in host:
-        raise AddressError(f"--web {text}: write an IPv6 address in brackets, [::1]:PORT")
+        raise AddressError(f"{text!r}: write an IPv6 address in brackets, [::1]:PORT")
     if not host:
-        raise AddressError(f"--web {text}: empty host before ':'")
+        raise AddressError(f"{text!r}: no host before ':' (PORT alone means 127.0.0.1)")
     try:
         port = int(port_s)
     except ValueError:
-        raise AddressError(f"--web {text}: port {port_s!r} is not a number") from None
+        raise AddressError(f"{text!r}: expected [HOST:]PORT, and {port_s!r} is no port") from None
     if not 0 <= port <= 65535:
-        raise AddressError(f"--web {text}: port {port} is outside 0..65535")
+        raise AddressError(f"{text!r}: port {port} is outside 0-65535")
     return WebAddress(host, port)
 
 

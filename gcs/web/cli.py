@@ -9,19 +9,28 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
-from gcs.web.address import WebError, parse_address
+from gcs.web.address import AddressError, WebAddress, WebError, parse_address
 
 if TYPE_CHECKING:
     from gcs.config.mission import MissionConfig
     from gcs.mission.runner import RunOptions
     from gcs.web.hook import LiveWeb
 
-__all__ = ["WebError", "add_web_argument", "open_live_web"]
+__all__ = ["WebError", "add_web_argument", "open_live_web", "web_address"]
+
+
+def web_address(text: str) -> WebAddress:
+    """The ``--web`` option's type: a bad value is refused at parse time, in one line."""
+    try:
+        return parse_address(text)
+    except AddressError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def add_web_argument(p: argparse.ArgumentParser, what: str) -> None:
     p.add_argument(
         "--web",
+        type=web_address,
         metavar="[HOST:]PORT",
         help=f"serve a web view of {what} on 127.0.0.1:PORT (another HOST must be given "
         "explicitly, and its page then needs the token printed at start)",
@@ -29,15 +38,14 @@ def add_web_argument(p: argparse.ArgumentParser, what: str) -> None:
 
 
 def open_live_web(
-    spec: str | None, mission: MissionConfig, opts: RunOptions, land_all: bool = True
+    address: WebAddress | None, mission: MissionConfig, opts: RunOptions, land_all: bool = True
 ) -> LiveWeb | None:
-    """Start the web view of ``--web spec`` (None: no view) and hook it into ``opts``.
+    """Start the web view at ``address`` (None: no view) and hook it into ``opts``.
 
-    Raises WebError (a bad address, or one that cannot be listened on) before anything flies.
+    Raises WebError (an address that cannot be listened on) before anything flies.
     """
-    if spec is None:
+    if address is None:
         return None
-    address = parse_address(spec)
     from gcs.web.hook import LiveWeb
 
     view = LiveWeb(mission, address, notify=opts.notify, land_all=land_all)
