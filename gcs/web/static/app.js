@@ -139,18 +139,22 @@ function panels(state) {
     near.className = below ? "alarm" : "";
   } else { near.textContent = "–"; near.className = ""; }
   const lp = state.loop;
-  $("s-loop").textContent = lp ? `${fmt(lp.rate_hz, 1)} Hz of ${lp.target_hz} Hz, latency ${fmt(lp.latency_ms, 2, " ms")}` : "–";
+  const latency = lp && lp.latency_ms === undefined ? "latency not recorded" : `latency ${fmt(lp && lp.latency_ms, 2, " ms")}`;
+  $("s-loop").textContent = lp ? `${fmt(lp.rate_hz, 1)} Hz of ${lp.target_hz} Hz, ${latency}` : "–";
   $("s-loop").className = lp && lp.rate_hz !== null && lp.rate_hz < 0.8 * lp.target_hz && state.phase !== "done" ? "warn" : "";
   const body = $("vehicles").tBodies[0];
   body.replaceChildren();
   for (const v of state.vehicles) {
     const tr = document.createElement("tr"); tr.dataset.vehicle = v.name;
-    tr.append(cell(v.name, vehicleClass(v)), cell(v.mode),
-      cell(v.armed === null ? "–" : v.armed ? "armed" : "disarmed"),
-      cell(v.pos ? fmt(v.pos[2], 2, " m") : "–"),
-      cell(v.battery_pct === null ? "–" : `${v.battery_pct.toFixed(0)}%`, v.battery_pct !== null && v.battery_pct < BATTERY_LOW_PCT ? "warn" : ""),
-      cell(v.heard_age_s === undefined ? "–" : `${fmt(v.heard_age_s, 1, " s")}, ${fmt(v.loss_pct, 1, "%")} lost`,
-        v.heard_age_s !== null && v.heard_age_s > LINK_STALE_S ? "warn" : ""),
+    // Not heard for a while: mode, arming, altitude and battery are the last known, not now.
+    const stale = v.heard_age_s !== null && v.heard_age_s > LINK_STALE_S ? "stale" : "";
+    tr.append(cell(v.name, vehicleClass(v)), cell(v.mode, stale),
+      cell(v.armed === null ? "–" : v.armed ? "armed" : "disarmed", stale),
+      cell(v.pos ? fmt(v.pos[2], 2, " m") : "–", stale),
+      cell(v.battery_pct === null ? "–" : `${v.battery_pct.toFixed(0)}%`,
+        v.battery_pct !== null && v.battery_pct < BATTERY_LOW_PCT ? "warn" : stale),
+      cell(v.heard_age_s === null ? "–" : `${fmt(v.heard_age_s, 1, " s")} / ${fmt(v.loss_pct, 1, "%")}`,
+        stale ? "warn" : ""),
       cell(v.failsafe === "flying" ? "ok" : v.failsafe, v.failsafe === "flying" ? "" : vehicleClass(v) || "warn"));
     body.append(tr);
   }
