@@ -198,9 +198,7 @@ def test_replay_web_errors_are_one_line(
 
     folder = watched.result.report.folder
     assert folder is not None
-    with pytest.raises(SystemExit) as stop:
-        main(["replay", str(folder), "--no-plots", "--web", "nope"])
-    assert stop.value.code == 2
+    assert main(["replay", str(folder), "--no-plots", "--web", "nope"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("gcs replay: argument --web: 'nope'"), err
     # A bare tlog has no controller log: nothing to draw, and the command says so.

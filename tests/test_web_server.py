@@ -283,10 +283,10 @@ def test_a_bad_web_address_stops_before_anything_flies(
     mission = mission_variant(tmp_path)
     flights = tmp_path / "flights"
     extra = ["--yes"] if command == "fly" else []
-    with pytest.raises(SystemExit) as stop:  # refused by the option's type, at parse time
-        main([command, str(mission), *extra, "--flights", str(flights), "--web", "80a"])
+    # refused by the option's type, at parse time
+    code = main([command, str(mission), *extra, "--flights", str(flights), "--web", "80a"])
     err = capsys.readouterr().err
-    assert stop.value.code == 2
+    assert code == 2
     assert err.strip().splitlines() == [
         f"gcs {command}: argument --web: '80a': expected [HOST:]PORT, and '80a' is no port "
         f"(see 'gcs {command} --help')"
