@@ -70,6 +70,7 @@ def fly(folder: Path, speed: float, web: bool) -> tuple[LoopFigures, dict[str, f
             spent[1] += 1
 
         opts.on_tick = hook
+        opts.on_start = view.on_start
         got = [0, 0]  # messages, bytes
 
         async def read() -> None:

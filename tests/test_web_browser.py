@@ -171,6 +171,7 @@ def test_a_dry_run_in_chromium(tmp_path: Path) -> None:
     view = LiveWeb(mission, WebAddress("127.0.0.1", 0), notify=lambda s: None)
     url = view.start()
     opts.on_tick = view.on_tick
+    opts.on_start = view.on_start
     box: dict[str, Any] = {}
 
     FLIGHT.clear()

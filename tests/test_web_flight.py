@@ -74,6 +74,7 @@ def watched(tmp_path_factory: pytest.TempPathFactory) -> Watched:
     view = LiveWeb(mission, WebAddress("127.0.0.1", 0), notify=lambda s: None)
     url = view.start()
     opts.on_tick = view.on_tick
+    opts.on_start = view.on_start
     box: dict[str, Any] = {}
 
     def fly() -> None:
@@ -125,6 +126,16 @@ def test_page_gets_the_scene_then_moving_vehicles(watched: Watched) -> None:
     assert len({s["state"] for s in flying}) >= 3
     assert len({(s["k_coh"], s["k_rep"]) for s in flying}) >= 2
     assert all(s["nearest"]["m"] > 0 for s in flying)
+
+
+def test_the_page_shows_the_vehicles_before_the_control_loop_runs(watched: Watched) -> None:
+    early = [s for s in _states(watched) if s["phase"] in ("connecting", "preflight")]
+    assert early, "no snapshot before takeoff"
+    last = early[-1]
+    assert [v["name"] for v in last["vehicles"]] == ["alpha", "bravo", "charlie"]
+    assert all(v["armed"] is False and v["mode"] != "UNKNOWN" for v in last["vehicles"])
+    assert all(v["pos"] is not None and v["pos"][2] < 0.3 for v in last["vehicles"])
+    assert last["state"] is None and last["loop"]["rate_hz"] == 0.0
 
 
 def test_snapshots_are_bounded_to_the_publishing_rate(watched: Watched) -> None:
@@ -205,3 +216,49 @@ def test_replay_web_errors_are_one_line(
     assert main(["replay", str(folder / "mavlink.tlog"), "--no-plots", "--web", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no controller log ticks" in err[0]
+
+
+def test_a_refused_preflight_is_shown_with_its_reasons(tmp_path: Any) -> None:
+    def factory_defaults(d: dict[str, Any]) -> None:  # the audit refuses fresh vehicles
+        for v in d["vehicles"].values():
+            v["sim"].pop("params", None)
+
+    mission_path = mission_variant(tmp_path, mutate=factory_defaults)
+    mission = load_mission(mission_path)
+    opts = RunOptions(
+        flight_root=tmp_path / "flights", notify=lambda s: None, install_signals=False
+    )
+    view = LiveWeb(mission, WebAddress("127.0.0.1", 0), notify=lambda s: None)
+    url = view.start()
+    opts.on_tick, opts.on_start = view.on_tick, view.on_start
+    got: list[dict[str, Any]] = []
+
+    async def watch() -> None:
+        async with aiohttp.ClientSession() as s, s.ws_connect(url + "ws") as ws:
+            async with asyncio.timeout(WATCH_TIMEOUT_S):
+                async for msg in ws:
+                    got.append(msg.json())
+                    if got[-1].get("ended"):
+                        return
+
+    def fly() -> None:
+        try:
+            box.append(
+                dry_run(mission_path, SPEED, opts, mission=mission, clock=ElasticClock(SPEED))
+            )
+        finally:
+            view.finish(box[0].report if box else None, linger_s=2.0)
+
+    box: list[DryRunResult] = []
+    flight = threading.Thread(target=fly)
+    flight.start()
+    try:
+        asyncio.run(watch())
+    finally:
+        flight.join(WATCH_TIMEOUT_S)
+    assert box[0].report.outcome == "preflight refused"
+    ended = got[-1]["ended"]
+    assert ended["outcome"] == "preflight refused" and "COM_RCL_EXCEPT" in ended["error"]
+    last = got[-1]["state"] or next(m["state"] for m in reversed(got) if m.get("state"))
+    assert all(v["armed"] is False for v in last["vehicles"])
+    assert view.publisher.published >= 1  # the vehicles were on the page before the refusal

@@ -148,6 +148,9 @@ class RunOptions:
     # Called after every control tick with the runner and the clock time; it must return at
     # once (the web view publishes a snapshot from here at a bounded rate).
     on_tick: Callable[[MissionRunner, float], None] | None = None
+    # Called once in the flight's event loop when the links exist, before they open (the web
+    # view shows the vehicles during connection and preflight from here); returns at once.
+    on_start: Callable[[MissionRunner], None] | None = None
 
 
 class MissionRunner:
@@ -236,6 +239,8 @@ class MissionRunner:
         # pins, re-pins, strangers, spoofs and drop bursts go to the events log and the report
         manager.add_event_listener(self.note)
         self.manager = manager
+        if self.opts.on_start is not None:
+            self.opts.on_start(self)
         if self.opts.install_signals:
             self.abort.install()
         t_start = self.clock.now()

@@ -51,4 +51,5 @@ def open_live_web(
     view = LiveWeb(mission, address, notify=opts.notify, land_all=land_all)
     view.start()
     opts.on_tick = view.on_tick
+    opts.on_start = view.on_start
     return view

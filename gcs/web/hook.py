@@ -64,7 +64,9 @@ class LiveWeb:
             on_land_all=self._land_all_request if land_all else None,
             notify=notify,
         )
-        self._runner: MissionRunner | None = None
+        self._runner: MissionRunner | None = None  # set by the first control tick
+        self._seen: MissionRunner | None = None  # set by on_start
+        self._early: asyncio.Task[None] | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
         self._ended = False
 
@@ -72,6 +74,20 @@ class LiveWeb:
         url = self.server.start()
         announce(self.server, self.notify)
         return url
+
+    def on_start(self, runner: MissionRunner) -> None:
+        """Show the vehicles while they connect and preflight, until the control loop runs."""
+        self._seen = runner
+        self._early = asyncio.get_running_loop().create_task(
+            self._before_the_loop(runner), name="web-view-preflight"
+        )
+
+    async def _before_the_loop(self, runner: MissionRunner) -> None:
+        # Only until the first control tick (which publishes from then on) or the run's end;
+        # the flight's event loop cancels it at the end of the run if it still waits.
+        while self._runner is None and not self._ended and runner.phase != "done":
+            self.publisher.offer(lambda: self.snapshots.build(runner, runner.clock.now()))
+            await asyncio.sleep(self.publisher.period_s)
 
     def on_tick(self, runner: MissionRunner, now: float) -> None:
         if self._runner is None:
@@ -84,9 +100,10 @@ class LiveWeb:
         if self._ended:
             return
         self._ended = True
-        r = self._runner
+        r = self._runner or self._seen
         if r is not None:
-            # The last events (landing, "all landed") came after the last snapshot.
+            # The last events (landing, "all landed", a refused preflight) came after the last
+            # snapshot.
             self.feed.put(self.snapshots.build(r, r.clock.now()))
         ended: dict[str, Any] = {"outcome": report.outcome if report else "stopped"}
         if report is not None:

@@ -207,7 +207,11 @@ function onUpdate(msg) {
   }
   if (msg.ended) {
     view.ended = msg.ended;
-    $("conn").textContent = `flight ended: ${msg.ended.outcome}${msg.ended.error ? ` (${msg.ended.error})` : ""}`;
+    $("conn").textContent = `flight ended: ${msg.ended.outcome}`;
+    if (msg.ended.error) {  // why, in full, where the operator reads the rest
+      view.events.push({ id: -1, t: view.current ? view.current.t : null, who: "gcs", kind: "failsafe", text: msg.ended.error });
+      showEvents(view.events);
+    }
     $("conn").className = msg.ended.ok === false ? "conn bad" : "conn";
     $("land").hidden = true;
   }
