@@ -130,7 +130,8 @@ function panels(state) {
   $("phase").textContent = state.abort ? `${state.phase} – ${state.abort}` : state.phase;
   $("phase").className = state.abort ? "alarm" : "";
   $("s-state").textContent = state.state ? `${state.state} (${state.state_name})` : "– (no decision yet)";
-  $("s-gains").textContent = state.action || state.k_coh !== null
+  // Before the first decision no gains are in use; without a Q-table they are the fixed ones.
+  $("s-gains").textContent = state.state
     ? `${state.action || "fixed"}: k_coh ${fmt(state.k_coh, 3)}, k_rep ${fmt(state.k_rep, 3)}` : "–";
   const near = $("s-nearest");
   if (state.nearest) {
