@@ -420,3 +420,19 @@ def test_a_vehicle_heard_without_positions_gives_figures_that_say_so(
         "distances.png",
         "speed_battery.png",
     }
+
+
+def test_replay_measures_against_what_the_flight_enforced(tmp_path: Path) -> None:
+    """A mission that leaves the thresholds out flew with the mission's defaults; replay
+    measures against those, not against replay's own defaults for a bare log."""
+    from gcs.config.mission import load_mission
+    from gcs.mission.safety_params import SafetyParams
+    from gcs.record.replay import Flight, resolve_params
+    from tests.flight_helpers import mission_variant
+
+    mission = load_mission(mission_variant(tmp_path))
+    fl = Flight(source=tmp_path, mission=mission)
+    params = resolve_params(fl)
+    assert params.hard_min == mission.safety.min_separation == SafetyParams().min_separation
+    assert params.d0 == mission.controller_params().boids.d0
+    assert resolve_params(fl, d0=2.5, hard_min=0.7) == type(params)(d0=2.5, hard_min=0.7)

@@ -153,7 +153,19 @@ def find_key(data: Any, names: tuple[str, ...]) -> float | None:
 def resolve_params(
     fl: Flight, d0: float | None = None, hard_min: float | None = None
 ) -> ReplayParams:
-    """Thresholds: the command line first, then the mission file, then the defaults."""
+    """Thresholds: the command line first, then the mission (as the flight applied it, with
+    the mission's own defaults), then replay's defaults for a log without a mission."""
+    if fl.mission is not None:
+        # The values the flight enforced, defaults included (a mission that leaves
+        # safety.min_separation out flew with SafetyParams' default, not replay's).
+        flown = ReplayParams(
+            d0=fl.mission.controller_params().boids.d0,
+            hard_min=fl.mission.safety.min_separation,
+        )
+        return ReplayParams(
+            d0=d0 if d0 is not None else flown.d0,
+            hard_min=hard_min if hard_min is not None else flown.hard_min,
+        )
     base = ReplayParams()
     raw = fl.mission_raw or {}
     return ReplayParams(
