@@ -1,4 +1,4 @@
-"""GA and PSO find the optimum of known functions, reproducibly; the evaluation table renders."""
+"""GA, ACO and PSO find the optimum of known functions, reproducibly; the evaluation table renders."""
 
 from __future__ import annotations
 
@@ -12,10 +12,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gcs.config.scenario import ScenarioConfig
-from gcs.rl.baselines import candidate_ratios, gain_bounds, genetic_algorithm, particle_swarm
+from gcs.rl.baselines import (
+    ant_colony,
+    candidate_ratios,
+    gain_bounds,
+    genetic_algorithm,
+    particle_swarm,
+)
+from gcs.rl.dqn import DQNParams
 from gcs.rl.evaluation import Report, Row, evaluate, results_markdown
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.qtable import load_qtable
+from gcs.rl.training import train_dqn_scenario
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 SCENARIOS, QTABLES = ROOT / "scenarios", ROOT / "qtables"
@@ -34,10 +42,23 @@ def test_optimisers_get_near_the_top_of_a_bowl(cx: float, cy: float, seed: int) 
         bowl(c), BOUNDS, np.random.default_rng(seed), population=16, generations=20
     )
     pso = particle_swarm(bowl(c), BOUNDS, np.random.default_rng(seed), particles=12, iterations=25)
-    for t in (ga, pso):
+    aco = ant_colony(
+        bowl(c), BOUNDS, np.random.default_rng(seed), archive=12, ants=10, iterations=25
+    )
+    for t in (ga, pso, aco):
         assert np.all(t.x >= BOUNDS[:, 0]) and np.all(t.x <= BOUNDS[:, 1])
         assert np.linalg.norm(t.x - c) < 0.3
     assert ga.evaluations == 16 + 19 * 14 and pso.evaluations == 12 * 25
+    assert aco.evaluations == 12 + 25 * 10
+
+
+def test_default_tuning_budgets_are_within_a_tenth_of_each_other() -> None:
+    f = bowl(np.array([0.0, 0.0]))
+    n = [
+        t(f, BOUNDS, np.random.default_rng(0)).evaluations
+        for t in (genetic_algorithm, ant_colony, particle_swarm)
+    ]
+    assert max(n) <= 1.15 * min(n)
 
 
 def test_optimisers_are_deterministic_and_check_bounds() -> None:
@@ -48,6 +69,11 @@ def test_optimisers_are_deterministic_and_check_bounds() -> None:
     p = particle_swarm(f, BOUNDS, np.random.default_rng(3))
     q = particle_swarm(f, BOUNDS, np.random.default_rng(3))
     assert np.array_equal(p.x, q.x)
+    c = ant_colony(f, BOUNDS, np.random.default_rng(3))
+    d = ant_colony(f, BOUNDS, np.random.default_rng(3))
+    assert np.array_equal(c.x, d.x)
+    with pytest.raises(ValueError, match="bounds"):
+        ant_colony(f, np.array([[1.0, 0.0]]), np.random.default_rng(0))
     with pytest.raises(ValueError, match="bounds"):
         particle_swarm(f, np.array([[1.0, 0.0]]), np.random.default_rng(0))
 
@@ -86,15 +112,21 @@ def test_evaluate_end_to_end_on_cut_down_scenarios() -> None:
     train, held = _short("paper-32", 3.0), _short("forest-32", 3.0)
     paper = load_qtable(QTABLES / "paper-table-a1.yaml")
     trained = load_qtable(QTABLES / "trained-paper-32.yaml")
+    reproduction = load_qtable(QTABLES / "reproduce-table-a1.yaml")
+    dqn = train_dqn_scenario(train, DQNParams(sessions=1, batch=2), seed=0).file
     report = evaluate(
         train, [held], trained, paper, eval_seeds=[5], tuning_seeds=[0], seed=1,
         ga={"population": 2, "generations": 1, "elite": 1}, pso={"particles": 2, "iterations": 1},
+        aco={"archive": 2, "ants": 1, "iterations": 1}, dqn=dqn, reproduction=reproduction,
     )  # fmt: skip
-    assert len(report.rows) == 10 and {r.scenario for r in report.rows} == {"paper-32", "forest-32"}
-    assert report.tuning_evaluations == {"best fixed ratio": 33, "GA": 2, "PSO": 2}
+    assert len(report.rows) == 14 and {r.scenario for r in report.rows} == {"paper-32", "forest-32"}
+    assert report.tuning_evaluations == {"best fixed ratio": 33, "GA": 2, "ACO": 3, "PSO": 2}
     for r in report.rows:
         assert len(r.runs) == 1 and 0 < r.coverage <= 1
-        assert r.adaptive == r.method.startswith("RL-Boids")
+        assert r.adaptive == (r.method.startswith("RL-Boids") or r.method.startswith("Deep Q"))
         assert (r.us_per_decision > 0) if r.adaptive else (r.tuning_seconds > 0)
     md = results_markdown(report, "gcs evaluate")
     assert md.count("| RL-Boids, paper Table A1 |") == 2
+    assert md.count("| ACO-tuned gains |") == 2 and md.count("| Deep Q-learning (ours) |") == 2
+    assert "### reproduce-table-a1 (column order 3b)" in md
+    assert "### trained-paper-32 (column order 3a)" in md

@@ -1,4 +1,5 @@
-"""``gcs evaluate``: RL-Boids (trained and paper tables) against the best fixed ratio, GA and PSO."""
+"""``gcs evaluate``: RL-Boids (trained and paper tables, DQN) against the best fixed ratio, GA, ACO
+and PSO, and Table A1 against our tables cell by cell."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from rich.console import Console
 from gcs.commands._args import nonneg_int, positive_int, writable_folder
 from gcs.config import ConfigError
 from gcs.config.scenario import load_scenario
+from gcs.rl.dqn import load_dqn
 from gcs.rl.evaluation import Report, evaluate, results_markdown
 from gcs.rl.qtable import load_qtable
 
@@ -44,6 +46,16 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     p.add_argument("--trained", default=str(CONFIGS / "qtables" / "trained-paper-32.yaml"))
     p.add_argument("--paper", default=str(CONFIGS / "qtables" / "paper-table-a1.yaml"))
+    p.add_argument(
+        "--reproduction",
+        default=str(CONFIGS / "qtables" / "reproduce-table-a1.yaml"),
+        help="table trained under the Table A1 reading, compared with Table A1 cell by cell",
+    )
+    p.add_argument(
+        "--dqn",
+        default=str(CONFIGS / "qtables" / "dqn-paper-32.json"),
+        help="Deep Q-learning network from gcs train --method dqn ('' to leave it out)",
+    )
     p.add_argument(
         "--seeds", type=positive_int, default=5, help="evaluation seeds (from --first-seed)"
     )
@@ -83,11 +95,14 @@ def evaluate_command(args: argparse.Namespace, console: Console, argv: list[str]
     train = load_scenario(args.scenario)
     held = [load_scenario(p) for p in args.held_out]
     trained, paper = load_qtable(args.trained), load_qtable(args.paper)
+    reproduction = load_qtable(args.reproduction) if args.reproduction else None
+    dqn = load_dqn(args.dqn) if args.dqn else None
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     with console.status("evaluating") as status:
         report = evaluate(
             train, held, trained, paper, seeds, list(range(args.tuning_seeds)), seed=args.seed,
             on_step=lambda msg: status.update(f"evaluating: {msg}"),
+            dqn=dqn, reproduction=reproduction,
         )  # fmt: skip
     command = "gcs evaluate " + " ".join(shlex.quote(a) for a in argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")

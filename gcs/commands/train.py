@@ -14,10 +14,12 @@ from rich.table import Table
 from gcs.commands._args import nonneg_int, positive_int, unit_interval, writable_folder
 from gcs.config import ConfigError
 from gcs.config.scenario import load_scenario
+from gcs.rl.actions import COLUMN_ORDERS, ORDER_3A, ColumnOrder
+from gcs.rl.dqn import DQNParams
 from gcs.rl.qlearning import QLearningParams, epsilon
 from gcs.rl.qtable import QTable, save_qtable
 from gcs.rl.states import STATE_LABELS, STATE_NAMES
-from gcs.rl.training import Trained, train_scenario
+from gcs.rl.training import Trained, TrainedDQN, train_dqn_scenario, train_scenario
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -35,7 +37,25 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--gamma", type=unit_interval(False, True), default=defaults.gamma, help="discount factor"
     )
     p.add_argument("--seed", type=nonneg_int, default=0, help="seed of the session generator")
+    p.add_argument(
+        "--column-order",
+        choices=COLUMN_ORDERS,
+        default=ORDER_3A,
+        help="Figure 3a's or 3b's column order for A1..A11 (default 3a, what missions fly)",
+    )
+    p.add_argument(
+        "--failure-ends",
+        action="store_true",
+        help="a -1 reward ends the session (terminal, no bootstrap): the Table A1 reading",
+    )
     p.add_argument("--name", default=None, help="table name (default trained-<scenario>)")
+    p.add_argument(
+        "--method",
+        choices=("table", "dqn"),
+        default="table",
+        help="table: tabular Q-learning (Algorithm 1, a Q-table YAML); dqn: Deep Q-learning over "
+        "continuous features (a JSON network file; --alpha is unused)",
+    )
     p.set_defaults(func=run)
 
 
@@ -66,6 +86,7 @@ def train_to_file(
     seed: int,
     console: Console,
     name: str | None = None,
+    order: ColumnOrder = ORDER_3A,
 ) -> Trained:
     """Train, write the table, print the summary; what ``gcs train`` runs."""
     scenario = load_scenario(scenario_path)
@@ -85,11 +106,13 @@ def train_to_file(
         def on_session(num: int, total: float) -> None:
             progress.update(task, advance=1, eps=epsilon(num), ret=total)
 
-        trained = train_scenario(scenario, params, seed, on_session, name=name)
+        trained = train_scenario(scenario, params, seed, on_session, name=name, order=order)
     elapsed = time.perf_counter() - t0
     header = (
         f"Trained by: gcs train {scenario_path} --out {out} --sessions {params.sessions} "
         f"--alpha {params.alpha:g} --gamma {params.gamma:g} --seed {seed}"
+        + (f" --column-order {order}" if order != ORDER_3A else "")
+        + (" --failure-ends" if params.failure_ends else "")
     )
     path = save_qtable(trained.table, out, header=header)
     table = QTable.from_file(trained.table)
@@ -104,12 +127,74 @@ def train_to_file(
     return trained
 
 
+def train_dqn_to_file(
+    scenario_path: str | Path,
+    out: str | Path,
+    params: DQNParams,
+    seed: int,
+    console: Console,
+    name: str | None = None,
+    order: ColumnOrder = ORDER_3A,
+) -> TrainedDQN:
+    """Train a DQN, write its JSON file, print a summary; what ``gcs train --method dqn`` runs."""
+    scenario = load_scenario(scenario_path)
+    t0 = time.perf_counter()
+    with Progress(
+        TextColumn("[bold]training DQN[/] {task.fields[scenario]}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("eps {task.fields[eps]:.1f}  return {task.fields[ret]:8.1f}"),
+        TimeElapsedColumn(),
+        console=console,
+    ) as progress:
+        task = progress.add_task(
+            "train", total=params.sessions, scenario=scenario.name, eps=1.0, ret=0.0
+        )
+
+        def on_session(num: int, total: float) -> None:
+            progress.update(task, advance=1, eps=epsilon(num), ret=total)
+
+        trained = train_dqn_scenario(scenario, params, seed, on_session, name=name, order=order)
+    path = trained.file.save(out)
+    r = trained.result.returns
+    k = max(1, len(r) // 10)
+    console.print(
+        f"{params.sessions} sessions, {trained.result.decisions} decisions in "
+        f"{time.perf_counter() - t0:.1f} s; mean return first {k}: {sum(r[:k]) / k:.1f}, "
+        f"last {k}: {sum(r[-k:]) / k:.1f}"
+    )
+    console.print(f"wrote {path}")
+    return trained
+
+
 def run(args: argparse.Namespace) -> int:
     console = Console()
     try:
-        params = QLearningParams(alpha=args.alpha, gamma=args.gamma, sessions=args.sessions)
+        if args.method == "dqn":
+            dparams = DQNParams(
+                gamma=args.gamma, sessions=args.sessions, failure_ends=args.failure_ends
+            )
+            writable_folder(Path(args.out).parent, f"--out {args.out}")
+            train_dqn_to_file(
+                args.scenario, args.out, dparams, args.seed, console, args.name, args.column_order
+            )
+            return 0
+        params = QLearningParams(
+            alpha=args.alpha,
+            gamma=args.gamma,
+            sessions=args.sessions,
+            failure_ends=args.failure_ends,
+        )
         writable_folder(Path(args.out).parent, f"--out {args.out}")
-        train_to_file(args.scenario, args.out, params, args.seed, console, name=args.name)
+        train_to_file(
+            args.scenario,
+            args.out,
+            params,
+            args.seed,
+            console,
+            name=args.name,
+            order=args.column_order,
+        )
     except (ConfigError, ValueError) as exc:
         print(f"gcs train: {exc}", file=sys.stderr)
         return 2

@@ -13,6 +13,14 @@ S4 ``4 * {1..5}``.
 A ratio becomes two gains through the *base gain* ``g``: the dominant gain equals ``g`` and the
 other is ``g / ratio``. Holding the larger gain at ``g`` keeps the discrete Boids step
 ``p += dt * u`` equally stiff for every action, so no action is unstable merely by being large.
+
+Column order. Figure 3b labels the same columns differently from 3a: A1..A5 ``k_coh = r_5..r_1
+k_rep`` (strongest contraction first), A6 ``k_rep = k_coh``, A7..A11 ``k_rep = r_1..r_5 k_coh``,
+so the columns run from most contracted to most expanded. Its S5 row prints ``k_rep = k_coh`` at
+both A6 and A11 and omits ``k_rep = 2 k_coh`` (and does not reverse S5's A1..A5); read as a
+typesetting slip, S1's pattern is applied to every state. ``ORDER_3A`` is the default and what
+every shipped table uses; ``ORDER_3B`` is the order under which Table A1 reads coherently
+(docs/rl-boids.md, "Appendix A reproduced").
 """
 
 from __future__ import annotations
@@ -36,6 +44,10 @@ STATE_RATIOS: tuple[tuple[float, ...], ...] = (
 )
 
 Dominant = Literal["coh", "rep", "equal"]
+ColumnOrder = Literal["3a", "3b"]
+ORDER_3A: ColumnOrder = "3a"
+ORDER_3B: ColumnOrder = "3b"
+COLUMN_ORDERS: tuple[ColumnOrder, ...] = (ORDER_3A, ORDER_3B)
 
 
 @dataclass(frozen=True)
@@ -88,25 +100,41 @@ def _check_action(action: int) -> int:
     return int(action)
 
 
-def actions_for_state(state: int) -> tuple[Action, ...]:
-    """The eleven actions of ``state`` (index 0..4)."""
+def actions_for_state(state: int, order: ColumnOrder = ORDER_3A) -> tuple[Action, ...]:
+    """The eleven actions of ``state`` (index 0..4) in Figure 3a's or 3b's column order."""
     ratios = STATE_RATIOS[_check_state(state)]
-    out = [Action(f"A{i + 1}", "coh", r) for i, r in enumerate(ratios)]
-    out += [Action(f"A{i + 6}", "rep", r) for i, r in enumerate(ratios)]
-    out.append(Action("A11", "equal", 1.0))
-    return tuple(out)
+    if order == ORDER_3A:
+        kinds: list[tuple[Dominant, float]] = [("coh", r) for r in ratios]
+        kinds += [("rep", r) for r in ratios]
+        kinds.append(("equal", 1.0))
+    elif order == ORDER_3B:
+        kinds = [("coh", r) for r in reversed(ratios)]
+        kinds.append(("equal", 1.0))
+        kinds += [("rep", r) for r in ratios]
+    else:
+        raise ValueError(f"order: expected one of {', '.join(COLUMN_ORDERS)}, got {order!r}")
+    return tuple(Action(f"A{i + 1}", d, r) for i, (d, r) in enumerate(kinds))
 
 
-ACTION_TABLE: tuple[tuple[Action, ...], ...] = tuple(actions_for_state(s) for s in range(N_STATES))
+def action_table(order: ColumnOrder = ORDER_3A) -> tuple[tuple[Action, ...], ...]:
+    """``[state][action]`` for every state in ``order``."""
+    return tuple(actions_for_state(s, order) for s in range(N_STATES))
 
 
-def action(state: int, index: int) -> Action:
-    return ACTION_TABLE[_check_state(state)][_check_action(index)]
+ACTION_TABLE: tuple[tuple[Action, ...], ...] = action_table(ORDER_3A)
+ACTION_TABLE_3B: tuple[tuple[Action, ...], ...] = action_table(ORDER_3B)
 
 
-def gains(state: int, index: int, base_gain: float) -> tuple[float, float]:
+def action(state: int, index: int, order: ColumnOrder = ORDER_3A) -> Action:
+    table = ACTION_TABLE_3B if order == ORDER_3B else ACTION_TABLE
+    return table[_check_state(state)][_check_action(index)]
+
+
+def gains(
+    state: int, index: int, base_gain: float, order: ColumnOrder = ORDER_3A
+) -> tuple[float, float]:
     """``(k_coh, k_rep)`` of action ``index`` (0..10) in ``state`` (0..4) at ``base_gain``."""
-    return action(state, index).gains(base_gain)
+    return action(state, index, order).gains(base_gain)
 
 
 def describe(state: int, index: int) -> str:

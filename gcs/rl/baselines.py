@@ -1,11 +1,18 @@
-"""Offline baselines for ``gcs evaluate``: the best single gain ratio, a genetic algorithm and particle
-swarm optimisation tuning one fixed ``(k_coh, k_rep)`` pair.
+"""Offline baselines for ``gcs evaluate``: the best single gain ratio, a genetic algorithm, ant colony
+optimisation and particle swarm optimisation tuning one fixed ``(k_coh, k_rep)`` pair.
 
 The paper (Section 1) reports that GA, ant colony and PSO reach results similar to RL but need many
 iterations, so they tune offline and cannot re-plan online when the situation changes. Here they
 search the gains in log space for the largest mean episode return (the same reward the Q-table is
-trained on) over training seeds of the training scenario. Both optimisers are small, textbook and
+trained on) over training seeds of the training scenario. The optimisers are small, textbook and
 take an injected ``np.random.Generator``; they maximise any ``fitness(x) -> float`` over a box.
+The default budgets are close: GA 10 + 5 x 8 = 50 evaluations, ACO 10 + 5 x 8 = 50, PSO 8 x 7 = 56.
+
+Ant colony over a continuous box is ACO_R (Socha and Dorigo 2008, the continuous form of the
+paper's reference [26]): an archive of the best solutions is the pheromone; each ant picks an
+archive member with a rank-based weight (Gaussian in rank, width ``q * archive``) and samples
+each coordinate from a Gaussian around it, its width ``xi`` times the archive's mean distance
+from that member.
 """
 
 from __future__ import annotations
@@ -80,6 +87,45 @@ def genetic_algorithm(
     return Tuned(pop[best].copy(), float(fit[best]), evals, time.perf_counter() - t0)
 
 
+def ant_colony(
+    fitness: Fitness,
+    bounds: np.ndarray,
+    rng: np.random.Generator,
+    archive: int = 10,
+    ants: int = 8,
+    iterations: int = 5,
+    q: float = 0.3,
+    xi: float = 0.85,
+) -> Tuned:
+    """ACO_R: archive of ``archive`` solutions, ``ants`` new ones per iteration; maximises."""
+    lo, hi = _bounds(bounds)
+    if archive < 2 or ants < 1 or iterations < 1 or not q > 0 or not xi > 0:
+        raise ValueError("archive must be >= 2, ants and iterations >= 1, q and xi > 0")
+    t0 = time.perf_counter()
+    pop = lo + rng.random((archive, len(lo))) * (hi - lo)
+    fit = np.array([fitness(x) for x in pop])
+    evals = archive
+    ranks = np.arange(archive)
+    w = np.exp(-(ranks**2) / (2.0 * (q * archive) ** 2))
+    w = w / w.sum()
+    for _ in range(iterations):
+        order = np.argsort(-fit)
+        pop, fit = pop[order], fit[order]
+        new = np.empty((ants, len(lo)))
+        for k in range(ants):
+            j = int(rng.choice(archive, p=w))
+            sigma = xi * np.abs(pop - pop[j]).sum(axis=0) / (archive - 1)
+            new[k] = np.clip(rng.normal(pop[j], sigma + 1e-12), lo, hi)
+        f_new = np.array([fitness(x) for x in new])
+        evals += ants
+        pop = np.vstack([pop, new])
+        fit = np.concatenate([fit, f_new])
+        keep = np.argsort(-fit)[:archive]
+        pop, fit = pop[keep], fit[keep]
+    best = int(np.argmax(fit))
+    return Tuned(pop[best].copy(), float(fit[best]), evals, time.perf_counter() - t0)
+
+
 def particle_swarm(
     fitness: Fitness,
     bounds: np.ndarray,
@@ -148,6 +194,19 @@ def tune_ga(
     )
     kc, kr = 10.0**t.x
     return FixedGains(float(kc), float(kr), name="GA-tuned gains"), t
+
+
+def tune_aco(
+    scenario: ScenarioConfig, seeds: Sequence[int], rng: np.random.Generator, **kw: int
+) -> tuple[FixedGains, Tuned]:
+    t = ant_colony(
+        lambda x: episode_return(scenario, 10.0 ** x[0], 10.0 ** x[1], seeds),
+        gain_bounds(scenario.base_gain),
+        rng,
+        **kw,
+    )
+    kc, kr = 10.0**t.x
+    return FixedGains(float(kc), float(kr), name="ACO-tuned gains"), t
 
 
 def tune_pso(

@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gcs.config.scenario import ScenarioConfig
-from gcs.rl.actions import N_ACTIONS
+from gcs.rl.actions import N_ACTIONS, ORDER_3A, ColumnOrder
 from gcs.rl.actions import gains as action_gains
 from gcs.rl.metrics import CollisionCounter, CoverageGrid, RunMetrics, contacts
-from gcs.rl.rewards import reward
+from gcs.rl.rewards import FAILURE, reward
 from gcs.rl.states import N_STATES, StateFeatures, features, state_from_features
 from gcs.swarm import (
     LeaderState,
@@ -77,8 +77,15 @@ class SwarmEnv:
     n_states = N_STATES
     n_actions = N_ACTIONS
 
-    def __init__(self, scenario: ScenarioConfig, record: bool = False, coverage: bool = False):
+    def __init__(
+        self,
+        scenario: ScenarioConfig,
+        record: bool = False,
+        coverage: bool = False,
+        order: ColumnOrder = ORDER_3A,
+    ):
         self.scenario = scenario
+        self.order = order
         self.params = scenario.controller_params()
         self.obstacles = ObstacleSet.from_world(scenario.world)
         self.geometry = scenario.geometry()
@@ -100,6 +107,7 @@ class SwarmEnv:
         self.t = 0.0
         self.steps = 0
         self.over = False
+        self.failed = False
         self.time_to_complete: float | None = None
         self.total_reward = 0.0
         self.timeline: list[Decision] = []
@@ -136,7 +144,7 @@ class SwarmEnv:
         """Apply action ``action`` (0..10) of the current state for one decision period."""
         if not self._started:
             raise RuntimeError("reset() must be called before step()")
-        kc, kr = action_gains(self.state, action, self.scenario.base_gain)
+        kc, kr = action_gains(self.state, action, self.scenario.base_gain, self.order)
         return self.step_gains(kc, kr, action)
 
     def step_gains(self, k_coh: float, k_rep: float, action: int = -1) -> tuple[float, int, bool]:
@@ -182,7 +190,9 @@ class SwarmEnv:
             self.params.boids.d0,
             self.reward_params,
             failed,
+            lag=float(np.linalg.norm(self.positions.mean(axis=0)[:2] - self.leader.position[:2])),
         )
+        self.failed = r == FAILURE
         self.total_reward += r
         self.timeline.append(Decision(t0, state, action, k_coh, k_rep, r, self.features))
         self.over = self.leader.done or self.t >= self.scenario.duration - 1e-9

@@ -1,7 +1,7 @@
 """``gcs evaluate``: RL-Boids against offline baselines on held-out seeds and a held-out scenario.
 
 Methods: RL-Boids with the table trained by this project, RL-Boids with the paper's Table A1, the
-best single fixed gain ratio, and GA- and PSO-tuned fixed gains. The baselines are tuned on the
+best single fixed gain ratio, and GA-, ant-colony- (ACO) and PSO-tuned fixed gains. The baselines are tuned on the
 training scenario with tuning seeds; every method is then flown on evaluation seeds that neither
 training nor tuning saw, in the training scenario and in a scenario never used for either.
 
@@ -20,7 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gcs.config.scenario import ScenarioConfig
-from gcs.rl.baselines import best_fixed_ratio, tune_ga, tune_pso
+from gcs.rl.appendix_a import Comparison, compare, comparison_markdown
+from gcs.rl.baselines import best_fixed_ratio, tune_aco, tune_ga, tune_pso
+from gcs.rl.dqn import DQNFile, DQNPolicy
 from gcs.rl.env import SwarmEnv
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.policies import Policy, TablePolicy, run_episode
@@ -83,9 +85,17 @@ class Report:
     tuning_seeds: list[int]
     tuning_evaluations: dict[str, int]
     seconds: float
+    table_a1: list[tuple[str, str, Comparison]] = field(default_factory=list)
 
 
-def _fly(scenario: ScenarioConfig, policy: Policy, seeds: Sequence[int], row: Row) -> None:
+def table_order(table: QTable) -> str:
+    """The column order a table was learned in (``provenance.column_order``, default 3a)."""
+    return table.file.provenance.column_order or "3a"
+
+
+def _fly(
+    scenario: ScenarioConfig, policy: Policy | DQNPolicy, seeds: Sequence[int], row: Row
+) -> None:
     env = SwarmEnv(scenario, coverage=True)
     for s in seeds:
         ep = run_episode(scenario, policy, np.random.default_rng(s), env=env)
@@ -103,7 +113,10 @@ def evaluate(
     seed: int = 0,
     ga: dict[str, int] | None = None,
     pso: dict[str, int] | None = None,
+    aco: dict[str, int] | None = None,
     on_step: Callable[[str], None] | None = None,
+    dqn: DQNFile | None = None,
+    reproduction: QTable | None = None,
 ) -> Report:
     """Tune the baselines, fly every method on every scenario and seed, and tabulate."""
     t0 = time.perf_counter()
@@ -113,9 +126,11 @@ def evaluate(
     fixed, t_fixed = best_fixed_ratio(train_scenario, tuning_seeds)
     note("genetic algorithm")
     ga_policy, t_ga = tune_ga(train_scenario, tuning_seeds, rng, **(ga or {}))
+    note("ant colony optimisation")
+    aco_policy, t_aco = tune_aco(train_scenario, tuning_seeds, rng, **(aco or {}))
     note("particle swarm optimisation")
     pso_policy, t_pso = tune_pso(train_scenario, tuning_seeds, rng, **(pso or {}))
-    methods: list[tuple[Callable[[ScenarioConfig], Policy], str, float]] = [
+    methods: list[tuple[Callable[[ScenarioConfig], Policy | DQNPolicy], str, float]] = [
         (
             lambda sc: TablePolicy(trained, sc.base_gain, name="RL-Boids, trained table"),
             "per state",
@@ -126,11 +141,27 @@ def evaluate(
             "per state",
             0.0,
         ),
+        *(
+            [
+                (
+                    lambda sc: DQNPolicy(dqn, sc.base_gain, name="Deep Q-learning (ours)"),
+                    "per decision",
+                    0.0,
+                )
+            ]
+            if dqn is not None
+            else []
+        ),
         (lambda sc: fixed, f"k_coh {fixed.k_coh:.3f}, k_rep {fixed.k_rep:.3f}", t_fixed.seconds),
         (
             lambda sc: ga_policy,
             f"k_coh {ga_policy.k_coh:.3f}, k_rep {ga_policy.k_rep:.3f}",
             t_ga.seconds,
+        ),
+        (
+            lambda sc: aco_policy,
+            f"k_coh {aco_policy.k_coh:.3f}, k_rep {aco_policy.k_rep:.3f}",
+            t_aco.seconds,
         ),
         (
             lambda sc: pso_policy,
@@ -148,11 +179,16 @@ def evaluate(
                 sc.name,
                 tuning_seconds=tuning,
                 gains=gains,
-                adaptive=isinstance(policy, TablePolicy),
+                adaptive=isinstance(policy, TablePolicy | DQNPolicy),
             )
             _fly(sc, policy, eval_seeds, row)
             rows.append(row)
+    a1 = [
+        (t.name, table_order(t), compare(t.values))
+        for t in (trained, *([reproduction] if reproduction is not None else []))
+    ]
     return Report(
+        table_a1=a1,
         rows=rows,
         train_scenario=train_scenario.name,
         held_out=[s.name for s in held_out],
@@ -161,6 +197,7 @@ def evaluate(
         tuning_evaluations={
             "best fixed ratio": t_fixed.evaluations,
             "GA": t_ga.evaluations,
+            "ACO": t_aco.evaluations,
             "PSO": t_pso.evaluations,
         },
         seconds=time.perf_counter() - t0,
@@ -225,4 +262,20 @@ def results_markdown(report: Report, command: str, context: str = "") -> str:
                 f"{r.mean_return:.0f} | {us} | {offline} |"
             )
         lines.append("")
+    if report.table_a1:
+        lines += [
+            "## Appendix A: Table A1 against our tables, cell by cell",
+            "",
+            "Each cell is `Table A1 / ours`, in the column order the table was learned in (the "
+            "paper's values are compared position by position); `*` marks the greedy action of "
+            "the row, `≠` a cell where one table has a failure (-1, or any negative value) and "
+            "the other has not. Rank corr: Spearman correlation of the row's values. The reading "
+            "behind each table and the sensitivity to alpha, gamma and the session count: "
+            'docs/rl-boids.md, "Appendix A reproduced".',
+            "",
+        ]
+        for name, order, c in report.table_a1:
+            lines += [f"### {name} (column order {order}): {c.summary()}", ""]
+            lines += comparison_markdown(c)
+            lines.append("")
     return "\n".join(lines)

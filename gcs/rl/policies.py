@@ -17,6 +17,7 @@ import numpy as np
 from gcs.config.scenario import ScenarioConfig
 from gcs.rl.actions import N_ACTIONS
 from gcs.rl.actions import gains as action_gains
+from gcs.rl.dqn import DQNPolicy, ObservingEnv
 from gcs.rl.env import SwarmEnv
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.qtable import QTable
@@ -95,7 +96,7 @@ class Episode:
 
 def run_episode(
     scenario: ScenarioConfig,
-    policy: Policy,
+    policy: Policy | DQNPolicy,
     rng: np.random.Generator,
     record: bool = False,
     coverage: bool = True,
@@ -109,7 +110,10 @@ def run_episode(
     for _ in range(max_decisions):
         t0 = time.perf_counter()
         env.classify()
-        action, kc, kr = policy.choose(env.state)
+        if isinstance(policy, DQNPolicy):
+            action, kc, kr = policy.choose_observed(env.state, ObservingEnv(env).observe())
+        else:
+            action, kc, kr = policy.choose(env.state)
         times.append(time.perf_counter() - t0)
         _, _, over = env.step_gains(kc, kr, action)
         if over:

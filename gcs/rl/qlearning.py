@@ -13,6 +13,11 @@ Algorithm 1, line by line:
 untried action is not favoured by its column number. As Algorithm 1 is written, every update
 bootstraps from ``x'``, including the last one of a session.
 
+Optionally (``failure_ends``), a failure (reward exactly ``failure_reward``, the paper's -1) ends
+the session there, as a terminal transition: its update uses ``r`` alone, no bootstrap. That is
+one reading under which Table A1's exact -1 cells can arise (docs/rl-boids.md, "Appendix A
+reproduced"); the default keeps Algorithm 1 as written.
+
 Eq 24: ``eps = 1 - 0.1 * floor(num / 10)`` with ``num`` the 0-based session index, clipped to
 ``[0, 1]``: sessions 0-9 explore fully, sessions 90-99 use ``eps = 0.1``.
 """
@@ -46,6 +51,7 @@ class Environment(Protocol):
 class QLearningParams:
     """alpha: learning rate in (0, 1]. gamma: discount in [0, 1). sessions: training sessions (>= 1).
     max_decisions: cap on decisions per session (>= 1), a bound on every session's loop.
+    failure_ends: a step rewarded exactly ``failure_reward`` ends the session, terminally.
     """
 
     alpha: float = 0.1
@@ -55,6 +61,8 @@ class QLearningParams:
     gamma: float = 0.5
     sessions: int = 100
     max_decisions: int = 10_000
+    failure_ends: bool = False
+    failure_reward: float = -1.0
 
     def __post_init__(self) -> None:
         if not (0 < self.alpha <= 1):
@@ -83,6 +91,16 @@ def td_update(
         raise ValueError(f"q: expected a (states, actions) table, got shape {q.shape}")
     out = q.copy()
     out[x, a] = q[x, a] + alpha * (r + gamma * q[x_next].max() - q[x, a])
+    return out
+
+
+def terminal_update(q: np.ndarray, x: int, a: int, r: float, alpha: float) -> np.ndarray:
+    """A copy of ``q`` with a terminal transition's update: ``Q(x, a) += alpha (r - Q(x, a))``."""
+    q = np.asarray(q, dtype=float)
+    if q.ndim != 2:
+        raise ValueError(f"q: expected a (states, actions) table, got shape {q.shape}")
+    out = q.copy()
+    out[x, a] = q[x, a] + alpha * (r - q[x, a])
     return out
 
 
@@ -129,7 +147,12 @@ def train(
         for _ in range(params.max_decisions):
             a = epsilon_greedy(int(policy[x]), env.n_actions, eps, rng)
             r, x_next, over = env.step(a)
-            q = td_update(q, x, a, r, x_next, params.alpha, params.gamma)
+            failed = params.failure_ends and r == params.failure_reward
+            if failed:
+                q = terminal_update(q, x, a, r, params.alpha)
+                over = True
+            else:
+                q = td_update(q, x, a, r, x_next, params.alpha, params.gamma)
             policy[x] = argmax_random(q[x], rng)
             visits[x, a] += 1
             total += r

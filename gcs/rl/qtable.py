@@ -23,7 +23,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from gcs.config.loader import FrozenModel, load_yaml_model
-from gcs.rl.actions import ACTION_LABELS, ACTION_TABLE, N_ACTIONS
+from gcs.rl.actions import ACTION_LABELS, N_ACTIONS, ORDER_3A, ColumnOrder, action_table
 from gcs.rl.states import N_STATES, STATE_DEFINITIONS, STATE_LABELS, STATE_NAMES, StateParams
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -60,6 +60,8 @@ class Provenance(FrozenModel):
     sessions: int | None = None
     alpha: float | None = None
     gamma: float | None = None
+    column_order: str | None = Field(default=None, description="Figure 3a or 3b (default 3a)")
+    failure_ends: bool | None = Field(default=None, description="a -1 ended the session")
     date: str = Field(min_length=1, description="ISO date the values were produced")
 
 
@@ -188,8 +190,14 @@ def build_table_file(
     base_gain: float,
     state_params: StateParams,
     provenance: Provenance,
+    order: ColumnOrder = ORDER_3A,
 ) -> QTableFile:
-    """A file model for ``values`` over this project's states and actions (``gcs.rl.actions``)."""
+    """A file model for ``values`` over this project's states and actions (``gcs.rl.actions``).
+
+    ``order`` is the column order the values were learned in; the file lists each column's gains,
+    so a loaded table flies the same gains whatever the order.
+    """
+    table = action_table(order)
     v = np.asarray(values, dtype=float)
     if v.shape != (N_STATES, N_ACTIONS):
         raise ValueError(f"values: expected shape {(N_STATES, N_ACTIONS)}, got {v.shape}")
@@ -210,7 +218,7 @@ def build_table_file(
                     "k_coh": round(a.gains(base_gain)[0], 9),
                     "k_rep": round(a.gains(base_gain)[1], 9),
                 }
-                for a in ACTION_TABLE[s]
+                for a in table[s]
             ]
             for s in range(N_STATES)
         },

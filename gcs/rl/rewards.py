@@ -10,6 +10,14 @@
 nearest other agent. Unlike the sum over all pairs it does not grow with a swarm that merely strings
 out, and it is zero for a collapsed swarm. The expansion criterion: the mean nearest-neighbour
 distance is at least ``expansion_ratio * d0`` (the swarm actually holds its Boids spacing).
+
+Two further failure conditions, off by default (0), read from the paper's wording for the
+Table A1 reproduction (docs/rl-boids.md, "Appendix A reproduced"):
+
+- ``lag_failure`` (obstacle states): "if agents fail to surmount obstacles": the swarm's centroid
+  ends the period more than this many metres from the virtual leader (it is held back).
+- ``split_failure`` (every state): an agent ends the period with no other agent within this many
+  metres (the swarm broke apart, e.g. around a column).
 """
 
 from __future__ import annotations
@@ -29,12 +37,21 @@ class RewardParams:
 
     safe_wall_distance: every agent must stay at least this far from the walls, m (>= 0).
     expansion_ratio: mean nearest-neighbour distance over ``d0`` the swarm must reach (> 0).
+
+    lag_failure: centroid-to-leader distance above which an obstacle state fails, m (0 = off).
+    split_failure: nearest-neighbour distance above which any state fails, m (0 = off).
     """
 
     safe_wall_distance: float = 1.0
     expansion_ratio: float = 0.8
+    lag_failure: float = 0.0
+    split_failure: float = 0.0
 
     def __post_init__(self) -> None:
+        for key in ("lag_failure", "split_failure"):
+            v = getattr(self, key)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"{key}: must be >= 0 (0 = off), got {v!r}")
         if not (np.isfinite(self.safe_wall_distance) and self.safe_wall_distance >= 0):
             raise ValueError(f"safe_wall_distance: must be >= 0, got {self.safe_wall_distance!r}")
         if not (np.isfinite(self.expansion_ratio) and self.expansion_ratio > 0):
@@ -103,8 +120,17 @@ def reward(
     d0: float,
     params: RewardParams,
     failed: bool,
+    lag: float = 0.0,
 ) -> float:
-    """The component that applies to ``state`` (the state in which the action was chosen)."""
+    """The component that applies to ``state`` (the state in which the action was chosen).
+
+    ``lag``: the swarm centroid's distance from the virtual leader at the end of the period, m.
+    """
+    if params.split_failure > 0:
+        nn = nearest_neighbour_distances(positions)
+        failed = failed or bool(np.any(nn[np.isfinite(nn)] > params.split_failure))
+    if state in OBSTACLE_STATES and params.lag_failure > 0:
+        failed = failed or lag > params.lag_failure
     if state in OBSTACLE_STATES:
         return obstacle_avoidance_reward(positions, failed)
     if state in DIFFUSION_STATES:
