@@ -1,7 +1,7 @@
 """Partial parameter overrides from YAML, built into the frozen dataclasses that own the defaults.
 
 A ``swarm:`` mapping in a scenario or mission file names only what it changes, section by section
-(``boids``, ``obstacles``, ``leader``, ``limits``) plus the top-level ``leader_gain`` and
+(``boids``, ``obstacles``, ``leader``, ``limits``, ``formation``) plus the top-level ``leader_gain`` and
 ``leader_max_speed``; everything else keeps the default of ``gcs.swarm.params``. The leader's speed
 is the world path's ``speed``, never an override, so it is set in one place.
 """
@@ -14,6 +14,7 @@ from typing import Any
 from gcs.swarm.params import (
     BoidsParams,
     ControllerParams,
+    FormationParams,
     LeaderParams,
     LimitParams,
     ObstacleParams,
@@ -24,6 +25,7 @@ SECTIONS: dict[str, type] = {
     "obstacles": ObstacleParams,
     "leader": LeaderParams,
     "limits": LimitParams,
+    "formation": FormationParams,
 }
 TOP_LEVEL = ("leader_gain", "leader_max_speed")
 

@@ -11,7 +11,8 @@ the neighbour part ``leader_gain * w2 * R`` is not (it is bounded through
 over the neighbourhood together with the Boids term, in one pass. Then ``limit_velocity``:
 the change from the previous command is limited to ``max_accel * dt`` (3-D norm), and the
 result is projected onto the speed box (horizontal speed scaled down to ``max_speed``,
-vertical speed clipped to ``max_vertical_speed``). Eq 4's ``p(k+1) = p(k) + u(k)`` becomes,
+vertical speed clipped to ``max_vertical_speed``). With ``params.formation`` on (Section 5's circle, ``gcs.swarm.formation``), the leader pull is
+replaced by the pull towards each agent's slot on the circle. Eq 4's ``p(k+1) = p(k) + u(k)`` becomes,
 on a real vehicle, ``p(k+1) = p(k) + T * u(k)`` with ``u`` a velocity setpoint held for one
 period ``T``.
 """
@@ -23,6 +24,7 @@ from numpy.typing import ArrayLike
 
 from gcs.swarm._arrays import FloatArray, points, positive, vector
 from gcs.swarm.boids import _gains, pairs
+from gcs.swarm.formation import formation_radius, slot_pull
 from gcs.swarm.obstacles import ObstacleSet, _obstacle_velocity
 from gcs.swarm.params import ControllerParams, LimitParams
 
@@ -119,12 +121,19 @@ def velocity_command(
         return np.zeros((0, 3))
     boids, leader = params.boids, params.leader
     d0 = boids.d0
+    if params.formation.enabled and n > 1:
+        # The circle's desired inter-agent distance is the Boids balance distance, so Boids
+        # and the slot pull agree on the spacing instead of fighting over it.
+        d0 = 2 * formation_radius(kc, kr, params.formation) * float(np.sin(np.pi / n))
     pr = pairs(p, boids, d0)
     d = pr.dist
     # Eqs 1-2 (gain along e_ij) plus eq 9's R_n = -e_ij / d, weighted as in eq 11.
     f = np.where(d > d0, kc * (d - d0), -kr * (d0 - d))
     f -= (params.leader_gain * leader.w2) / np.maximum(d, leader.repulsion_floor)
     u = pr.sum(f)
-    u += _leader_pull(p, lp, params)
+    if params.formation.enabled:  # Section 5: hold a slot on the circle around the leader
+        u += slot_pull(p, lp, kc, kr, params.formation, params.leader_max_speed)
+    else:
+        u += _leader_pull(p, lp, params)
     u += _obstacle_velocity(p, obstacles, params.obstacles)
     return _limit(u, prev, params.limits, period)

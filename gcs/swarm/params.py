@@ -134,6 +134,48 @@ class LimitParams:
 
 
 @dataclass(frozen=True)
+class FormationParams:
+    """Section 5's circular formation around the virtual leader (off while ``radius_m`` is 0).
+
+    Agent ``i`` of ``N`` (in mission order, among the vehicles flown) has its slot at the
+    desired angle ``phase_deg + 360 i / N`` (north = 0, east = 90) and the desired distance
+    ``R`` from the leader, so neighbours on the circle are ``2 R sin(pi / N)`` apart. ``R`` is
+    ``radius_m`` scaled by the learned gains: ``x = log(k_rep / k_coh) / log(ratio_span)``
+    clipped to [-1, 1]; ``R = radius_m * (1 + x (max_scale - 1))`` for ``x > 0`` (expansion)
+    and ``radius_m * (1 + x (1 - min_scale))`` for ``x < 0`` (contraction).
+
+    Attributes:
+        radius_m: nominal distance of every slot from the leader, m (0 = no formation).
+        gain_per_s: speed towards the slot per metre of error, 1/s.
+        phase_deg: desired angle of the first agent, degrees.
+        min_scale: radius factor at the strongest contraction (0 < min_scale <= 1).
+        max_scale: radius factor at the strongest expansion (>= 1).
+        ratio_span: the gain ratio at which the factor saturates (> 1).
+    """
+
+    radius_m: float = 0.0
+    gain_per_s: float = 1.0
+    phase_deg: float = 0.0
+    min_scale: float = 0.5
+    max_scale: float = 1.5
+    ratio_span: float = 50.0
+
+    def __post_init__(self) -> None:
+        _check("FormationParams", "radius_m", self.radius_m, strict=False)
+        _check("FormationParams", "gain_per_s", self.gain_per_s)
+        _check("FormationParams", "phase_deg", self.phase_deg, lo=-1e9)
+        _check("FormationParams", "min_scale", self.min_scale)
+        if self.min_scale > 1:
+            raise ValueError(f"FormationParams.min_scale must be <= 1, got {self.min_scale!r}")
+        _check("FormationParams", "max_scale", self.max_scale, lo=1.0, strict=False)
+        _check("FormationParams", "ratio_span", self.ratio_span, lo=1.0)
+
+    @property
+    def enabled(self) -> bool:
+        return self.radius_m > 0
+
+
+@dataclass(frozen=True)
 class ControllerParams:
     """Everything ``velocity_command`` needs besides the state and the learned gains.
 
@@ -145,6 +187,7 @@ class ControllerParams:
         leader_gain: speed per unit of the direction term ``D`` (eq 11), m/s.
         leader_max_speed: the pull towards the leader (``leader_gain * w1 * D_vl``) is saturated
             at this speed, m/s.
+        formation: the circular formation (off by default).
     """
 
     boids: BoidsParams = field(default_factory=BoidsParams)
@@ -153,6 +196,7 @@ class ControllerParams:
     limits: LimitParams = field(default_factory=LimitParams)
     leader_gain: float = 0.5
     leader_max_speed: float = 0.8
+    formation: FormationParams = field(default_factory=FormationParams)
 
     def __post_init__(self) -> None:
         _check("ControllerParams", "leader_gain", self.leader_gain, strict=False)
@@ -162,6 +206,7 @@ class ControllerParams:
             ("obstacles", ObstacleParams),
             ("leader", LeaderParams),
             ("limits", LimitParams),
+            ("formation", FormationParams),
         ):
             if not isinstance(getattr(self, name), cls):
                 raise ValueError(

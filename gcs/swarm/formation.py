@@ -1,0 +1,61 @@
+"""Section 5's circular formation: slots at desired distances and angles around the virtual leader.
+
+The paper's indoor experiment has the drones "follow [the virtual leader's] movements while
+maintaining the desired distance and angles" in a circle that expands and contracts. Here agent
+``i`` of ``N`` has a slot at angle ``phase + 360 i / N`` (north = 0 degrees, east = 90) and
+distance ``R`` from the leader; ``R`` follows the learned gains (``FormationParams``), so the
+Q-table's contraction and expansion actions shrink and widen the circle. With the formation on,
+``velocity_command`` replaces the pull towards the leader with the pull towards the slot (the
+slot moves with the leader); the Boids and obstacle terms stay, so the circle bends around
+obstacles and agents still keep apart.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gcs.swarm._arrays import FloatArray
+from gcs.swarm.params import FormationParams
+
+_TINY = 1e-12
+
+
+def formation_radius(k_coh: float, k_rep: float, params: FormationParams) -> float:
+    """The desired distance ``R`` from the leader for the gains ``k_coh``, ``k_rep``, m."""
+    x = math.log(max(k_rep, _TINY) / max(k_coh, _TINY)) / math.log(params.ratio_span)
+    x = min(1.0, max(-1.0, x))
+    scale = 1 + x * (params.max_scale - 1) if x > 0 else 1 + x * (1 - params.min_scale)
+    return params.radius_m * scale
+
+
+def slot_angles_rad(n: int, params: FormationParams) -> FloatArray:
+    """``(n,)`` desired angles around the leader, radians from north towards east."""
+    return np.radians(params.phase_deg) + 2 * np.pi * np.arange(n) / max(n, 1)
+
+
+def circle_slots(
+    leader_pos: FloatArray, n: int, radius: float, params: FormationParams
+) -> FloatArray:
+    """``(n, 3)`` slot positions (NED) on the circle of ``radius`` around the leader."""
+    a = slot_angles_rad(n, params)
+    out = np.repeat(np.asarray(leader_pos, dtype=float)[None, :], n, axis=0)
+    out[:, 0] += radius * np.cos(a)
+    out[:, 1] += radius * np.sin(a)
+    return out
+
+
+def slot_pull(
+    p: FloatArray,
+    leader_pos: FloatArray,
+    k_coh: float,
+    k_rep: float,
+    params: FormationParams,
+    max_speed: float,
+) -> FloatArray:
+    """``(N, 3)`` velocity towards each agent's slot, ``gain_per_s`` per metre, at most ``max_speed``."""
+    slots = circle_slots(leader_pos, len(p), formation_radius(k_coh, k_rep, params), params)
+    v = params.gain_per_s * (slots - p)
+    n = np.sqrt(np.einsum("nc,nc->n", v, v))
+    return np.asarray(v * (max_speed / np.maximum(n, max_speed))[:, None])

@@ -1,0 +1,32 @@
+# The paper's indoor experiment (Section 5) with its circular formation: three quadcopters hold
+# slots at the desired distance and angles (0, 120, 240 degrees) around the virtual leader; the
+# learned gains widen the circle (expansion) and shrink it (contraction) among the five obstacles.
+# Otherwise indoor-px4.yaml (PX4 vehicles reached the way PX4 SITL instances are, UDP 14540+i).
+# Provenance: the circle, the three drones and the obstacles' count are the paper's; the radius,
+# scale limits and gains are ours (docs/swarm.md, "Circular formation").
+fileversion: 1
+name: indoor-circle-px4
+world:
+  arena: {north: [-4.0, 4.0], east: [-3.0, 3.0], ceiling: 3.0}
+  obstacles:
+    - {kind: cylinder, center: [-1.5, 0.9], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [-0.4, -1.1], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [0.6, 1.0], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [1.6, -0.6], radius: 0.25, height: 2.5}
+    - {kind: cylinder, center: [2.2, 1.6], radius: 0.2, height: 2.5}
+  path:
+    waypoints: [[-3.0, 0.0], [3.0, 0.0]]
+    speed: 0.3
+# The simulated vehicles are configured as docs/operator-guide.md says real ones must be
+# (`gcs check` audits exactly these parameters before every flight).
+vehicles:
+  alpha: {autopilot: px4, link: "udpin:127.0.0.1:14540", sysid: 1, start: [-3.2, -0.6],
+    sim: &sim {params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4}}}
+  bravo: {autopilot: px4, link: "udpin:127.0.0.1:14541", sysid: 2, start: [-3.2, 0.6], sim: *sim}
+  charlie: {autopilot: px4, link: "udpin:127.0.0.1:14542", sysid: 3, start: [-2.4, 0.0], sim: *sim}
+qtable: ../qtables/trained-indoor-3.yaml
+flight:
+  altitude: 1.2
+  rate_hz: 50
+swarm:
+  formation: {radius_m: 0.5, gain_per_s: 3.0, phase_deg: 0.0, min_scale: 0.6, max_scale: 1.4}
