@@ -1,6 +1,7 @@
 # Held out: never used for training. 32 agents, the paper-32 swarm in a different layout: a forest
 # of columns beside the path, a 7 m doorway between two hanging spheres, a lone column, then a run
 # along the east wall.
+# Provenance: entirely ours (the paper has no held-out scenario); swarm parameters as paper-32.
 fileversion: 1
 name: forest-32
 description: held-out layout for gcs evaluate (forest, sphere doorway, lone column, wall run)

@@ -1,6 +1,9 @@
 # The paper's real-robot experiment (Section 5) in simulation: three quadcopters, five obstacles.
 # World, start points and altitude are those of missions/indoor-px4.yaml, so a table trained here
 # is trained on the room that mission flies in.
+# Provenance: from the paper (Section 5) three quadcopters, an indoor room, five obstacles, a
+# virtual leader. Ours: the room's size, the obstacles' places and sizes, the path, start points,
+# altitude, the controller's parameters (gcs.swarm.params defaults) and every threshold below.
 fileversion: 1
 name: indoor-3
 description: three quadcopters in an 8 m x 6 m room with five columns (Section 5)

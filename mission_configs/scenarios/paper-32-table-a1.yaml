@@ -9,7 +9,7 @@
 #   safe_wall_distance 1.5 (= wall_influence): "contact with walls" is entering the band where
 #     the wall already pushes the agent back.
 #
-# The 32 agents come from the paper (Section 4); the arena below is ours.
+# The 32 agents come from the paper (Section 4); every number below is ours (see paper-32.yaml).
 # North runs along the corridor. In order along the path: an open area where the swarm forms up,
 # a field of scattered columns, a 6 m doorway in a double row of columns (narrow passage), a second
 # open area, a stretch hugging the east wall, and a single large column before the goal.

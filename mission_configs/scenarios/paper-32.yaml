@@ -1,4 +1,9 @@
-# The paper's simulation (Section 4, Figure 4): 32 agents led through a corridor-like arena.
+# Our stand-in for the paper's simulation (Section 4, Figure 4): 32 agents led through a corridor.
+# Provenance: from the paper only the agent count (32), the Boids form (eqs 1-4), the virtual
+# leader (eqs 5-11), the kinds of situation (obstacles, narrow passages, walls, open space) and
+# the reward components. Ours, because the paper gives no numbers for them: the arena and every
+# obstacle, the path, speeds and limits, d0, d_com, the neighbour count, the obstacle and leader
+# gains, the classifier thresholds, the reward thresholds, dt, decision_period, base_gain.
 # North runs along the corridor. In order along the path: an open area where the swarm forms up,
 # a field of scattered columns, a 6 m doorway in a double row of columns (narrow passage), a second
 # open area, a stretch hugging the east wall, and a single large column before the goal.
