@@ -56,3 +56,25 @@ def test_training_is_deterministic_for_a_seed(short_paper: ScenarioConfig) -> No
     assert dump_qtable(a.table) == dump_qtable(b.table)
     assert a.result.returns == b.result.returns
     assert not np.array_equal(a.result.q, c.result.q)
+
+
+def test_gcs_train_writes_a_3b_table_and_a_dqn_that_load(
+    short_paper: ScenarioConfig, tmp_path: Path
+) -> None:
+    from gcs.cli import main
+    from gcs.rl.actions import ACTION_TABLE_3B
+    from gcs.rl.dqn import load_dqn
+
+    sc = tmp_path / "short.yaml"
+    sc.write_text(yaml.safe_dump(short_paper.model_dump(mode="json")))
+    table = tmp_path / "t.yaml"
+    argv = ["train", str(sc), "--out", str(table), "--sessions", "2", "--alpha", "1"]
+    assert main([*argv, "--gamma", "0", "--column-order", "3b", "--failure-ends"]) == 0
+    t = load_qtable(table)
+    assert t.file.provenance.column_order == "3b" and t.file.provenance.failure_ends
+    assert "--column-order 3b --failure-ends" in table.read_text().splitlines()[0]
+    assert [a.rule for a in t.file.actions["S1"]] == [a.rule() for a in ACTION_TABLE_3B[0]]
+    net = tmp_path / "d.json"
+    assert main(["train", str(sc), "--out", str(net), "--sessions", "2", "--method", "dqn"]) == 0
+    f = load_dqn(net)
+    assert f.provenance["sessions"] == 2 and f.net["sizes"][-1] == 11
