@@ -12,29 +12,31 @@ from hypothesis import strategies as st
 
 from gcs.mission.runner import RunOptions
 from gcs.record.controller_log import read_controller_log
-from gcs.swarm.formation import circle_slots, formation_radius
+from gcs.swarm.formation import circle_slots, formation_radius, slot_angles_rad
 from gcs.swarm.params import FormationParams
 from tests.flight_helpers import dry_run_on_a_busy_machine as dry_run
 from tests.flight_helpers import mission_variant
 
-# Stated tolerance of the circle in the dry run (docs/swarm.md, "Circular formation"): most of
-# the flight within these; the rest is the first seconds (the drones swing from their start
-# points to their slots) and a drone caught behind a column near the end of the path.
+# Stated tolerance of the circle in the dry run (docs/swarm.md, "Circular formation"), over the
+# flight from the leader's start to the end of its path; the tail beyond the 90th percentile is
+# a drone bending round a column.
 RADIUS_TOL_M = 0.15  # median distance error from the desired radius
-RADIUS_TOL_75_M = 0.25  # 75th percentile
-ANGLE_TOL_DEG = 15.0  # median angle error from 0, 120, 240 degrees
+RADIUS_TOL_90_M = 0.25  # 90th percentile
+ANGLE_TOL_DEG = 15.0  # median angle error from the slots' angles
+ANGLE_TOL_90_DEG = 35.0  # 90th percentile
 
 
 @given(
     n=st.integers(1, 12),
     radius=st.floats(0.1, 10.0),
     phase=st.floats(-360, 360),
+    westward=st.booleans(),
     lead=st.tuples(st.floats(-50, 50), st.floats(-50, 50), st.floats(-5, 0)),
 )
 def test_slots_sit_at_the_desired_distance_and_angles(
-    n: int, radius: float, phase: float, lead: tuple[float, float, float]
+    n: int, radius: float, phase: float, westward: bool, lead: tuple[float, float, float]
 ) -> None:
-    fp = FormationParams(radius_m=1.0, phase_deg=phase)
+    fp = FormationParams(radius_m=1.0, phase_deg=phase, westward=westward)
     leader = np.array(lead)
     s = circle_slots(leader, n, radius, fp)
     d = s - leader
@@ -44,8 +46,9 @@ def test_slots_sit_at_the_desired_distance_and_angles(
         gaps = np.linalg.norm(np.roll(s, -1, axis=0) - s, axis=1)
         np.testing.assert_allclose(gaps, 2 * radius * np.sin(np.pi / n), rtol=1e-6, atol=1e-9)
         ang = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
-        np.testing.assert_allclose(((ang - phase) % 360.0 + 1e-6) % 360.0 - 1e-6,
-                                   np.arange(n) * 360.0 / n, atol=1e-6)  # fmt: skip
+        step = -360.0 / n if westward else 360.0 / n
+        err = (ang - phase - step * np.arange(n) + 180.0) % 360.0 - 180.0
+        np.testing.assert_allclose(err, 0.0, atol=1e-6)
 
 
 @given(c=st.floats(1e-3, 10), r=st.floats(1e-3, 10))
@@ -73,10 +76,15 @@ def test_indoor_circle_mission_holds_the_circle_and_breathes(tmp_path: Path) -> 
     result = dry_run(mission, speed=6.0, options=opts)
     assert result.report.outcome == "completed", result.report.error
     assert result.collisions == []
+    events = "\n".join(result.report.events)
+    assert "separation below" not in events, events  # nobody crosses another to reach its slot
     folder = result.report.folder
     assert folder is not None
     ticks = read_controller_log(folder / "controller.log")
-    fp = FormationParams(radius_m=0.5, gain_per_s=3.0, min_scale=0.6, max_scale=1.4)
+    fp = FormationParams(
+        radius_m=0.5, gain_per_s=3.0, phase_deg=-120.0, westward=True, min_scale=0.6, max_scale=1.4
+    )
+    want = np.degrees(slot_angles_rad(3, fp))  # alpha -120, bravo 120 (= -240), charlie 0
     radius_err, angle_err, radii = [], [], []
     # From the leader's start along the path (formed up) until it reaches the last waypoint.
     start = next(i for i, t in enumerate(ticks) if any("formed up" in e for e in t.events))
@@ -89,7 +97,6 @@ def test_indoor_circle_mission_holds_the_circle_and_breathes(tmp_path: Path) -> 
         d = t.positions[:, :2] - t.leader[:2]
         radius_err.append(np.abs(np.hypot(d[:, 0], d[:, 1]) - R))
         ang = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
-        want = np.array([0.0, 120.0, 240.0])
         angle_err.append(np.abs((ang - want + 180.0) % 360.0 - 180.0))
         radii.append(R)
     assert len(radii) > 100
@@ -99,8 +106,8 @@ def test_indoor_circle_mission_holds_the_circle_and_breathes(tmp_path: Path) -> 
         f"angle error median {np.median(ae):.1f} deg, 90th pct {np.percentile(ae, 90):.1f} deg; "
         f"desired radius {min(radii):.2f}..{max(radii):.2f} m over {len(radii)} ticks"
     )
-    assert np.median(re) <= RADIUS_TOL_M and np.percentile(re, 75) <= RADIUS_TOL_75_M
-    assert np.median(ae) <= ANGLE_TOL_DEG
+    assert np.median(re) <= RADIUS_TOL_M and np.percentile(re, 90) <= RADIUS_TOL_90_M
+    assert np.median(ae) <= ANGLE_TOL_DEG and np.percentile(ae, 90) <= ANGLE_TOL_90_DEG
     # The learned gains widened and narrowed the circle as the situation changed.
     steps = np.diff(radii)
     assert np.any(steps > 0.01) and np.any(steps < -0.01)

@@ -32,7 +32,8 @@ def formation_radius(k_coh: float, k_rep: float, params: FormationParams) -> flo
 
 def slot_angles_rad(n: int, params: FormationParams) -> FloatArray:
     """``(n,)`` desired angles around the leader, radians from north towards east."""
-    return np.radians(params.phase_deg) + 2 * np.pi * np.arange(n) / max(n, 1)
+    step = -2 * np.pi if params.westward else 2 * np.pi
+    return np.radians(params.phase_deg) + step * np.arange(n) / max(n, 1)
 
 
 def circle_slots(

@@ -138,7 +138,8 @@ class FormationParams:
     """Section 5's circular formation around the virtual leader (off while ``radius_m`` is 0).
 
     Agent ``i`` of ``N`` (in mission order, among the vehicles flown) has its slot at the
-    desired angle ``phase_deg + 360 i / N`` (north = 0, east = 90) and the desired distance
+    desired angle ``phase_deg + 360 i / N`` (north = 0, east = 90; ``- 360 i / N`` with
+    ``westward``, so that mission order can follow the start points round) and the desired distance
     ``R`` from the leader, so neighbours on the circle are ``2 R sin(pi / N)`` apart. ``R`` is
     ``radius_m`` scaled by the learned gains: ``x = log(k_rep / k_coh) / log(ratio_span)``
     clipped to [-1, 1]; ``R = radius_m * (1 + x (max_scale - 1))`` for ``x > 0`` (expansion)
@@ -151,6 +152,7 @@ class FormationParams:
         min_scale: radius factor at the strongest contraction (0 < min_scale <= 1).
         max_scale: radius factor at the strongest expansion (>= 1).
         ratio_span: the gain ratio at which the factor saturates (> 1).
+        westward: slots follow mission order from north towards west instead of east.
     """
 
     radius_m: float = 0.0
@@ -159,8 +161,13 @@ class FormationParams:
     min_scale: float = 0.5
     max_scale: float = 1.5
     ratio_span: float = 50.0
+    westward: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.westward, bool):
+            raise ValueError(
+                f"FormationParams.westward must be true or false, got {self.westward!r}"
+            )
         _check("FormationParams", "radius_m", self.radius_m, strict=False)
         _check("FormationParams", "gain_per_s", self.gain_per_s)
         _check("FormationParams", "phase_deg", self.phase_deg, lo=-1e9)

@@ -1,5 +1,6 @@
 # The paper's indoor experiment (Section 5) with its circular formation: three quadcopters hold
-# slots at the desired distance and angles (0, 120, 240 degrees) around the virtual leader; the
+# slots at the desired distance and angles (-120, 120, 0 degrees: where alpha, bravo, charlie
+# start relative to the leader, so nobody crosses to reach its slot) around the virtual leader; the
 # learned gains widen the circle (expansion) and shrink it (contraction) among the five obstacles.
 # Otherwise indoor-px4.yaml (PX4 vehicles reached the way PX4 SITL instances are, UDP 14540+i).
 # Provenance: the circle, the three drones and the obstacles' count are the paper's; the radius,
@@ -29,4 +30,5 @@ flight:
   altitude: 1.2
   rate_hz: 50
 swarm:
-  formation: {radius_m: 0.5, gain_per_s: 3.0, phase_deg: 0.0, min_scale: 0.6, max_scale: 1.4}
+  formation: {radius_m: 0.5, gain_per_s: 3.0, phase_deg: -120.0, westward: true, min_scale: 0.6,
+    max_scale: 1.4}
