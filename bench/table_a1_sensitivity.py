@@ -88,6 +88,10 @@ def main() -> int:
                 print(f"S{s + 1}: " + " ".join(cells))
             agree = int(((p.failure_rate > 0.5) == (TABLE_A1 < 0)).sum())
             print(f"cells where 'fails more often than not' agrees with Table A1: {agree}/55")
+            # Five bandits, every cell visited: what gamma 0 and a small alpha converge to.
+            c = compare(p.mean_reward)
+            greedy = " ".join(f"A{r.greedy_ours + 1}" for r in c.rows)
+            print(f"mean reward per cell as a table: {c.summary()}; greedy {greedy}")
     return 0
 
 
