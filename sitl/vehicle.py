@@ -352,6 +352,12 @@ class Vehicle:
         self._setpoint_lost = False
         if mode.behaviour is Behaviour.RTL:
             self.rtl_phase = "climb"
+        if mode.behaviour is Behaviour.TAKEOFF:
+            # Switched to as a mode (SET_MODE, DO_SET_MODE) rather than by NAV_TAKEOFF, which
+            # sets its own target next: PX4 climbs to MIS_TAKEOFF_ALT above home.
+            alt = self.personality.takeoff_altitude(math.nan, self.home_amsl(), self._pdict())
+            home_down = float(self.home[2]) if self.home is not None else 0.0
+            self.takeoff_target = home_down - alt if alt is not None else float(self.body.pos[2])
         if mode.behaviour is Behaviour.EXTERNAL and self.personality.name != "px4":
             # ArduPilot enters GUIDED holding where it is; old targets do not carry over.
             self.setpoint = None
