@@ -70,6 +70,10 @@ _TAKEOFF_TOLERANCE = 0.1
 _OFFBOARD_MIN_PERIOD = 0.5  # s: a 2 Hz setpoint stream
 
 
+def _infinite(*arrays: np.ndarray) -> bool:
+    return any(bool(np.any(np.isinf(a))) for a in arrays)
+
+
 def _int(x: float) -> int:
     """A command parameter as an integer; NaN (\"unused\") reads as 0."""
     return round(x) if math.isfinite(x) else 0
@@ -629,6 +633,8 @@ class Vehicle:
             ]
         )
         frame = msg.coordinate_frame
+        if _infinite(pos, vel, acc):
+            return  # checked before the rotation below turns an infinity into NaN ("unset")
         if frame in (_M.MAV_FRAME_BODY_NED, _M.MAV_FRAME_BODY_OFFSET_NED):
             yaw = self.body.yaw
             c, s = math.cos(yaw), math.sin(yaw)
@@ -678,11 +684,16 @@ class Vehicle:
     ) -> None:
         if np.all(np.isnan(pos)) and np.all(np.isnan(vel)) and np.all(np.isnan(acc)):
             return
+        yaw_v = np.nan if mask & _M.POSITION_TARGET_TYPEMASK_YAW_IGNORE else float(yaw)
+        rate_v = np.nan if mask & _M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE else float(yaw_rate)
+        if _infinite(pos, vel, acc, np.array([yaw_v, rate_v])):
+            # NaN means "not commanded"; an infinity is a malformed target, and followed it
+            # would turn the vehicle's state into NaN. The whole setpoint is dropped (and
+            # does not count as a live stream).
+            return
         # ArduPilot ignores targets outside GUIDED; PX4 records the stream in any mode.
         if self.personality.name != "px4" and self.mode.behaviour is not Behaviour.EXTERNAL:
             return
-        yaw_v = np.nan if mask & _M.POSITION_TARGET_TYPEMASK_YAW_IGNORE else float(yaw)
-        rate_v = np.nan if mask & _M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE else float(yaw_rate)
         self.setpoint = Setpoint(pos, vel, acc, yaw_v, rate_v, now)
         self._setpoint_times.append(now)
         self._setpoint_lost = False
