@@ -100,6 +100,7 @@ class _Member:
         self.sent: list[Message] = []
         self.fired: set[str] = set()
         self.last_reject_report = -1e9
+        self.last_error_report = -1e9
 
 
 class Fleet:
@@ -306,6 +307,20 @@ class Fleet:
             self._members[name].vehicle.handle(msg, self.clock.now())
             self._flush(self._members[name], self.clock.now())
 
+    def receive_bytes(
+        self, name: str, data: bytes, peer: tuple[str, int] = ("127.0.0.1", 0)
+    ) -> None:
+        """Feed raw bytes to the link of vehicle ``name`` as if ``peer`` had sent them.
+
+        The same path as a datagram off the socket (parser per peer, routing by target system,
+        signing, link faults), without the socket: for fuzzing the wire handling in-process.
+        """
+        with self._lock:
+            spec = self._members[name].spec
+            self._ingest(spec.link, peer, data, self.clock.now())
+            for m in self._members.values():
+                self._flush(m, self.clock.now())
+
     def take_sent(self, name: str) -> list[Message]:
         """Messages a vehicle sent since the last call (kept only when ``network=False``)."""
         with self._lock:
@@ -445,7 +460,13 @@ class Fleet:
         self._release_delayed(t)
         for m in self._members.values():
             self._scheduled_faults(m, t)
-            m.vehicle.update(t)
+            try:
+                m.vehicle.update(t)
+            except Exception as exc:
+                # One vehicle's fault must not freeze the others (the tick runs them all).
+                if t - m.last_error_report >= 1.0:
+                    m.last_error_report = t
+                    self._record(m.spec.name, "error", f"update: {exc!r}", _M.MAV_SEVERITY_ERROR)
         if t - self._last_contact_check >= _CONTACT_PERIOD:
             self._last_contact_check = t
             self._check_contacts()
