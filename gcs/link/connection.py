@@ -507,10 +507,25 @@ class Link:
                         # readable yet empty: the stream's peer closed it
                         raise ConnectionError("connection closed by the peer")
                     return
-                for m in self._parser.parse_buffer(data) or ():
-                    self._dispatch(m, None)
+                self.receive(data)
         except Exception as e:  # a dead socket or device: stop reading, keep the error
             self._read_failed(e)
+
+    def receive(self, data: bytes, addr: Addr | None = None) -> None:
+        """Handle ``data`` as it came off the wire (from ``addr``, on a udpin link).
+
+        The readers call this path for each datagram or stream chunk; tests call this to feed
+        bytes in-process: a udpin link's pinning decides first, as for a real datagram.
+        """
+        if self._conn is None:
+            raise LinkOpenError(self.url, "link is not open")
+        if self.peers is not None:
+            if addr is None:
+                raise ValueError(f"link {self.url}: a udpin datagram needs its source address")
+            self._datagram(addr, data, self.clock.now())
+            return
+        for m in self._parser.parse_buffer(data) or ():
+            self._dispatch(m, None)
 
     def _read_failed(self, e: BaseException) -> None:
         log.error("link %s: read failed: %s", self.url, e)
@@ -540,23 +555,29 @@ class Link:
                     return
                 except ConnectionRefusedError:
                     continue  # ICMP for an earlier send to an address that has gone
-                if peers.sysids_at(addr) is None:
-                    if peers.is_pending(addr):
-                        for sysid, old in peers.promote(addr, now):
-                            self._repinned(sysid, old, addr, "its pinned address fell silent")
-                    if peers.sysids_at(addr) is None:
-                        self._from_unpinned(addr, view[:n], now)
-                        continue
-                data = bytes(view[:n])
-                peers.heard(addr, now)
-                parser = self._parsers.get(addr)
-                if parser is None:
-                    parser = self._parsers[addr] = _mav.MAVLink(None)
-                    parser.robust_parsing = True
-                for m in parser.parse_buffer(data) or ():
-                    self._dispatch(m, addr)
+                self._datagram(addr, view[:n], now)
         except Exception as e:
             self._read_failed(e)
+
+    def _datagram(self, addr: Addr, data: bytes | memoryview, now: float) -> None:
+        """One udpin datagram: the source address decides before any byte is parsed."""
+        peers = self.peers
+        assert peers is not None
+        if peers.sysids_at(addr) is None:
+            if peers.is_pending(addr):
+                for sysid, old in peers.promote(addr, now):
+                    self._repinned(sysid, old, addr, "its pinned address fell silent")
+            if peers.sysids_at(addr) is None:
+                self._from_unpinned(addr, data, now)
+                return
+        data = bytes(data)
+        peers.heard(addr, now)
+        parser = self._parsers.get(addr)
+        if parser is None:
+            parser = self._parsers[addr] = _mav.MAVLink(None)
+            parser.robust_parsing = True
+        for m in parser.parse_buffer(data) or ():
+            self._dispatch(m, addr)
 
     def _from_unpinned(self, addr: Addr, data: bytes | memoryview, now: float) -> None:
         """A datagram from an address no vehicle is pinned at: dropped unread, unless it may
