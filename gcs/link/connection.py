@@ -717,7 +717,8 @@ class Link:
             stats.signed += 1
         elif msg.get_msgbuf()[0] != _MAVLINK2_MAGIC:
             stats.mavlink1 += 1
-        state.handle(msg, now)
+        if not state.handle(msg, now):
+            return
         for key in (mtype, "*"):
             subs = self._subs.get(key)
             if not subs:

@@ -7,6 +7,7 @@ seconds (``gcs.clock``) at arrival, so staleness checks scale with a sped-up clo
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -165,6 +166,8 @@ class LinkStats:
     """Packets that came as MAVLink 1 (the GCS expects 2 throughout)."""
     signed: int = 0
     """Packets that carried a (verified, if we sign) MAVLink 2 signature."""
+    rejected: int = 0
+    """Packets that parsed but carried values no autopilot sends (``SANE``): dropped."""
     _last_seq: dict[int, int] = field(default_factory=dict, repr=False)
 
     @property
@@ -254,13 +257,21 @@ class VehicleState:
         return now - start
 
     # -- updates ---------------------------------------------------------------------------------
-    def handle(self, msg: Any, now: float) -> None:
-        """Apply one packet from this vehicle (routing by type through ``HANDLERS``)."""
+    def handle(self, msg: Any, now: float) -> bool:
+        """Apply one packet from this vehicle (routing by type through ``HANDLERS``).
+
+        False, and nothing changed, when ``SANE`` rejects it (a NaN position is no pose).
+        """
         mtype = msg.get_type()
+        sane = SANE.get(mtype)
+        if sane is not None and not sane(msg):
+            self.stats.rejected += 1
+            return False
         self.last[mtype] = msg
         handler = HANDLERS.get(mtype)
         if handler is not None:
             handler(self, msg, now)
+        return True
 
     def note_sent(self, msg_type: str, now: float) -> None:
         self.stats.sent += 1
@@ -400,3 +411,25 @@ HANDLERS: dict[str, Handler] = {
     "PARAM_VALUE": _on_param_value,
 }
 """Which telemetry updates which part of the state; anything else only lands in ``last``."""
+
+
+_REAL_PARAMS = frozenset({_mav.MAV_PARAM_TYPE_REAL32, _mav.MAV_PARAM_TYPE_REAL64})
+
+
+def _finite(*values: float) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+SANE: dict[str, Callable[[Any], bool]] = {
+    "LOCAL_POSITION_NED": lambda m: _finite(m.x, m.y, m.z, m.vx, m.vy, m.vz),
+    "ATTITUDE": lambda m: _finite(m.roll, m.pitch, m.yaw, m.rollspeed, m.pitchspeed, m.yawspeed),
+    "HOME_POSITION": lambda m: _finite(m.x, m.y, m.z),
+    # integer parameters may travel as any float bit pattern (bytewise encoding), real ones not
+    "PARAM_VALUE": lambda m: m.param_type not in _REAL_PARAMS or _finite(m.param_value),
+}
+"""Checks a packet must pass before it updates the state or reaches a subscriber.
+
+An autopilot without a valid estimate stops sending these rather than send NaN or infinity,
+so a non-finite field means a corrupted or forged packet; as a pose it would poison the
+controller and the failsafes (an infinitely distant neighbour is never too close).
+"""
