@@ -100,6 +100,26 @@ async def _non_finite_dropped(link: Link, frame: bytes) -> None:
     assert alpha.stats.rejected == 1
 
 
+# A frame cut off at the end of a datagram, or a corrupt length byte (0xff): pymavlink took the
+# next datagram's bytes as the rest of it and threw them all away with the bad CRC.
+CUT_OFF = packed(M.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3))[:7]
+LONG_LENGTH = b"\xfd\xff" + packed(M.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3))[2:]
+
+
+@pytest.mark.parametrize("junk", [CUT_OFF, LONG_LENGTH], ids=["cut-off", "length-255"])
+def test_pinned_bad_datagram_costs_no_following_datagram(junk: bytes) -> None:
+    async def body(link: Link) -> None:
+        alpha = link.attach(1, "alpha")
+        link.receive(junk)
+        pose = M.MAVLink_local_position_ned_message(2, 1.0, 2.0, -1.0, 0.0, 0.0, 0.0)
+        hb = M.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3)
+        link.receive(packed(pose) + packed(hb))  # one datagram, as PX4 packs a tick
+        assert alpha.position is not None and alpha.heartbeat is not None
+        assert link.bad_packets == 1
+
+    with_link(body)
+
+
 def test_gcs_link_survives_hostile_frames() -> None:
     with_link(_survives)
 

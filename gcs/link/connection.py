@@ -126,6 +126,22 @@ class _PinnedWriter:
                 self.errors += 1
 
 
+def _drop_partial_frame(mav: Any) -> bool:
+    """Forget the start of a frame left over from the previous datagram; True if there was one.
+
+    A UDP datagram holds whole frames (autopilots never split one across datagrams). Left in
+    the parser, a cut-off frame or a corrupt length byte would take the next datagram's bytes
+    as its payload, and pymavlink discards the whole claimed length when the CRC then fails:
+    one bad datagram would cost the vehicle's next telemetry burst.
+    """
+    if mav.buf_len() == 0:
+        return False
+    mav.buf = bytearray()
+    mav.buf_index = 0
+    mav.expected_length = _mav.HEADER_LEN_V1 + 2
+    return True
+
+
 class Link:
     """One connection; several vehicles may share it (routed by their system id)."""
 
@@ -180,6 +196,7 @@ class Link:
         self._verifier: SignatureVerifier | None = None
         self._unsigned_ok: frozenset[str] | None = None
         self._told: set[tuple[str, object]] = set()
+        self._udpout = self.url.startswith("udpout:")
 
     def __repr__(self) -> str:
         names = ", ".join(f"{v.name}={s}" for s, v in self._vehicles.items())
@@ -524,6 +541,8 @@ class Link:
                 raise ValueError(f"link {self.url}: a udpin datagram needs its source address")
             self._datagram(addr, data, self.clock.now())
             return
+        if self._udpout and _drop_partial_frame(self._parser):
+            self.bad_packets += 1
         for m in self._parser.parse_buffer(data) or ():
             self._dispatch(m, None)
 
@@ -576,6 +595,8 @@ class Link:
         if parser is None:
             parser = self._parsers[addr] = _mav.MAVLink(None)
             parser.robust_parsing = True
+        elif _drop_partial_frame(parser):
+            self.bad_packets += 1
         for m in parser.parse_buffer(data) or ():
             self._dispatch(m, addr)
 
