@@ -611,7 +611,8 @@ class Vehicle:
 
     # ------------------------------------------------------------- setpoints
     def _on_position_target_local(self, msg: Any, now: float) -> None:
-        if msg.coordinate_frame not in _LOCAL_FRAMES:
+        # Like PX4's and ArduPilot's receivers: for the autopilot component or every component
+        if msg.target_component not in (0, 1) or msg.coordinate_frame not in _LOCAL_FRAMES:
             return
         mask = msg.type_mask
         pos = np.array(
@@ -645,7 +646,7 @@ class Vehicle:
         self._accept_setpoint(pos, vel, acc, mask, msg.yaw, msg.yaw_rate, now)
 
     def _on_position_target_global(self, msg: Any, now: float) -> None:
-        if msg.coordinate_frame not in _GLOBAL_FRAMES:
+        if msg.target_component not in (0, 1) or msg.coordinate_frame not in _GLOBAL_FRAMES:
             return
         mask = msg.type_mask
         pos = np.full(3, np.nan)
