@@ -358,15 +358,19 @@ class Vehicle:
             self.rtl_phase = "climb"
         if mode.behaviour is Behaviour.TAKEOFF:
             # Switched to as a mode (SET_MODE, DO_SET_MODE) rather than by NAV_TAKEOFF, which
-            # sets its own target next: PX4 climbs to MIS_TAKEOFF_ALT above home.
-            alt = self.personality.takeoff_altitude(math.nan, self.home_amsl(), self._pdict())
-            home_down = float(self.home[2]) if self.home is not None else 0.0
-            self.takeoff_target = home_down - alt if alt is not None else float(self.body.pos[2])
+            # sets its own target next.
+            self.takeoff_target = self._default_takeoff_target()
         if mode.behaviour is Behaviour.EXTERNAL and self.personality.name != "px4":
             # ArduPilot enters GUIDED holding where it is; old targets do not carry over.
             self.setpoint = None
         if changed:
             self.event("mode", f"mode {mode.name}" + (f" ({reason})" if reason else ""))
+
+    def _default_takeoff_target(self) -> float:
+        """Down coordinate of a takeoff nobody gave a height: PX4's MIS_TAKEOFF_ALT above home."""
+        alt = self.personality.takeoff_altitude(math.nan, self.home_amsl(), self._pdict())
+        home_down = float(self.home[2]) if self.home is not None else 0.0
+        return home_down - alt if alt is not None else float(self.body.pos[2])
 
     @property
     def last_setpoint_time(self) -> float:
@@ -856,7 +860,9 @@ class Vehicle:
         behaviour = self.behaviour()
         hp = self.hold_point
         if behaviour is Behaviour.TAKEOFF:
-            assert self.takeoff_target is not None
+            if self.takeoff_target is None:
+                # armed again while still in the takeoff mode (a disarm clears the target)
+                self.takeoff_target = self._default_takeoff_target()
             target = np.array([hp[0], hp[1], self.takeoff_target])
             body.command(True, pos=target)
             if abs(body.pos[2] - self.takeoff_target) < _TAKEOFF_TOLERANCE:
