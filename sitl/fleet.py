@@ -17,6 +17,7 @@ import itertools
 import select
 import threading
 import time
+from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -151,6 +152,9 @@ class Fleet:
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self.ticks = 0
+        self.wire_counts: Counter[str] = Counter()
+        """What came off the wire: reads, bad (CRC, length, prefix), not_ours (addressed to a
+        system not on that link), routed (handed to one or more vehicles)."""
         try:
             for i, spec in enumerate(specs):
                 self._add(i, spec, now)
@@ -389,19 +393,24 @@ class Fleet:
             parser = _M.MAVLink(None, srcSystem=0, srcComponent=0)
             parser.robust_parsing = True
             self._parsers[key] = parser
+        counts = self.wire_counts
+        counts["reads"] += 1
         try:
             msgs = parser.parse_buffer(data) or []
         except _M.MAVError:
+            counts["bad"] += 1
             return
         members = self._by_link.get(url, {})
         for msg in msgs:
             if msg.get_type() == "BAD_DATA":
+                counts["bad"] += 1
                 continue
             target = getattr(msg, "target_system", 0) if "target_system" in msg.fieldnames else 0
             if target:
                 dest = [members[target]] if target in members else []
             else:
                 dest = list(members.values())
+            counts["routed" if dest else "not_ours"] += 1
             for m in dest:
                 self._receive(m, msg, now)
 

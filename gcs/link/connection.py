@@ -170,6 +170,8 @@ class Link:
         self._reader_fd: int | None = None
         self.unknown_systems: dict[int, int] = {}
         """Packets heard from system ids no attached vehicle has (a wrong sysid in the mission)."""
+        self.reads = 0
+        """Datagrams (or stream chunks) handed to ``receive``."""
         self.bad_packets = 0
         self.bad_signatures = 0
         """Signed packets whose signature is not the mission key's (or a replayed timestamp)."""
@@ -541,6 +543,7 @@ class Link:
                 raise ValueError(f"link {self.url}: a udpin datagram needs its source address")
             self._datagram(addr, data, self.clock.now())
             return
+        self.reads += 1
         if self._udpout and _drop_partial_frame(self._parser):
             self.bad_packets += 1
         for m in self._parser.parse_buffer(data) or ():
@@ -582,6 +585,7 @@ class Link:
         """One udpin datagram: the source address decides before any byte is parsed."""
         peers = self.peers
         assert peers is not None
+        self.reads += 1
         if peers.sysids_at(addr) is None:
             if peers.is_pending(addr):
                 for sysid, old in peers.promote(addr, now):
