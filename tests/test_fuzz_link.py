@@ -279,14 +279,37 @@ INF_BODY_POSITION = packed(
 )
 
 
-@pytest.mark.parametrize(
-    "frame", [INF_VELOCITY, INF_BODY_POSITION], ids=["inf-velocity", "inf-body-position"]
+# Setpoints for another component of vehicle 1, or for every system but another component:
+# the simulator flew them (PX4 and ArduPilot take only component 0 or their own).
+OTHER_COMPONENT = packed(
+    M.MAVLink_set_position_target_local_ned_message(
+        0, 1, 7, M.MAV_FRAME_LOCAL_NED, 0x0DC7, 0, 0, 0, 5.0, 0, 0, 0, 0, 0, 0, 0
+    ),
+    255,
 )
-def test_pinned_frames_leave_the_fleet_flying(frame: bytes) -> None:
-    gcs = LockstepGcs("px4")
+BROADCAST_OTHER_COMPONENT = packed(
+    M.MAVLink_set_position_target_global_int_message(
+        0, 0, 7, M.MAV_FRAME_GLOBAL, 29505, 0, 0, 0, -15.0, -1.7, 7.4, 0, 0, 0, 0, 0
+    ),
+    255,
+)
+
+
+@pytest.mark.parametrize(
+    ("autopilot", "frame"),
+    [
+        ("px4", INF_VELOCITY),
+        ("px4", INF_BODY_POSITION),
+        ("px4", OTHER_COMPONENT),
+        ("ardupilot", BROADCAST_OTHER_COMPONENT),
+    ],
+    ids=["inf-velocity", "inf-body-position", "other-component", "broadcast-other-component"],
+)
+def test_pinned_frames_leave_the_fleet_flying(autopilot: str, frame: bytes) -> None:
+    gcs = LockstepGcs(autopilot)
     gcs.take_off()
-    gcs.fleet.receive_bytes("alpha", frame, ("127.0.0.1", 40000))
-    for _ in range(100):
+    for _ in range(100):  # an attacker's stream, interleaved with ours
+        gcs.fleet.receive_bytes("alpha", frame, ("127.0.0.1", 40000))
         gcs.fleet.step(0.02)  # no hover setpoint in between: the frame's effect stays
         gcs.hover()
     assert_flying(gcs, frame.hex())
@@ -330,6 +353,8 @@ def test_flying_vehicle_survives_hostile_frames(autopilot: str) -> None:
         # the sender's port varies: the simulator keeps one parser per peer
         fleet.receive_bytes("alpha", f.data, ("127.0.0.1", 40000 + records % 7))
         if records % 20 == 0:
+            # physics first, with whatever the junk left as the last setpoint, then our own
+            fleet.step(0.02)
             gcs.hover()
             assert_flying(gcs, f"after {f.kind} frame {f.data.hex()}")
     errors = [e for e in fleet.events if e.kind == "error"]
@@ -338,7 +363,10 @@ def test_flying_vehicle_survives_hostile_frames(autopilot: str) -> None:
     for name in fleet.names:  # the neighbours took the forged orders, and stayed finite
         st = fleet[name].state()
         assert all(math.isfinite(v) for v in (*st.position, *st.velocity)), st
-    assert any(fleet[n].state().mode != gcs.flying_mode for n in ("bravo", "charlie"))
+    orders = ("mode", "armed", "disarmed", "reboot", "takeoff")
+    assert any(e.vehicle != "alpha" and e.kind in orders for e in fleet.events)
+    wire = fleet.wire_counts  # every outcome happened: CRC drops, strangers' and ours
+    assert wire["bad"] > 0 and wire["not_ours"] > 0 and wire["routed"] > 0
 
 
 def test_recompute_crc_makes_a_flipped_frame_parse() -> None:
@@ -363,3 +391,30 @@ def test_the_generator_is_reproducible_and_keeps_its_promises() -> None:
         for m in parser.parse_buffer(f.data) or []:
             if m.get_type() in ("COMMAND_LONG", "COMMAND_INT", "SET_MODE", "PARAM_SET"):
                 assert m.target_system not in (0, 1, 2, 3) or m.target_component not in (0, 1)
+
+
+def test_pinned_rearm_in_takeoff_mode_takes_off_again() -> None:
+    """Disarmed mid-climb in AUTO_TAKEOFF, then armed again: an assertion failed every tick."""
+    gcs = LockstepGcs("px4")
+    gcs.take_off()
+    fleet = gcs.fleet
+
+    def order(*params: float) -> None:
+        cmd = M.MAVLink_command_long_message(2, 1, *params)
+        fleet.receive_bytes("bravo", bytes(cmd.pack(GCS)), ("127.0.0.1", 40001))
+
+    order(M.MAV_CMD_DO_SET_MODE, 0, 1, 4, 2, 0, 0, 0, 0)  # AUTO_TAKEOFF
+    order(400, 0, 1, 0, 0, 0, 0, 0, 0)
+    for _ in range(25):
+        fleet.step(0.02)
+    order(400, 0, 0, 21196, 0, 0, 0, 0, 0)  # forced disarm in the air: it drops
+    for _ in range(100):
+        fleet.step(0.02)
+    assert not fleet["bravo"].state().armed
+    order(400, 0, 1, 0, 0, 0, 0, 0, 0)
+    for _ in range(400):
+        fleet.step(0.02)
+    st = fleet["bravo"].state()
+    assert st.armed and st.mode == "AUTO_LOITER"
+    assert st.position[2] == pytest.approx(-fleet["bravo"].param("MIS_TAKEOFF_ALT"), abs=0.15)
+    assert not [e for e in fleet.events if e.kind == "error"]
