@@ -150,6 +150,10 @@ class Personality(ABC):
 
     # PX4 can leave the ground on an offboard setpoint; ArduPilot needs NAV_TAKEOFF first.
     external_can_takeoff: bool = True
+    # The commands (COMMAND_LONG/INT) addressed to target system 0 it carries out; None = all
+    # (ArduPilot's routing takes broadcasts as its own). PX4's evaluate_target_ok takes only
+    # its own system id, but for two requests.
+    broadcast_commands: frozenset[int] | None = None
 
     def ev_loss_action(self, params: dict[str, float]) -> Failsafe:
         """What happens when the external-vision position goes stale in flight."""

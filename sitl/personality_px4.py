@@ -86,6 +86,9 @@ class PX4Personality(Personality):
     udp_send_peer = PeerPolicy.PIN_FIRST
     udp_listen_peer = PeerPolicy.PIN_FIRST
     version = (1, 14, 3)
+    broadcast_commands = frozenset(
+        {_M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, _M.MAV_CMD_REQUEST_PROTOCOL_VERSION}
+    )
     capabilities = (
         _M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
         | _M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT

@@ -481,6 +481,9 @@ class Vehicle:
     ) -> None:
         if msg.target_component not in (0, 1):
             return
+        allowed = self.personality.broadcast_commands
+        if msg.target_system == 0 and allowed is not None and command not in allowed:
+            return  # a broadcast order PX4 does not take (no ACK either)
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         self._src = src
         handler = self._commands.get(command)

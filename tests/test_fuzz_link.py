@@ -418,3 +418,20 @@ def test_pinned_rearm_in_takeoff_mode_takes_off_again() -> None:
     assert st.armed and st.mode == "AUTO_LOITER"
     assert st.position[2] == pytest.approx(-fleet["bravo"].param("MIS_TAKEOFF_ALT"), abs=0.15)
     assert not [e for e in fleet.events if e.kind == "error"]
+
+
+def test_pinned_broadcast_forced_disarm_is_not_a_px4_order() -> None:
+    """COMMAND_LONG to system 0: PX4 takes only its own system id (a forced disarm dropped it)."""
+    gcs = LockstepGcs("px4")
+    gcs.take_off()
+    disarm = M.MAVLink_command_long_message(0, 0, 400, 0, 0, 21196, 0, 0, 0, 0, 0)
+    gcs.fleet.receive_bytes("alpha", packed(disarm, 7, 1), ("127.0.0.1", 40000))
+    assert not [m for m in gcs.fleet.take_sent("alpha") if m.get_type() == "COMMAND_ACK"]
+    for _ in range(50):
+        gcs.hover()
+    assert_flying(gcs, "after a broadcast forced disarm")
+    # what PX4 does take from a broadcast: the capabilities request, answered
+    caps = M.MAVLink_command_long_message(0, 0, 520, 0, 1, 0, 0, 0, 0, 0, 0)
+    gcs.fleet.receive_bytes("alpha", packed(caps, 7, 1), ("127.0.0.1", 40000))
+    sent = [m.get_type() for m in gcs.fleet.take_sent("alpha")]
+    assert "AUTOPILOT_VERSION" in sent and "COMMAND_ACK" in sent
