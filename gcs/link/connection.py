@@ -743,7 +743,7 @@ class Link:
         elif msg.get_msgbuf()[0] != _MAVLINK2_MAGIC:
             stats.mavlink1 += 1
         if not state.handle(msg, now):
-            return
+            return False  # no autopilot sends such values: it reaches no subscriber
         for key in (mtype, "*"):
             subs = self._subs.get(key)
             if not subs:
