@@ -10,7 +10,10 @@ for signing and address pinning to stop; see ``sitl.fuzz``), so a vehicle that s
 lost to sheer volume: its receiver fell behind, and our setpoints, queued behind the junk,
 arrived too late for PX4's offboard-loss timer (figures in docs/performance.md). Prints frames per second sent, what each receiver did
 with what reached it (the kernel drops what a receiver cannot take in time), and whether the
-vehicle kept flying. No pass/fail.
+vehicle kept flying. The GCS's udpin link pins the vehicle's address, so the GCS half, coming
+from the sender's own port, is dropped unread (the in-process fuzz tests feed junk from the
+vehicle's address); a simulated PX4, like the real one, parses datagrams from anyone.
+No pass/fail.
 
     .venv/bin/python bench/bench_fuzz.py [--frames N] [--rate FRAMES_PER_S] [--quick]
 """
@@ -123,7 +126,7 @@ async def _run(frames: int, rate: float) -> dict[str, Any]:
             await asyncio.sleep(0.1)
         q.get()
         before = dict(fleet.wire_counts)
-        gcs_before = (link.reads, link.bad_packets, veh.state.stats.rejected)
+        gcs_before = (link.reads, link.bad_packets, veh.state.stats.rejected, link.dropped)
         t0 = time.perf_counter()
         go.set()
         while proc.is_alive():
@@ -144,6 +147,7 @@ async def _run(frames: int, rate: float) -> dict[str, Any]:
             "gcs_reads": link.reads - gcs_before[0],
             "gcs_bad": link.bad_packets - gcs_before[1],
             "gcs_rejected": veh.state.stats.rejected - gcs_before[2],
+            "gcs_dropped_unread": link.dropped - gcs_before[3],
             "gcs_unknown_systems": len(link.unknown_systems),
             "gcs_unknown_packets": sum(link.unknown_systems.values()),
             "gcs_link_error": link.error,
@@ -190,8 +194,9 @@ def main() -> None:
     print(
         f"gcs side: {r['gcs_reads']} datagrams read"
         f" ({r['gcs_reads'] / max(1, s['records']['gcs']):.0%} of the hostile ones sent; the"
-        f" vehicle's own count too); dropped as bad"
-        f" {r['gcs_bad']}, from {r['gcs_unknown_systems']} foreign system ids"
+        f" vehicle's own count too); dropped unread from an unpinned address"
+        f" {r['gcs_dropped_unread']}, dropped as bad {r['gcs_bad']}, from"
+        f" {r['gcs_unknown_systems']} foreign system ids"
         f" {r['gcs_unknown_packets']}, rejected as non-finite {r['gcs_rejected']};"
         f" crashes {0 if r['gcs_link_error'] is None else 1} ({r['gcs_link_error']!r})"
     )

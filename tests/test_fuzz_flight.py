@@ -4,8 +4,10 @@ The real runner flies three simulated PX4 vehicles (free ports on 127.0.0.1); al
 thread feeds ``sitl.fuzz`` frames to the vehicles (``Fleet.receive_bytes``) and a task feeds
 others to the GCS links (``Link.receive``). None is an order to a flying vehicle or believable
 news from one (those would be obeyed or believed, rightly: see ``sitl.fuzz``), so the flight
-must go as without them: completed, every vehicle landed and disarmed, no failsafe (bar
-the short holds a late pose causes on a loaded machine) and nothing amiss in the simulator.
+must go as without them: completed, every vehicle landed and disarmed, no failsafe and
+nothing amiss in the simulator. On the frames a GCS link gets: from the vehicle's own pinned
+address (noise on its link; pinning cannot sort that out), one in five from a stranger's.
+The flight runs on the suite's elastic clock, slowed by the machine's load.
 """
 
 from __future__ import annotations
@@ -20,10 +22,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
 from sitl.fleet import Fleet
 from sitl.fuzz import HostileFrames
+from tests.flight_helpers import dry_run_on_a_busy_machine as dry_run
 from tests.flight_helpers import mission_variant
 
 pytestmark = pytest.mark.slow
@@ -31,7 +33,8 @@ SPEED = 3.0
 SEED = 20231102
 SYSIDS = (1, 2, 3)
 RECORDS_PER_BATCH = 5
-BATCH_PERIOD_S = 0.02  # wall: ~250 hostile reads a second at each side
+BATCH_PERIOD_S = 0.02  # wall: ~250 hostile reads a second at the vehicles, and per GCS link
+STRANGER_AT = ("127.0.0.1", 41999)
 
 
 def test_dry_run_completes_under_hostile_traffic(tmp_path: Path) -> None:
@@ -73,9 +76,14 @@ def test_dry_run_completes_under_hostile_traffic(tmp_path: Path) -> None:
                 [lk for lk in runner.manager.links.values() if lk.is_open] if runner.manager else []
             )
             for link in links:
-                for _ in range(RECORDS_PER_BATCH):
+                # from the vehicle's own (pinned) address, where pinning cannot sort junk out,
+                # and now and then from a stranger's, which it drops unread
+                pinned = list(link.peers.address.values()) if link.peers is not None else []
+                if not pinned:
+                    continue
+                for i in range(RECORDS_PER_BATCH):
                     f = gen.frame()
-                    link.receive(f.data)
+                    link.receive(f.data, pinned[0] if i else STRANGER_AT)
                     sent["gcs"] += f.count
 
     opts = RunOptions(
@@ -84,18 +92,14 @@ def test_dry_run_completes_under_hostile_traffic(tmp_path: Path) -> None:
     opts.status = at_gcs
     started = time.monotonic()
     try:
-        result = dry_run(mission, speed=SPEED, options=opts, fleet_hook=at_vehicles)
+        result = dry_run(mission, SPEED, opts, fleet_hook=at_vehicles)
     finally:
         stop.set()
         for t in threads:
             t.join(5.0)
     report = result.report
     assert report.outcome == "completed", (report.error, report.events[-10:])
-    # A short hold while a pose is late is the runner coping with a loaded machine (it holds
-    # at 0.3 s of clock, 0.1 s of wall time here); anything else would be the junk's doing.
-    load = ("pose stale", "pose fresh again")
-    assert [f for f in report.failsafes if not f.split(": ", 2)[-1].startswith(load)] == []
-    assert not [f for f in report.failsafes if "landing" in f]
+    assert report.failsafes == [], report.failsafes
     assert result.ok and result.collisions == []
     for name, v in report.vehicles.items():
         assert v["landed"] and not v["armed"], f"{name}: {v}"

@@ -69,6 +69,20 @@ def with_link(body: Callable[[Link], Awaitable[None]]) -> None:
     asyncio.run(main())
 
 
+# udpin links pin each vehicle's address: the junk comes from the vehicles' own addresses (noise
+# on their links, a broken companion behind them), which the pinning cannot sort out, and from
+# a stranger's, which it drops unread.
+ALPHA_AT, BRAVO_AT, STRANGER_AT = ("127.0.0.1", 41001), ("127.0.0.1", 41002), ("127.0.0.1", 41999)
+HEARTBEAT = M.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3)
+
+
+def pin(link: Link, sysid: int, addr: tuple[str, int]) -> VehicleState:
+    state = link.attach(sysid, {1: "alpha", 2: "bravo"}.get(sysid, f"v{sysid}"))
+    link.receive(packed(HEARTBEAT, sysid), addr)
+    assert link.peers is not None and link.peers.address.get(sysid) == addr
+    return state
+
+
 # Frames found by this fuzzer that once got through; each must now be dropped.
 NAN_POSE = packed(M.MAVLink_local_position_ned_message(1, math.nan, 0.0, -1.0, 0.0, 0.0, 0.0))
 INF_POSE = packed(M.MAVLink_local_position_ned_message(1, 0.0, math.inf, -1.0, 0.0, 0.0, 0.0))
@@ -88,12 +102,12 @@ def test_pinned_non_finite_telemetry_is_dropped(frame: bytes) -> None:
 
 
 async def _non_finite_dropped(link: Link, frame: bytes) -> None:
-    alpha = link.attach(1, "alpha")
+    alpha = pin(link, 1, ALPHA_AT)
     seen: list[Any] = []
     link.subscribe("*", lambda s, m: seen.append(m))
     good = M.MAVLink_local_position_ned_message(2, 1.0, 2.0, -1.0, 0.0, 0.0, 0.0)
-    link.receive(packed(good))
-    link.receive(frame)
+    link.receive(packed(good), ALPHA_AT)
+    link.receive(frame, ALPHA_AT)
     assert alpha.position is not None and alpha.position.position.tolist() == [1.0, 2.0, -1.0]
     assert alpha.attitude is None and "COM_OF_LOSS_T" not in alpha.params
     assert [m.get_type() for m in seen] == ["LOCAL_POSITION_NED"]  # no subscriber saw it
@@ -109,12 +123,14 @@ LONG_LENGTH = b"\xfd\xff" + packed(M.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3
 @pytest.mark.parametrize("junk", [CUT_OFF, LONG_LENGTH], ids=["cut-off", "length-255"])
 def test_pinned_bad_datagram_costs_no_following_datagram(junk: bytes) -> None:
     async def body(link: Link) -> None:
-        alpha = link.attach(1, "alpha")
-        link.receive(junk)
+        alpha = pin(link, 1, ALPHA_AT)
+        link.receive(junk, ALPHA_AT)
         pose = M.MAVLink_local_position_ned_message(2, 1.0, 2.0, -1.0, 0.0, 0.0, 0.0)
-        hb = M.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3)
-        link.receive(packed(pose) + packed(hb))  # one datagram, as PX4 packs a tick
-        assert alpha.position is not None and alpha.heartbeat is not None
+        seen: list[str] = []
+        link.subscribe("*", lambda s, m: seen.append(m.get_type()))
+        # the next datagram, as PX4 packs a tick
+        link.receive(packed(pose) + packed(HEARTBEAT), ALPHA_AT)
+        assert seen == ["LOCAL_POSITION_NED", "HEARTBEAT"] and alpha.position is not None
         assert link.bad_packets == 1
 
     with_link(body)
@@ -125,8 +141,9 @@ def test_gcs_link_survives_hostile_frames() -> None:
 
 
 async def _survives(link: Link) -> None:
-    alpha, bravo = link.attach(1, "alpha"), link.attach(2, "bravo")
+    alpha, bravo = pin(link, 1, ALPHA_AT), pin(link, 2, BRAVO_AT)
     states = (alpha, bravo)
+    senders = [ALPHA_AT] * 8 + [BRAVO_AT, STRANGER_AT]
     routed: list[tuple[VehicleState, Any]] = []
     link.subscribe("*", lambda s, m: routed.append((s, m)))
     gen = HostileFrames(np.random.default_rng(SEED), side="gcs", protected=1, neighbours=(2, 3))
@@ -139,7 +156,7 @@ async def _survives(link: Link) -> None:
         before = [(s.heartbeat, s.landed_state) for s in states]
         routed.clear()
         try:
-            link.receive(f.data)
+            link.receive(f.data, senders[sum(kinds.values()) % len(senders)])
         except Exception as e:  # pragma: no cover - the message is the point
             pytest.fail(f"{f.kind} frame {f.data.hex()} raised {e!r}")
         for s, m in routed:
@@ -155,6 +172,7 @@ async def _survives(link: Link) -> None:
     # every outcome happened: CRC drops, foreign systems, rejected values, handled packets
     assert link.bad_packets > FRAMES // 10
     assert len(link.unknown_systems) > 100
+    assert link.dropped > 0  # the stranger's datagrams, unread
     assert alpha.stats.rejected > 0 and alpha.stats.received > alpha.stats.rejected
 
 
@@ -163,8 +181,7 @@ def test_forged_acks_answer_no_request() -> None:
 
 
 async def _forged_acks(link: Link) -> None:
-    alpha = link.attach(1, "alpha")
-    link.receive(packed(M.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3)))
+    alpha = pin(link, 1, ALPHA_AT)
     policy = CommandPolicy(timeout=30.0, attempts=1)
     arm = M.MAV_CMD_COMPONENT_ARM_DISARM
     request = asyncio.create_task(send_command(link, alpha, arm, (1.0,), policy=policy))
@@ -181,11 +198,11 @@ async def _forged_acks(link: Link) -> None:
         packed(M.MAVLink_command_ack_message(arm, M.MAV_RESULT_DENIED, 0, 0, 255, 1)),
     ]
     for data in forged:
-        link.receive(data)
+        link.receive(data, ALPHA_AT)
     await asyncio.sleep(0)
     assert not request.done(), "a forged ACK answered the request"
     real = M.MAVLink_command_ack_message(arm, M.MAV_RESULT_ACCEPTED, 0, 77, 255, 190)
-    link.receive(packed(real))
+    link.receive(packed(real), ALPHA_AT)
     ack = await asyncio.wait_for(request, 5.0)
     assert ack.result == M.MAV_RESULT_ACCEPTED and ack.result_param2 == 77
 
