@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import logging
 import math
 import multiprocessing as mp
 import os
@@ -176,6 +177,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="10^5 frames")
     args = ap.parse_args()
     frames = 100_000 if args.quick else args.frames
+    # the link's drop alarms (one a second while the flood lasts) are counted below instead
+    logging.getLogger("gcs.link").setLevel(logging.ERROR)
     r = asyncio.run(_run(frames, args.rate))
     s = r["sender"]
     total = sum(s["sent"].values())
