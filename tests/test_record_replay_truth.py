@@ -436,3 +436,27 @@ def test_replay_measures_against_what_the_flight_enforced(tmp_path: Path) -> Non
     assert params.hard_min == mission.safety.min_separation == SafetyParams().min_separation
     assert params.d0 == mission.controller_params().boids.d0
     assert resolve_params(fl, d0=2.5, hard_min=0.7) == type(params)(d0=2.5, hard_min=0.7)
+
+
+def test_a_recorded_non_finite_pose_is_no_position() -> None:
+    """NaN or inf in a recorded LOCAL_POSITION_NED (a faulty or hostile sender) is left out of
+    the track, so separations stay finite and no warning reaches the console."""
+    import warnings
+
+    from gcs.record.tlog_metrics import SourceTrack, pair_distances
+
+    a, b = SourceTrack(sysid=1), SourceTrack(sysid=2)
+    for k in range(20):
+        t = 0.1 * k
+        bad = k in (5, 6)
+        a.pose_t.append(t)
+        a.pose.append((float("nan") if bad else 0.0, float("inf") if bad else 0.0, -1, 0, 0, 0))
+        b.pose_t.append(t)
+        b.pose.append((2.0, 0.0, -1.0, 0.0, 0.0, 0.0))
+    ta, pa, _ = a.poses()
+    assert len(ta) == 18 and np.all(np.isfinite(pa))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        d = pair_distances({1: (ta, pa), 2: b.poses()[:2]})
+    best = d.minimum()
+    assert best is not None and best[0] == pytest.approx(2.0)

@@ -143,6 +143,10 @@ class SourceTrack:
             keep_ids = [i for i, s in enumerate(self.streams) if s is main or not s.overlaps(main)]
             keep = np.isin(np.array(self.pose_stream, dtype=int), keep_ids)
             t, arr = t[keep], arr[keep]
+        # A non-finite position is no position (the link layer drops them in flight too); a
+        # recorded one from a faulty or hostile sender must not become a distance of NaN.
+        finite = np.all(np.isfinite(arr[:, :3]), axis=1)
+        t, arr = t[finite], arr[finite]
         return t, arr[:, :3], arr[:, 3:]
 
     def setpoint_rate(self) -> float:
