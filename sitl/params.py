@@ -40,7 +40,8 @@ PX4_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_DISARM_LAND", 2.0, REAL32),
     ParamSpec("COM_DISARM_PRFLT", 10.0, REAL32),
     ParamSpec("COM_ARM_WO_GPS", 1, INT32),
-    ParamSpec("COM_LOW_BAT_ACT", 0, INT32),
+    # 3 as PX4 1.16 SITL reports it (the firmware's own default is 0, Warning).
+    ParamSpec("COM_LOW_BAT_ACT", 3, INT32),
     ParamSpec("COM_POS_FS_DELAY", 1.0, REAL32),
     ParamSpec("NAV_DLL_ACT", 0, INT32),
     ParamSpec("NAV_RCL_ACT", 2, INT32),
@@ -64,6 +65,8 @@ PX4_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("BAT_LOW_THR", 0.15, REAL32),
     ParamSpec("BAT_CRIT_THR", 0.07, REAL32),
     ParamSpec("BAT_EMERGEN_THR", 0.05, REAL32),
+    ParamSpec("BAT1_N_CELLS", 4, INT32),
+    ParamSpec("BAT1_CAPACITY", -1.0, REAL32),
     ParamSpec("SYS_AUTOSTART", 4001, INT32),
 )
 
@@ -92,6 +95,8 @@ ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("BATT_CAPACITY", 3300, INT32),
     ParamSpec("BATT_LOW_VOLT", 10.5, REAL32),
     ParamSpec("BATT_CRT_VOLT", 0.0, REAL32),
+    ParamSpec("BATT_LOW_MAH", 0.0, REAL32),
+    ParamSpec("BATT_CRT_MAH", 0.0, REAL32),
     ParamSpec("BATT_FS_LOW_ACT", 0, INT8),
     ParamSpec("BATT_FS_CRT_ACT", 0, INT8),
     ParamSpec("RTL_ALT", 1500, INT16),

@@ -6,8 +6,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from gcs.check import keys_doc
-from gcs.check.rules import RULES
+from gcs.check import keys_doc, rules_doc
+from gcs.check.rules import RULES, Ref
 from gcs.config.mission import MissionConfig
 
 GUIDE = Path(__file__).resolve().parents[1] / "docs" / "operator-guide.md"
@@ -47,3 +47,28 @@ def test_every_audited_parameter_is_explained() -> None:
 def test_the_guide_has_no_placeholders() -> None:
     text = GUIDE.read_text(encoding="utf-8")
     assert not re.search(r"\b[A-Z]+_TABLE\b", text)
+
+
+def test_the_guides_rule_tables_are_the_rule_tables() -> None:
+    text = GUIDE.read_text(encoding="utf-8")
+    for name in rules_doc.SECTIONS:
+        have = rules_doc.current_block(text, name)
+        assert have is not None, f"the guide lost its rules:{name} markers"
+        assert have == rules_doc.block(name), (
+            f"docs/operator-guide.md's {name} table differs from gcs/check/rules.py; run "
+            "`python -m gcs.check.rules_doc docs/operator-guide.md`"
+        )
+
+
+def test_every_reference_a_rule_table_names_is_explained() -> None:
+    text = GUIDE.read_text(encoding="utf-8")
+    refs = {
+        v.name
+        for rules in rules_doc.SECTIONS.values()
+        for r in rules
+        for v in (*r.values, r.lo, r.hi, r.fix)
+        if isinstance(v, Ref)
+    }
+    legend = text.split("<!-- rules:", 1)[0]  # named before the first table
+    missing = sorted(n for n in refs if f"`{n}`" not in legend)
+    assert not missing, f"the guide does not explain {missing}"

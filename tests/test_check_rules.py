@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from pymavlink import mavutil
 
 from gcs.check.audit import evaluate, fix_value, fixes, holds
+from gcs.check.battery import battery_refs
 from gcs.check.context import fence_refs, mission_context
 from gcs.check.identity import identity_checks, swarm_checks
 from gcs.check.model import MissionContext, VehicleInfo, VehiclePlan
@@ -34,6 +35,8 @@ REFS = {
     "fence_alt_max_m": 7.0,
     "ceiling_m": 3.0,
 }
+_M = load_mission(MISSION)
+REFS.update(battery_refs(_M, _M.vehicles["alpha"]))  # the indoor mission's pack and flight
 
 values = st.one_of(
     st.integers(min_value=-5, max_value=300).map(float),

@@ -90,9 +90,23 @@ def test_unsafe_defaults_fail_and_fix_makes_the_second_check_pass(
     ctx = mission_context(mission, pose_source="mocap", site="indoor")
     clock = ScaledClock(SPEED)
     must_fail = (
-        ("COM_OBL_RC_ACT", "COM_RCL_EXCEPT", "COM_RC_IN_MODE", "EKF2_EV_CTRL", "EKF2_HGT_REF")
+        (
+            "COM_OBL_RC_ACT",
+            "COM_RCL_EXCEPT",
+            "COM_RC_IN_MODE",
+            "EKF2_EV_CTRL",
+            "EKF2_HGT_REF",
+            "COM_LOW_BAT_ACT",  # 3 (Return at critical) as PX4 SITL ships it
+        )
         if autopilot == "px4"
-        else ("VISO_TYPE", "EK3_SRC1_POSXY", "EK3_SRC1_YAW", "FENCE_ACTION")
+        else (
+            "VISO_TYPE",
+            "EK3_SRC1_POSXY",
+            "EK3_SRC1_YAW",
+            "FENCE_ACTION",
+            "BATT_FS_CRT_ACT",  # 0 (None) with no pilot
+            "BATT_LOW_VOLT",  # 10.5 V, a 3S level, on the simulated 4S pack
+        )
     )
 
     async def scenario(fleet: Fleet) -> tuple[CheckReport, CheckReport, int]:
@@ -115,8 +129,12 @@ def test_unsafe_defaults_fail_and_fix_makes_the_second_check_pass(
         if autopilot == "px4":
             assert fleet["alpha"].param("COM_RCL_EXCEPT") == 4
             assert fleet["bravo"].param("EKF2_EV_CTRL") == 11
+            assert fleet["charlie"].param("COM_LOW_BAT_ACT") == 2
         else:
             assert fleet["alpha"].param("EK3_SRC1_POSXY") == 6
+            # 3.6 V a cell of the simulated 4S pack, the value derived from the mission's pack
+            assert fleet["bravo"].param("BATT_LOW_VOLT") == pytest.approx(14.4, abs=1e-5)
+            assert fleet["charlie"].param("BATT_FS_CRT_ACT") == 1
     assert first.vehicles["alpha"].info.flight_sw_version is not None  # AUTOPILOT_VERSION read
 
 

@@ -12,7 +12,8 @@ directly and the rest is inferred, in this order (an explicit argument always wi
 
 The fence numbers rules refer to are derived from the arena: the horizontal fence must reach
 the arena corner farthest from the vehicle's start (plus a margin), the vertical fence the
-ceiling (plus a margin). Defaults live here and nowhere else.
+ceiling (plus a margin). The battery numbers come from ``gcs.check.battery``. Defaults live
+here and nowhere else.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 import math
 from typing import Literal
 
+from gcs.check.battery import battery_refs
 from gcs.check.model import MissionContext, VehiclePlan
 from gcs.config.mission import MissionConfig
 
@@ -76,7 +78,7 @@ def mission_context(
             autopilot=v.autopilot,
             link=v.link,
             sysid=v.sysid,
-            refs=fence_refs(mission, (v.start[0], v.start[1])),
+            refs={**fence_refs(mission, (v.start[0], v.start[1])), **battery_refs(mission, v)},
         )
         for name, v in mission.vehicles.items()
     }

@@ -59,6 +59,11 @@ class CheckReport:
     def failures(self) -> list[Verdict]:
         return [v for v in self.verdicts if v.verdict == "fail"]
 
+    def _vehicle_json(self, name: str, report: VehicleReport) -> dict[str, object]:
+        plan = self.context.vehicles.get(name)
+        # the numbers the rules were resolved against (fence sizes, battery fractions)
+        return {**report.to_json(), "mission_numbers": dict(plan.refs) if plan else {}}
+
     def to_json(self) -> dict[str, object]:
         return {
             "mission": self.context.mission,
@@ -70,7 +75,7 @@ class CheckReport:
             },
             "outcome": self.outcome,
             "passes": audit_passes(self),
-            "vehicles": {n: r.to_json() for n, r in self.vehicles.items()},
+            "vehicles": {n: self._vehicle_json(n, r) for n, r in self.vehicles.items()},
             "notes": list(self.notes),
         }
 

@@ -118,6 +118,18 @@ AP_SRC_XY = {0: "None", 3: "GPS", 4: "Beacon", 5: "OpticalFlow", 6: "ExternalNav
 AP_SRC_Z = {0: "None", 1: "Baro", 2: "RangeFinder", 3: "GPS", 4: "Beacon", 6: "ExternalNav"}
 AP_SRC_YAW = {0: "None", 1: "Compass", 2: "GPS", 3: "GPS+Compass", 6: "ExternalNav", 8: "GSF"}
 AP_VISO = {0: "None", 1: "MAVLink", 2: "IntelT265", 3: "VOXL"}
+PX4_LOW_BAT_ACT = {0: "Warning", 2: "Land", 3: "Return at critical, Land at emergency"}
+AP_BATT_FS = {
+    0: "None",
+    1: "Land",
+    2: "RTL",
+    3: "SmartRTL or RTL",
+    4: "SmartRTL or Land",
+    5: "Terminate",
+    6: "Auto DO_LAND_START or RTL",
+    7: "Brake or Land",
+}
+AP_BATT_MONITOR = {0: "Disabled", 3: "Analog voltage only", 4: "Analog voltage and current"}
 AP_FS_GCS = {
     0: "Disabled",
     1: "RTL",
@@ -149,6 +161,18 @@ FENCE_RADIUS_MAX = Ref("fence_radius_max_m")
 FENCE_ALT = Ref("fence_alt_m")  # the arena ceiling + margin
 FENCE_ALT_MAX = Ref("fence_alt_max_m")
 CEILING = Ref("ceiling_m")
+# battery numbers (gcs.check.battery): the pack, and fractions of it the mission needs
+PACK_CELLS = Ref("pack_cells")
+PACK_MAH = Ref("pack_capacity_mah")
+BAT_RESERVE = Ref("bat_reserve_frac")  # a landing from mission altitude plus a reserve
+BAT_END = Ref("bat_end_frac")  # left in a full pack when the mission is flown
+BAT_GCS_LAND = Ref("bat_gcs_land_frac")  # where the GCS lands the vehicle itself
+BAT_RESERVE_MAH = Ref("bat_reserve_mah")
+BAT_END_MAH = Ref("bat_end_mah")
+BATT_LOW_V = Ref("batt_low_volt")
+BATT_CRT_V = Ref("batt_crt_volt")
+BATT_V_MIN = Ref("batt_volt_min")
+BATT_V_MAX = Ref("batt_volt_max")
 
 _RTL_INDOORS = (
     "climbs to the return altitude (tens of metres by default): indoors that is the ceiling"
@@ -650,7 +674,261 @@ ARDUPILOT_RULES: tuple[Rule, ...] = (
     ),
 )
 
-RULES: tuple[Rule, ...] = PX4_RULES + ARDUPILOT_RULES
+# -- battery failsafes (numbers from gcs.check.battery: the pack and the mission's flight) -----
+
+_BAT_MID_MISSION = "it fires during the mission on a full pack"
+_BAT_TOO_LOW = "too little charge is left to land from mission altitude"
+
+PX4_BATTERY_RULES: tuple[Rule, ...] = (
+    Rule(
+        "px4",
+        "COM_LOW_BAT_ACT",
+        "none_of",
+        "fail",
+        "battery failsafe Warning only (firmware default 0): with no pilot to land it, a vehicle "
+        "the GCS lost hovers until the pack dies (2 = Land at critical)",
+        values=(0,),
+        fix=2,
+        applies="no_rc",
+        labels=PX4_LOW_BAT_ACT,
+    ),
+    Rule(
+        "px4",
+        "COM_LOW_BAT_ACT",
+        "none_of",
+        "fail",
+        f"battery failsafe 3 returns at critical battery and {_RTL_INDOORS}",
+        values=(3,),
+        fix=2,
+        applies="indoor",
+        labels=PX4_LOW_BAT_ACT,
+    ),
+    Rule(
+        "px4",
+        "COM_LOW_BAT_ACT",
+        "none_of",
+        "warn",
+        "battery failsafe Warning only (firmware default 0): nothing lands the vehicle at "
+        "critical battery but the pilot",
+        values=(0,),
+        fix=2,
+        labels=PX4_LOW_BAT_ACT,
+    ),
+    Rule(
+        "px4",
+        "BAT_CRIT_THR",
+        "range",
+        "fail",
+        "critical level (the failsafe action fires here; default 0.07): below the lower bound "
+        f"{_BAT_TOO_LOW}, above the upper one {_BAT_MID_MISSION}",
+        lo=BAT_RESERVE,
+        hi=BAT_END,
+    ),
+    Rule(
+        "px4",
+        "BAT_CRIT_THR",
+        "range",
+        "warn",
+        "critical level above the GCS's own landing level (safety.battery_land_fraction): the "
+        "autopilot's failsafe, a backstop, would act before the GCS lands the swarm in order",
+        lo=BAT_RESERVE,
+        hi=BAT_GCS_LAND,
+    ),
+    Rule(
+        "px4",
+        "BAT_EMERGEN_THR",
+        "range",
+        "warn",
+        "emergency level (default 0.05; Land with COM_LOW_BAT_ACT 3): above the GCS's own "
+        "landing level it lands the vehicle before the GCS does",
+        lo=0.0,
+        hi=BAT_GCS_LAND,
+    ),
+    Rule(
+        "px4",
+        "BAT_LOW_THR",
+        "range",
+        "warn",
+        "low level (a warning only; default 0.15): above what a full pack keeps after the "
+        "mission it warns during every flight and the warning stops meaning anything",
+        lo=BAT_RESERVE,
+        hi=BAT_END,
+    ),
+    Rule(
+        "px4",
+        "BAT1_N_CELLS",
+        "equals",
+        "fail",
+        "cells in series of the mission's pack: with another count PX4 misreads the charge "
+        "from the voltage and its battery failsafe fires far too early or too late (default 4)",
+        values=(PACK_CELLS,),
+    ),
+    Rule(
+        "px4",
+        "BAT1_CAPACITY",
+        "equals",
+        "warn",
+        "the pack's capacity, mAh: unknown (-1, the default), PX4 estimates the charge from the "
+        "voltage alone, which sags under load",
+        values=(PACK_MAH,),
+    ),
+)
+
+ARDUPILOT_BATTERY_RULES: tuple[Rule, ...] = (
+    Rule(
+        "ardupilot",
+        "BATT_MONITOR",
+        "none_of",
+        "fail",
+        "no battery monitor: no voltage, no charge, and no battery failsafe at all (4 = the "
+        "usual power module, analog voltage and current)",
+        values=(0,),
+        fix=4,
+        reboot=True,
+        labels=AP_BATT_MONITOR,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_CAPACITY",
+        "equals",
+        "warn",
+        "the pack's capacity, mAh: the remaining charge and the mAh thresholds are reckoned "
+        "from it (default 3300)",
+        values=(PACK_MAH,),
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_FS_LOW_ACT",
+        "none_of",
+        "fail",
+        "low-battery action Terminate cuts the motors in the air",
+        values=(5,),
+        fix=1,
+        labels=AP_BATT_FS,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_FS_LOW_ACT",
+        "none_of",
+        "fail",
+        f"low-battery action RTL/SmartRTL {_RTL_INDOORS}",
+        values=(2, 3, 4, 6),
+        fix=1,
+        applies="indoor",
+        labels=AP_BATT_FS,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_FS_LOW_ACT",
+        "none_of",
+        "warn",
+        "low-battery action None (the default): only a message; 1 = Land",
+        values=(0,),
+        fix=1,
+        labels=AP_BATT_FS,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_FS_CRT_ACT",
+        "none_of",
+        "fail",
+        "critical-battery action Terminate cuts the motors in the air",
+        values=(5,),
+        fix=1,
+        labels=AP_BATT_FS,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_FS_CRT_ACT",
+        "none_of",
+        "fail",
+        f"critical-battery action RTL/SmartRTL {_RTL_INDOORS}",
+        values=(2, 3, 4, 6),
+        fix=1,
+        applies="indoor",
+        labels=AP_BATT_FS,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_FS_CRT_ACT",
+        "none_of",
+        "fail",
+        "critical-battery action None (the default): with no pilot to land it, a vehicle the "
+        "GCS lost hovers until the pack dies (1 = Land)",
+        values=(0,),
+        fix=1,
+        applies="no_rc",
+        labels=AP_BATT_FS,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_FS_CRT_ACT",
+        "none_of",
+        "warn",
+        "critical-battery action None (the default): nothing lands the vehicle but the pilot",
+        values=(0,),
+        fix=1,
+        labels=AP_BATT_FS,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_LOW_VOLT",
+        "range",
+        "fail",
+        "low-battery voltage not meant for this pack (default 10.5 V is 3.5 V a cell of a 3S "
+        "pack): below 3.4 V a cell it fires on an empty pack, above 4.0 V on a full one",
+        lo=BATT_V_MIN,
+        hi=BATT_V_MAX,
+        unless=(0,),
+        fix=BATT_LOW_V,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_CRT_VOLT",
+        "range",
+        "fail",
+        "critical-battery voltage not meant for this pack: below 3.4 V a cell it fires on an "
+        "empty pack, above 4.0 V on a full one",
+        lo=BATT_V_MIN,
+        hi=BATT_V_MAX,
+        unless=(0,),
+        fix=BATT_CRT_V,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_CRT_VOLT",
+        "range",
+        "warn",
+        "critical-battery voltage off (0, the default): the critical action fires only on "
+        "BATT_CRT_MAH; 3.5 V a cell is the usual level",
+        lo=BATT_V_MIN,
+        hi=BATT_V_MAX,
+        fix=BATT_CRT_V,
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_CRT_MAH",
+        "range",
+        "fail",
+        f"critical-battery charge, mAh left: below the lower bound {_BAT_TOO_LOW}, above the "
+        f"upper one {_BAT_MID_MISSION} (0 = off)",
+        lo=BAT_RESERVE_MAH,
+        hi=BAT_END_MAH,
+        unless=(0,),
+    ),
+    Rule(
+        "ardupilot",
+        "BATT_LOW_MAH",
+        "range",
+        "warn",
+        f"low-battery charge, mAh left: above the upper bound {_BAT_MID_MISSION} (0 = off)",
+        lo=BAT_RESERVE_MAH,
+        hi=BAT_END_MAH,
+        unless=(0,),
+    ),
+)
+
+RULES: tuple[Rule, ...] = PX4_RULES + PX4_BATTERY_RULES + ARDUPILOT_RULES + ARDUPILOT_BATTERY_RULES
 
 
 def rules_for(autopilot: Autopilot, rules: tuple[Rule, ...] = RULES) -> tuple[Rule, ...]:

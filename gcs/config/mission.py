@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
+from gcs.config.battery import BatteryPack
 from gcs.config.loader import FrozenModel, load_yaml_model, relative_to_file
 from gcs.config.overrides import controller_params, validate_swarm_overrides
 from gcs.config.world import NE, World
@@ -115,6 +116,11 @@ class MissionConfig(FrozenModel):
     link_guard: LinkGuardConfig = LinkGuardConfig()
     sim: SimSection = SimSection()
     mocap: MocapConfig | None = None
+    battery: BatteryPack | None = Field(
+        default=None,
+        description="the pack every vehicle flies (sizes the battery failsafes `gcs check` "
+        "audits); none = each vehicle's simulated pack",
+    )
 
     @field_validator("vehicles")
     @classmethod

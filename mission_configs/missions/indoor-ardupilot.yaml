@@ -17,7 +17,7 @@ world:
 # (`gcs check` audits exactly these parameters before every flight).
 vehicles:
   alpha: {autopilot: ardupilot, link: "tcp:127.0.0.1:5760", sysid: 1, start: [-3.2, -0.6],
-    sim: &sim {params: {FENCE_ACTION: 2}}}
+    sim: &sim {params: {FENCE_ACTION: 2, BATT_FS_LOW_ACT: 1, BATT_FS_CRT_ACT: 1, BATT_LOW_VOLT: 14.4, BATT_CRT_VOLT: 14.0}}}
   bravo: {autopilot: ardupilot, link: "tcp:127.0.0.1:5770", sysid: 2, start: [-3.2, 0.6], sim: *sim}
   charlie: {autopilot: ardupilot, link: "tcp:127.0.0.1:5780", sysid: 3, start: [-2.4, 0.0], sim: *sim}
 qtable: ../qtables/trained-indoor-3.yaml

@@ -19,7 +19,7 @@ world:
 # (`gcs check` audits exactly these parameters before every flight).
 vehicles:
   alpha: {autopilot: px4, link: "udpin:127.0.0.1:14550", sysid: 1, start: [-3.2, -0.6],
-    sim: &sim {indoor: true, params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4, EKF2_EV_CTRL: 11, EKF2_HGT_REF: 3, EKF2_GPS_CTRL: 0}}}
+    sim: &sim {indoor: true, params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4, COM_LOW_BAT_ACT: 2, EKF2_EV_CTRL: 11, EKF2_HGT_REF: 3, EKF2_GPS_CTRL: 0}}}
   bravo: {autopilot: px4, link: "udpin:127.0.0.1:14551", sysid: 2, start: [-3.2, 0.6], sim: *sim}
   charlie: {autopilot: px4, link: "udpin:127.0.0.1:14552", sysid: 3, start: [-2.4, 0.0], sim: *sim}
 qtable: ../qtables/trained-indoor-3.yaml
