@@ -16,6 +16,7 @@ from typing import Annotated
 from pydantic import Field, field_validator
 
 from gcs.config.loader import FrozenModel
+from sitl.rc import RcSim
 
 Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 Percent = Annotated[float, Field(ge=0.0, le=100.0)]
@@ -97,6 +98,9 @@ class VehicleSim(FrozenModel):
     limits: LimitsConfig = LimitsConfig()
     noise: NoiseConfig = NoiseConfig()
     faults: FaultConfig = FaultConfig()
+    rc: RcSim | None = Field(
+        default=None, description="a safety pilot's transmitter and what the pilot does"
+    )
     signing_key: str | None = Field(
         default=None,
         description="MAVLink 2 signing secret: 'hex:<64 hex digits>', 'env:VAR' or 'file:PATH' "

@@ -36,6 +36,10 @@ PX4_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_OBL_RC_ACT", 0, INT32),
     ParamSpec("COM_RC_IN_MODE", 0, INT32),
     ParamSpec("COM_RCL_EXCEPT", 0, INT32),
+    ParamSpec("COM_RC_LOSS_T", 0.5, REAL32),
+    # bit 0: sticks take over in auto modes, bit 1: in Offboard (1 as PX4 1.16 SITL reports)
+    ParamSpec("COM_RC_OVERRIDE", 1, INT32),
+    ParamSpec("RC_MAP_KILL_SW", 0, INT32),
     ParamSpec("COM_DL_LOSS_T", 10.0, REAL32),
     ParamSpec("COM_DISARM_LAND", 2.0, REAL32),
     ParamSpec("COM_DISARM_PRFLT", 10.0, REAL32),
@@ -83,6 +87,10 @@ ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("EK3_SRC1_YAW", 1, INT8),
     ParamSpec("FS_GCS_ENABLE", 0, INT8),
     ParamSpec("FS_GCS_TIMEOUT", 5.0, REAL32),
+    # RC failsafe: 0 off, 1 RTL, 3 Land, 4 SmartRTL or RTL, 5 SmartRTL or Land, 7 Brake or Land
+    ParamSpec("FS_THR_ENABLE", 1, INT8),
+    # bit 2 (4): continue in Guided on an RC failsafe (16, bit 4, as Copter 4.7 SITL reports)
+    ParamSpec("FS_OPTIONS", 16, INT32),
     ParamSpec("FS_EKF_ACTION", 1, INT8),
     ParamSpec("ARMING_CHECK", 1, INT32),
     ParamSpec("DISARM_DELAY", 10, INT8),

@@ -125,6 +125,18 @@ class Personality(ABC):
         """Seconds after arming without a takeoff before auto-disarm (0 = never)."""
 
     @abstractmethod
+    def pilot_mode(self) -> Mode:
+        """The mode a safety pilot's mode switch selects (Position, Loiter)."""
+
+    @abstractmethod
+    def stick_override(self, mode: Mode, params: dict[str, float]) -> bool:
+        """Whether moving the sticks in ``mode`` hands control to the pilot."""
+
+    @abstractmethod
+    def rc_loss(self, mode: Mode, params: dict[str, float]) -> tuple[float, Failsafe]:
+        """Seconds of lost RC before the action, and the action, in ``mode``."""
+
+    @abstractmethod
     def battery_low(self, fraction: float, voltage: float, params: dict[str, float]) -> bool: ...
 
     @abstractmethod

@@ -163,6 +163,20 @@ class ArduPilotPersonality(Personality):
     def disarm_if_idle_s(self, params: dict[str, float]) -> float:
         return params["DISARM_DELAY"]
 
+    def pilot_mode(self) -> Mode:
+        return self.hold_mode()
+
+    def stick_override(self, mode: Mode, params: dict[str, float]) -> bool:
+        return False  # Guided ignores the sticks; the pilot takes over with the mode switch
+
+    def rc_loss(self, mode: Mode, params: dict[str, float]) -> tuple[float, Failsafe]:
+        if mode.behaviour is Behaviour.EXTERNAL and int(params["FS_OPTIONS"]) & 4:
+            return (0.0, Failsafe.NONE)
+        act = {1: Failsafe.RTL, 3: Failsafe.LAND, 4: Failsafe.RTL, 5: Failsafe.LAND}
+        act[6] = Failsafe.RTL
+        act[7] = Failsafe.LAND
+        return (1.0, act.get(int(params["FS_THR_ENABLE"]), Failsafe.NONE))  # RC_FS_TIMEOUT 1 s
+
     def battery_low(self, fraction: float, voltage: float, params: dict[str, float]) -> bool:
         low = params["BATT_LOW_VOLT"]
         return low > 0 and voltage < low

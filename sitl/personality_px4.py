@@ -181,6 +181,22 @@ class PX4Personality(Personality):
     def disarm_if_idle_s(self, params: dict[str, float]) -> float:
         return params["COM_DISARM_PRFLT"]
 
+    def pilot_mode(self) -> Mode:
+        return self.position_mode()
+
+    def stick_override(self, mode: Mode, params: dict[str, float]) -> bool:
+        bit = 2 if mode.behaviour is Behaviour.EXTERNAL else 1  # COM_RC_OVERRIDE
+        return bool(int(params["COM_RC_OVERRIDE"]) & bit)
+
+    def rc_loss(self, mode: Mode, params: dict[str, float]) -> tuple[float, Failsafe]:
+        if int(params["COM_RC_IN_MODE"]) in (1, 4):  # MAVLink only / manual control off
+            return (0.0, Failsafe.NONE)
+        if mode.behaviour is Behaviour.EXTERNAL and int(params["COM_RCL_EXCEPT"]) & 4:
+            return (0.0, Failsafe.NONE)
+        act = {1: Failsafe.HOLD, 2: Failsafe.RTL, 3: Failsafe.LAND, 5: Failsafe.TERMINATE}
+        act[6] = Failsafe.DISARM
+        return (params["COM_RC_LOSS_T"], act.get(int(params["NAV_RCL_ACT"]), Failsafe.NONE))
+
     def battery_low(self, fraction: float, voltage: float, params: dict[str, float]) -> bool:
         return fraction < params["BAT_LOW_THR"]
 

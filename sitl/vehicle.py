@@ -25,6 +25,7 @@ from sitl.config import Origin, TelemetryRates, VehicleSim
 from sitl.geo import geodetic_to_ned, ned_to_geodetic
 from sitl.params import ParamStore
 from sitl.personality import Behaviour, Failsafe, Mode, Personality
+from sitl.rc import RcModel
 
 _M = mavutil.mavlink
 EventSink = Callable[[str, str, str, int], None]  # (vehicle, kind, text, severity)
@@ -152,6 +153,8 @@ class Vehicle:
                 )
             self.params.set(pname, value)
         self.battery = Battery(sim.battery)
+        self.rc = RcModel(sim.rc) if sim.rc is not None else None
+        self._rc_loss_handled = False
         self.link_errors = 0
         self.outbox: list[Message] = []
         self.signing_rejected = 0
@@ -770,6 +773,7 @@ class Vehicle:
         self.battery.drain(dt, self.armed and not self.landed())
         self._check_battery(now, pd)
         if self.armed:
+            self._check_rc(now, pd)
             self._check_setpoint_loss(now, pd)
             self._check_vision(now, pd)
             self._check_gcs(now, pd)
@@ -789,6 +793,31 @@ class Vehicle:
                 self.failsafe(self.personality.battery_failsafe(pd), now, "battery low")
             else:
                 self.event("battery", "Battery low", _M.MAV_SEVERITY_WARNING)
+
+    def _check_rc(self, now: float, pd: _ParamView) -> None:
+        """The safety pilot's actions (``sitl.rc``), as the firmware takes them."""
+        if self.rc is None:
+            return
+        for action in self.rc.due(now):
+            if action == "mode_switch":
+                self.set_mode(self.personality.pilot_mode(), now, "RC mode switch")
+            elif action == "sticks":
+                if self.personality.stick_override(self.mode, pd):
+                    self.set_mode(self.personality.pilot_mode(), now, "RC stick override")
+            elif action == "kill":
+                self.event("rc", "Kill switch engaged", _M.MAV_SEVERITY_CRITICAL)
+                self.disarm(now, "kill switch")
+            elif action == "loss":
+                self.event("rc", "Manual control lost", _M.MAV_SEVERITY_WARNING)
+        lost = self.rc.lost_since
+        if lost is None or self._rc_loss_handled or not self.armed:
+            return
+        delay, act = self.personality.rc_loss(self.mode, pd)
+        if act is Failsafe.NONE:
+            return  # exempt in this mode (RC exception bits) or RC not used: nothing happens
+        if now - lost >= delay:
+            self._rc_loss_handled = True
+            self.failsafe(act, now, "RC lost")
 
     def _check_setpoint_loss(self, now: float, pd: _ParamView) -> None:
         if self.mode.behaviour is not Behaviour.EXTERNAL or self.setpoint is None:

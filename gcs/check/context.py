@@ -7,7 +7,7 @@ directly and the rest is inferred, in this order (an explicit argument always wi
 - site: ``indoor`` when the pose source is mocap, any vehicle's simulator runs in indoor
   mode (``vehicles.NAME.sim.indoor``), or the arena's ceiling is at most ``INDOOR_CEILING_M``
   (a room; the stricter indoor rules are the safe guess), else ``outdoor``;
-- RC: no safety pilot's transmitter unless told (``gcs check --rc``);
+- RC: a safety pilot's transmitter when the mission has an ``rc`` section (or ``--rc``);
 - signing: on when the mission has a ``signing`` section.
 
 The fence numbers rules refer to are derived from the arena: the horizontal fence must reach
@@ -86,7 +86,7 @@ def mission_context(
         mission=mission.name,
         pose_source=src,
         site=where,
-        rc=bool(rc),
+        rc=_has_section(mission, "rc") if rc is None else rc,
         signing=_has_section(mission, "signing") if signing is None else signing,
         vehicles=vehicles,
     )

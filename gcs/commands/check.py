@@ -51,7 +51,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument(
         "--site", choices=("indoor", "outdoor"), help="override what the mission implies"
     )
-    p.add_argument("--rc", action="store_true", help="a safety pilot's RC transmitter is bound")
+    p.add_argument(
+        "--rc",
+        action="store_true",
+        help="a safety pilot's RC transmitter is bound (as an rc: section in the mission says)",
+    )
     p.add_argument(
         "--timeout",
         type=positive_float,
@@ -134,7 +138,7 @@ async def _main(args: argparse.Namespace, console: Console) -> int:
         mission,
         pose_source=cast(Literal["mocap", "gps"] | None, args.pose_source),
         site=cast(Literal["indoor", "outdoor"] | None, args.site),
-        rc=args.rc,
+        rc=True if args.rc else None,  # else what the mission says (its rc: section)
     )
     timeout = args.timeout if args.timeout is not None else mission.flight.connect_timeout_s
     if not timeout > 0:

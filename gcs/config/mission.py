@@ -16,6 +16,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 from gcs.config.battery import BatteryPack
 from gcs.config.loader import FrozenModel, load_yaml_model, relative_to_file
 from gcs.config.overrides import controller_params, validate_swarm_overrides
+from gcs.config.rc import RcConfig
 from gcs.config.world import NE, World
 from gcs.link.peers import LinkGuardConfig
 from gcs.link.signing import SigningConfig
@@ -116,6 +117,10 @@ class MissionConfig(FrozenModel):
     link_guard: LinkGuardConfig = LinkGuardConfig()
     sim: SimSection = SimSection()
     mocap: MocapConfig | None = None
+    rc: RcConfig | None = Field(
+        default=None,
+        description="a safety pilot's transmitter is bound to every vehicle; none = no RC",
+    )
     battery: BatteryPack | None = Field(
         default=None,
         description="the pack every vehicle flies (sizes the battery failsafes `gcs check` "

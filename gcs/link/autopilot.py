@@ -100,6 +100,8 @@ class AutopilotStrategy(ABC):
     default_setpoint_timeout: ClassVar[float]
     """Seconds without a setpoint before the autopilot's offboard failsafe (its default)."""
     setpoint_timeout_param: ClassVar[str]
+    external_mode: ClassVar[str]
+    """The mode in which the vehicle follows our setpoint stream (OFFBOARD, GUIDED)."""
 
     def __init__(self, policy: CommandPolicy | None = None) -> None:
         self.policy = policy or CommandPolicy()
@@ -214,6 +216,7 @@ class Px4Strategy(AutopilotStrategy):
     param_encoding = "bytewise"
     default_setpoint_timeout = 1.0
     setpoint_timeout_param = "COM_OF_LOSS_T"
+    external_mode = "OFFBOARD"
 
     # PX4_CUSTOM_MAIN_MODE_*
     MAIN_MANUAL = 1
@@ -340,6 +343,7 @@ class ArduPilotStrategy(AutopilotStrategy):
     param_encoding = "c_cast"
     default_setpoint_timeout = 3.0
     setpoint_timeout_param = "GUID_TIMEOUT"
+    external_mode = "GUIDED"
 
     MODES: ClassVar[dict[str, int]] = {
         "STABILIZE": 0,

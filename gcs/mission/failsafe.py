@@ -25,10 +25,11 @@ class Status(enum.Enum):
     HOLDING = "holding"
     LANDING = "landing"
     DROPPED = "dropped"
+    TAKEN_OVER = "taken over"  # out of the GCS's hands (gcs.mission.takeover): never commanded
 
     @property
     def final(self) -> bool:
-        return self in (Status.LANDING, Status.DROPPED)
+        return self in (Status.LANDING, Status.DROPPED, Status.TAKEN_OVER)
 
 
 class Action(enum.Enum):

@@ -11,7 +11,10 @@ never faster than 1.5x the rate, and at the latest one period after the previous
 
 Failsafes (``gcs.mission.failsafe``) act per vehicle: a held vehicle gets zero velocity, a
 landing one gets LAND and no more setpoints, a dropped one (link lost) gets no more setpoints,
-so its own offboard-loss failsafe takes over; the rest fly on.
+so its own offboard-loss failsafe takes over; the rest fly on. A vehicle that leaves its
+external mode without being asked (a safety pilot's switch, a kill switch, its own failsafe;
+``gcs.mission.takeover``) is taken over: no more setpoints, never commanded again, and the
+others continue, hold or land as the mission's ``rc.on_takeover`` says.
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ from gcs.mission.preflight import (
     check_separation,
     check_vehicle,
 )
+from gcs.mission.takeover import TakeoverWatch
 from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.pose.source import PoseSource
 from gcs.record.controller_log import ControllerLogWriter
@@ -108,6 +112,7 @@ class FlightReport:
     error: str = ""
     vehicles: dict[str, dict[str, Any]] = field(default_factory=dict)
     failsafes: list[str] = field(default_factory=list)
+    takeovers: list[dict[str, Any]] = field(default_factory=list)  # who left our control when
     events: list[str] = field(default_factory=list)
     link_drops: list[dict[str, Any]] = field(default_factory=list)
     """Per link and source address: datagrams and spoofed packets dropped (``Link.drop_report``)."""
@@ -171,6 +176,9 @@ class MissionRunner:
         self.qtable: QTable | None = load_mission_qtable(mission, mission_path)
         self.controller = Controller(mission, self.qtable)
         self.monitor = FailsafeMonitor(self.names, mission.safety)
+        self.watch = TakeoverWatch()
+        self._after_takeover: str | None = None  # "hold" / "land": what the others now do
+        self._hold_until = 0.0
         self.abort = self.opts.abort or Abort(self.opts.notify)
         self.stats = LoopStats()
         self.phase = "preflight"
@@ -477,6 +485,12 @@ class MissionRunner:
                 self.report.completed = True
                 self.note("path flown: the swarm has arrived")
                 return
+            if self._after_takeover == "land":
+                self.note("a vehicle was taken over: landing the others (rc.on_takeover: land)")
+                return
+            if self._after_takeover == "hold" and self.clock.now() >= self._hold_until:
+                self.note("held after a takeover (rc.on_takeover: hold): landing the others")
+                return
             if not self.monitor.flying():
                 raise MissionFailed("no vehicle left in the formation")
             if self.clock.now() > t_end:
@@ -487,7 +501,12 @@ class MissionRunner:
         f = self.mission.flight
         self.phase = "landing"
         self.formation = False
-        airborne = [n for n in self.names if self.monitor.status[n] is not Status.DROPPED]
+        # a dropped vehicle is out of reach, a taken-over one in someone else's hands
+        airborne = [
+            n
+            for n in self.names
+            if self.monitor.status[n] not in (Status.DROPPED, Status.TAKEN_OVER)
+        ]
         if self.abort.level < AbortLevel.LAND_NOW and self.streaming:
             # An orderly stop: hover a moment so the swarm is still before it descends.
             for n in self.streaming:
@@ -529,6 +548,7 @@ class MissionRunner:
 
     def _start_landing(self, name: str, why: str) -> None:
         self.streaming.discard(name)
+        self.watch.release(name)  # our own LAND is no takeover
         task = self._landing_tasks.get(name)
         if task is not None and not task.done():
             return
@@ -612,6 +632,7 @@ class MissionRunner:
             if tel is not None:
                 velocities[i] = tel.velocity
         if self.phase in ("offboard", "formation"):
+            self._takeovers(now)
             self._failsafes(now)
         if self.formation:
             active = np.array(
@@ -628,8 +649,9 @@ class MissionRunner:
                 if text not in self._active_events:
                     self.note(text, failsafe="formed up" not in text)
             self._active_events = set(rec.events)
+            held = self._after_takeover == "hold"
             for i, name in enumerate(self.names):
-                self.last_sent[name] = rec.sent[i]
+                self.last_sent[name] = np.zeros(3) if held else rec.sent[i]
         for name in list(self.streaming):
             try:
                 self.vehicle(name).send_velocity(self.last_sent[name])
@@ -638,6 +660,30 @@ class MissionRunner:
         hold = self.mission.safety.stale_pose_hold_s
         fresh = {n for n in self.monitor.flying() if self.poses.is_fresh(n, now, hold)}
         self._expected = fresh or set(self.names)
+
+    def _takeovers(self, now: float) -> None:
+        """Take out of the formation every vehicle that left our control unasked."""
+        for name in self.monitor.flying():
+            veh = self.vehicle(name)
+            st = veh.state
+            if st.heartbeat is None:
+                continue
+            found = self.watch.update(now, name, st.mode, veh.strategy.external_mode, st.armed)
+            if found is None:
+                continue
+            self.monitor.force(name, Status.TAKEN_OVER)
+            self.streaming.discard(name)  # not one more setpoint
+            self.last_sent[name] = np.zeros(3)
+            self.report.takeovers.append(
+                {"vehicle": name, "t": round(found.t, 2), "mode": found.mode, "why": found.reason}
+            )
+            self.note(f"{name}: TAKEN OVER: {found.reason}", failsafe=True)
+            rc = self.mission.rc
+            then = rc.on_takeover if rc is not None else "continue"
+            if then != "continue" and self._after_takeover is None:
+                self._after_takeover = then
+                self._hold_until = now + (rc.hold_s if rc is not None else 0.0)
+                self.note(f"the others: {then} (rc.on_takeover)")
 
     def _failsafes(self, now: float) -> None:
         assert self.poses is not None
