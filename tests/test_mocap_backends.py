@@ -97,3 +97,20 @@ def test_junk_attitudes_are_dropped_not_raised() -> None:
         ],
     )
     assert [b.name for b in frame.bodies] == ["ok"]
+
+
+def test_an_optitrack_server_that_never_answers_is_named_once() -> None:
+    """The timeout names the address once, with what to check (it used to repeat it)."""
+    from sitl.testing import free_udp_ports
+
+    (port,) = free_udp_ports(1)
+
+    async def body() -> str:
+        backend = NatNetBackend("127.0.0.1", port)
+        with pytest.raises(MocapConnectError) as err:
+            await backend.connect(timeout=0.5)
+        return str(err.value)
+
+    text = asyncio.run(body())
+    assert text.count(f"127.0.0.1:{port}") == 1, text
+    assert "NatNet" in text

@@ -72,7 +72,9 @@ class NatNetBackend:
         client.on_data_description_received_event.handlers.append(self._on_descriptions)
         try:
             await run_blocking(lambda: client.connect(timeout=timeout), timeout + 1.0, self.address)
-        except TimeoutError:
+        except (TimeoutError, MocapConnectError):
+            # MocapConnectError is run_blocking's own timeout (it is an OSError too: caught
+            # here, so the address is not named twice)
             raise MocapConnectError(
                 f"{self.address}: no NatNet server info within {timeout:g} s (is Motive "
                 "streaming in unicast mode to this machine?)"
