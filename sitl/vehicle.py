@@ -28,6 +28,7 @@ from sitl.personality import Behaviour, Failsafe, Mode, Personality
 from sitl.rc import RcModel
 
 _M = mavutil.mavlink
+TIMESYNC_PERIOD_S = 0.1
 EventSink = Callable[[str, str, str, int], None]  # (vehicle, kind, text, severity)
 
 _POS_BITS = (
@@ -154,6 +155,9 @@ class Vehicle:
             self.params.set(pname, value)
         self.battery = Battery(sim.battery)
         self.rc = RcModel(sim.rc) if sim.rc is not None else None
+        self.timesync_answers = 0  # answers to our own TIMESYNC requests
+        self._timesync_asked: set[int] = set()
+        self._timesync_last = -math.inf
         self._rc_loss_handled = False
         self.link_errors = 0
         self.outbox: list[Message] = []
@@ -751,6 +755,20 @@ class Vehicle:
         if msg.tc1 == 0:
             tc1 = int((now - self._start_time) * 1e9) + 1
             self.send(_M.MAVLink_timesync_message(tc1, msg.ts1))
+        elif msg.ts1 in self._timesync_asked:
+            self._timesync_asked.discard(msg.ts1)
+            self.timesync_answers += 1
+
+    def _ask_timesync(self, now: float) -> None:
+        """PX4 asks its partner for TIMESYNC about 10 times a second (as recorded)."""
+        if self.personality.name != "px4" or now - self._timesync_last < TIMESYNC_PERIOD_S:
+            return
+        self._timesync_last = now
+        ts1 = int((now - self._start_time) * 1e9) + 1
+        if len(self._timesync_asked) > 64:
+            self._timesync_asked.clear()  # nobody answers: keep the set bounded
+        self._timesync_asked.add(ts1)
+        self.send(_M.MAVLink_timesync_message(0, ts1))
 
     def _on_vision(self, msg: Any, now: float) -> None:
         if self.personality.ev_in_use(self._pdict()):
@@ -772,6 +790,7 @@ class Vehicle:
         pd = self._pdict()
         self.battery.drain(dt, self.armed and not self.landed())
         self._check_battery(now, pd)
+        self._ask_timesync(now)
         if self.armed:
             self._check_rc(now, pd)
             self._check_setpoint_loss(now, pd)

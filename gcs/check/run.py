@@ -41,6 +41,7 @@ from gcs.link import (
     request_message,
 )
 from gcs.link.connection import Link
+from gcs.link.timesync import TimesyncResult, measure
 from gcs.link.waiting import wait_until
 
 _mav = mavutil.mavlink
@@ -55,6 +56,8 @@ class CheckPolicy:
     version: CommandPolicy = field(default_factory=lambda: CommandPolicy(timeout=1.0, attempts=2))
     armed_fresh_s: float = 3.0
     """A write needs a HEARTBEAT at most this old, to know the vehicle is disarmed."""
+    timesync_count: int = 10
+    """TIMESYNC exchanges per vehicle (the shortest round trip is kept; 0 = none)."""
 
 
 DEFAULT_CHECK_POLICY = CheckPolicy()
@@ -198,6 +201,29 @@ def _info(probe: _Probe, wire: _Wire, version: int | None) -> VehicleInfo:
     )
 
 
+ROW_TIMESYNC = "time sync"
+
+
+def _timesync_row(name: str, result: TimesyncResult | None) -> Verdict:
+    if result is None:
+        return Verdict(
+            name,
+            ROW_TIMESYNC,
+            None,
+            "TIMESYNC answers",
+            "warn",
+            "no TIMESYNC answer: the link's share of the vision delay cannot be measured",
+        )
+    return Verdict(
+        name,
+        ROW_TIMESYNC,
+        f"{result.one_way_s * 1e3:.1f} ms one way",
+        "TIMESYNC answers",
+        "ok",
+        result.describe(),
+    )
+
+
 # -- the session: links held open between a check and a fix ----------------------------------
 
 
@@ -264,11 +290,17 @@ class CheckSession:
             *(_find(p, claimed, self.policy, self._states.get(n)) for n, p in probes.items())
         )
 
+        synced: dict[str, TimesyncResult | None] = {}
+
         async def audit(p: _Probe) -> tuple[VehicleInfo, dict[str, float]]:
             if p.state is None:
                 return _info(p, self._wire, None), {}
             link = p.vehicle.link
             version = await _read_version(link, p.state, self.policy)
+            if self.policy.timesync_count > 0:
+                synced[p.vehicle.name] = await measure(
+                    link, p.state, self.clock, count=self.policy.timesync_count
+                )
             plan = self.context.vehicles[p.vehicle.name]
             info = _info(p, self._wire, version)
             if info.autopilot != AUTOPILOT_IDS[plan.autopilot]:
@@ -285,6 +317,8 @@ class CheckSession:
         for name, (info, params) in zip(probes, results, strict=True):
             rows: list[Verdict] = identity_checks(info, self.context)
             rows += [v for v in swarm if v.vehicle == name]
+            if name in synced:
+                rows.append(_timesync_row(name, synced[name]))
             wrong_firmware = info.autopilot != AUTOPILOT_IDS[self.context.vehicles[name].autopilot]
             if info.reachable and wrong_firmware:
                 pass  # the autopilot row already fails; its parameters mean nothing here

@@ -14,6 +14,7 @@ from gcs.clock import Clock
 from gcs.link.connection import HEARTBEAT_HZ, EventListener, Link, Tap, normalize_url
 from gcs.link.errors import VehicleNotFound, VehiclesNotFound
 from gcs.link.peers import DEFAULT_GUARD, LinkGuardConfig
+from gcs.link.timesync import answer_requests
 from gcs.link.vehicle import Vehicle
 
 if TYPE_CHECKING:
@@ -137,6 +138,9 @@ class LinkManager:
             await self.close()
             raise
         self._apply_signing()
+        # PX4 fuses forwarded vision at its capture time only once its TIMESYNC with us works
+        for link in self.links.values():
+            answer_requests(link, self.clock)
 
     async def close(self) -> None:
         await asyncio.gather(*(link.close() for link in self.links.values()))
