@@ -221,9 +221,14 @@ def test_the_pose_source_switches_estimator_rules() -> None:
 
 
 def test_rc_bound_drops_the_no_rc_rules() -> None:
-    params = _defaults(PX4_PARAMS)
-    names = {v.parameter for v in evaluate(RULES, params, _info(), _ctx(rc=True))}
-    assert "COM_RCL_EXCEPT" not in names and "COM_RC_IN_MODE" not in names
+    params = _defaults(PX4_PARAMS) | {"COM_RC_IN_MODE": 4.0}
+    with_rc = {v.parameter: v for v in evaluate(RULES, params, _info(), _ctx(rc=True))}
+    without = {v.parameter: v for v in evaluate(RULES, params, _info(), _ctx())}
+    assert "COM_RCL_EXCEPT" not in with_rc and "COM_RCL_EXCEPT" in without
+    # 4 (manual control disabled) is what no RC needs, and what a safety pilot cannot have
+    assert without["COM_RC_IN_MODE"].verdict == "ok"
+    assert with_rc["COM_RC_IN_MODE"].verdict == "fail" and with_rc["COM_RC_IN_MODE"].fix == 0
+    assert "COM_RC_OVERRIDE" in with_rc and "COM_RC_OVERRIDE" not in without
 
 
 def test_a_missing_parameter_warns_and_an_alias_is_accepted() -> None:

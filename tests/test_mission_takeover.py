@@ -71,6 +71,12 @@ def _rc(
     def mutate(d: dict[str, Any]) -> None:
         d["rc"] = {"on_takeover": on_takeover}
         d["vehicles"][vehicle]["sim"]["rc"] = rc
+        for v in d["vehicles"].values():  # set up for a pilot, as `gcs check` asks
+            params = v["sim"].setdefault("params", {})
+            if v["autopilot"] == "px4":
+                params.update({"COM_RC_IN_MODE": 0, "NAV_RCL_ACT": 3, "COM_RC_OVERRIDE": 3})
+            else:
+                params.update({"FS_THR_ENABLE": 3})
 
     return mutate
 
@@ -132,7 +138,8 @@ def test_rc_loss_lands_the_vehicle_unless_offboard_is_exempt(tmp_path: Path, exe
         assert r.completed, r.error
     else:
         (took,) = r.takeovers
-        assert took["vehicle"] == "alpha" and took["mode"] == "AUTO.LAND"
+        assert took["vehicle"] == "alpha" and took["mode"] == "AUTO.LAND" and took["landing"]
+        assert r.vehicles["alpha"]["status"] == "landing"  # its own failsafe, seen by the GCS
         assert r.completed, r.error  # the others flew on
     for name, v in r.vehicles.items():
         assert v["landed"] and not v["armed"], name

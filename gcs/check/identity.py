@@ -3,6 +3,7 @@ signing, firmware; and the swarm-wide check of duplicated system ids. Pure."""
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 
 from pymavlink import mavutil
@@ -36,6 +37,10 @@ ROW_AUTOPILOT = "autopilot"
 ROW_TYPE = "vehicle type"
 ROW_MAVLINK = "MAVLink version"
 ROW_SIGNING = "signing"
+ROW_SIGNING_PORT = "signing port"
+# An autopilot's own USB port: Linux ttyACM, macOS usbmodem, a by-id name from the firmware.
+# A telemetry radio or a UART adapter (ttyUSB, ttyAMA, ttyS) reaches SERIAL1 or later.
+_USB_LINK = re.compile(r"ttyACM|usbmodem|usb-ArduPilot", re.IGNORECASE)
 ROW_FIRMWARE = "firmware"
 ROW_PARAMS = "parameters"
 
@@ -137,6 +142,19 @@ def identity_checks(info: VehicleInfo, ctx: MissionContext) -> list[Verdict]:
                 "fail",
                 "the vehicle signs its packets and will reject the mission's unsigned commands: "
                 "give the mission its key",
+            )
+        )
+
+    if ctx.signing and plan.autopilot == "ardupilot" and _USB_LINK.search(plan.link):
+        out.append(
+            _row(
+                info,
+                ROW_SIGNING_PORT,
+                plan.link,
+                "a telemetry port (SERIAL1 or later)",
+                "warn",
+                "ArduPilot accepts unsigned packets on SERIAL0 (USB) even with signing set up: "
+                "over this link the mission's signing protects nothing",
             )
         )
 

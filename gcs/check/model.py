@@ -84,6 +84,10 @@ class MissionContext:
             return self.pose_source == when
         if when in ("indoor", "outdoor"):
             return self.site == when
+        if when == "rc":
+            return self.rc
+        if when == "rc_indoor":
+            return self.rc and self.site == "indoor"
         return not self.rc  # "no_rc"
 
     def describe(self) -> str:

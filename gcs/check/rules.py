@@ -5,7 +5,8 @@ Each ``Rule`` says, for one autopilot and one parameter: the condition the missi
 violation is (``fail`` stops ``gcs fly``, ``warn`` is shown), one line of why an operator
 should care, the value ``--fix`` writes, and which missions it applies to (``always``,
 ``mocap``/``gps`` by pose source, ``indoor``/``outdoor`` by site, ``no_rc`` when no safety
-pilot's transmitter is bound). Several rules may name the same parameter (a hard limit and
+pilot's transmitter is bound, ``rc`` when one is, ``rc_indoor`` when one is and the site is
+indoors). Several rules may name the same parameter (a hard limit and
 a recommendation); the audit reports the worst.
 
 Values that depend on the mission (the vehicle's system id, a fence sized to the arena) are
@@ -28,9 +29,18 @@ from typing import Literal
 Autopilot = Literal["px4", "ardupilot"]
 Severity = Literal["fail", "warn"]
 Kind = Literal["equals", "one_of", "none_of", "range", "bits_set", "bits_clear"]
-Applies = Literal["always", "mocap", "gps", "indoor", "outdoor", "no_rc"]
+Applies = Literal["always", "mocap", "gps", "indoor", "outdoor", "no_rc", "rc", "rc_indoor"]
 
-APPLIES: tuple[Applies, ...] = ("always", "mocap", "gps", "indoor", "outdoor", "no_rc")
+APPLIES: tuple[Applies, ...] = (
+    "always",
+    "mocap",
+    "gps",
+    "indoor",
+    "outdoor",
+    "no_rc",
+    "rc",
+    "rc_indoor",
+)
 
 
 @dataclass(frozen=True)
@@ -140,6 +150,15 @@ AP_FS_GCS = {
     6: "Auto DO_LAND_START or RTL",
     7: "Brake or Land",
 }
+AP_FS_THR = {
+    0: "Disabled",
+    1: "RTL",
+    3: "Land",
+    4: "SmartRTL or RTL",
+    5: "SmartRTL or Land",
+    6: "Auto DO_LAND_START or RTL",
+    7: "Brake or Land",
+}
 AP_FENCE_ACTION = {
     0: "Report only",
     1: "RTL or Land",
@@ -153,6 +172,7 @@ AP_FENCE_ACTION = {
 EV_HPOS, EV_VPOS, EV_VEL, EV_YAW = 1 << 0, 1 << 1, 1 << 2, 1 << 3  # EKF2_EV_CTRL
 GPS_LONLAT, GPS_ALT, GPS_VEL = 1 << 0, 1 << 1, 1 << 2  # EKF2_GPS_CTRL
 RCL_EXCEPT_OFFBOARD = 1 << 2  # COM_RCL_EXCEPT bit 2
+RC_OVERRIDE_OFFBOARD = 1 << 1  # COM_RC_OVERRIDE bit 1
 FENCE_TYPE_ALT_MAX, FENCE_TYPE_CIRCLE = 1 << 0, 1 << 1  # ArduPilot FENCE_TYPE
 
 SYSID = Ref("sysid")
@@ -254,6 +274,51 @@ PX4_RULES: tuple[Rule, ...] = (
         "offboard (default 0)",
         mask=RCL_EXCEPT_OFFBOARD,
         applies="no_rc",
+    ),
+    # -- flying with a safety pilot's transmitter (the mission's rc: section) ----------------
+    Rule(
+        "px4",
+        "COM_RC_IN_MODE",
+        "none_of",
+        "fail",
+        "a safety pilot flies this mission: 1 (MAVLink only) and 4 (manual control disabled) "
+        "ignore the transmitter, so the pilot cannot take over (0 = RC only)",
+        values=(1, 4),
+        fix=0,
+        applies="rc",
+        labels=PX4_RC_IN_MODE,
+    ),
+    Rule(
+        "px4",
+        "COM_RC_OVERRIDE",
+        "bits_set",
+        "warn",
+        "bit 1 lets the pilot's sticks take over in Offboard (default 1: auto modes only); "
+        "without it only the mode switch does",
+        mask=RC_OVERRIDE_OFFBOARD,
+        applies="rc",
+    ),
+    Rule(
+        "px4",
+        "NAV_RCL_ACT",
+        "none_of",
+        "fail",
+        "RC-loss action Terminate/Disarm drops the vehicle when the transmitter fades",
+        values=(5, 6),
+        fix=3,
+        applies="rc",
+        labels=PX4_DLL_ACT,
+    ),
+    Rule(
+        "px4",
+        "NAV_RCL_ACT",
+        "none_of",
+        "fail",
+        f"RC-loss action Return (default 2) {_RTL_INDOORS}",
+        values=(2,),
+        fix=3,
+        applies="rc_indoor",
+        labels=PX4_DLL_ACT,
     ),
     # -- GCS link loss ---------------------------------------------------------------------
     Rule(
@@ -564,6 +629,30 @@ ARDUPILOT_RULES: tuple[Rule, ...] = (
         values=(0,),
         fix=5,
         labels=AP_FS_GCS,
+    ),
+    # -- RC failsafe with a safety pilot ---------------------------------------------------
+    Rule(
+        "ardupilot",
+        "FS_THR_ENABLE",
+        "none_of",
+        "fail",
+        "a safety pilot flies this mission: with the RC failsafe off a vehicle whose "
+        "transmitter fades keeps flying as nobody's (3 = Land)",
+        values=(0,),
+        fix=3,
+        applies="rc",
+        labels=AP_FS_THR,
+    ),
+    Rule(
+        "ardupilot",
+        "FS_THR_ENABLE",
+        "none_of",
+        "fail",
+        f"RC failsafe RTL/SmartRTL (default 1 = RTL) {_RTL_INDOORS}",
+        values=(1, 4, 5, 6),
+        fix=3,
+        applies="rc_indoor",
+        labels=AP_FS_THR,
     ),
     # -- pre-arm checks ----------------------------------------------------------------------
     Rule(

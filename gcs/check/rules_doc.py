@@ -17,15 +17,24 @@ from pathlib import Path
 
 from gcs.check.rules import (
     ARDUPILOT_BATTERY_RULES,
+    ARDUPILOT_RULES,
     PX4_BATTERY_RULES,
+    PX4_RULES,
     Ref,
     Rule,
     Value,
 )
 
+
+def _with_pilot(rules: tuple[Rule, ...]) -> tuple[Rule, ...]:
+    return tuple(r for r in rules if r.applies in ("rc", "rc_indoor"))
+
+
 SECTIONS: Mapping[str, tuple[Rule, ...]] = {
     "px4-battery": PX4_BATTERY_RULES,
     "ardupilot-battery": ARDUPILOT_BATTERY_RULES,
+    "px4-rc": _with_pilot(PX4_RULES),
+    "ardupilot-rc": _with_pilot(ARDUPILOT_RULES),
 }
 
 

@@ -102,6 +102,8 @@ class AutopilotStrategy(ABC):
     setpoint_timeout_param: ClassVar[str]
     external_mode: ClassVar[str]
     """The mode in which the vehicle follows our setpoint stream (OFFBOARD, GUIDED)."""
+    land_mode: ClassVar[str]
+    """The mode in which the vehicle lands where it is (AUTO.LAND, LAND)."""
 
     def __init__(self, policy: CommandPolicy | None = None) -> None:
         self.policy = policy or CommandPolicy()
@@ -217,6 +219,7 @@ class Px4Strategy(AutopilotStrategy):
     default_setpoint_timeout = 1.0
     setpoint_timeout_param = "COM_OF_LOSS_T"
     external_mode = "OFFBOARD"
+    land_mode = "AUTO.LAND"
 
     # PX4_CUSTOM_MAIN_MODE_*
     MAIN_MANUAL = 1
@@ -344,6 +347,7 @@ class ArduPilotStrategy(AutopilotStrategy):
     default_setpoint_timeout = 3.0
     setpoint_timeout_param = "GUID_TIMEOUT"
     external_mode = "GUIDED"
+    land_mode = "LAND"
 
     MODES: ClassVar[dict[str, int]] = {
         "STABILIZE": 0,

@@ -76,6 +76,7 @@ TELEMETRY_RATES_HZ = {
 }
 
 
+STATUSTEXT_RECENT_S = 3.0  # a vehicle's message this recent explains why it left our control
 TEARDOWN_TIMEOUT_S = 5.0  # wall seconds any connect or teardown step may take
 
 
@@ -668,16 +669,29 @@ class MissionRunner:
             st = veh.state
             if st.heartbeat is None:
                 continue
-            found = self.watch.update(now, name, st.mode, veh.strategy.external_mode, st.armed)
+            strat = veh.strategy
+            found = self.watch.update(
+                now, name, st.mode, strat.external_mode, st.armed, strat.land_mode
+            )
             if found is None:
                 continue
-            self.monitor.force(name, Status.TAKEN_OVER)
+            self.monitor.force(name, Status.LANDING if found.landing else Status.TAKEN_OVER)
             self.streaming.discard(name)  # not one more setpoint
             self.last_sent[name] = np.zeros(3)
+            said = [m.text for m in st.statustext if now - m.received < STATUSTEXT_RECENT_S]
+            why = found.reason + (f"; it said: {said[-1]}" if said else "")
             self.report.takeovers.append(
-                {"vehicle": name, "t": round(found.t, 2), "mode": found.mode, "why": found.reason}
+                {
+                    "vehicle": name,
+                    "t": round(found.t, 2),
+                    "mode": found.mode,
+                    "landing": found.landing,
+                    "why": why,
+                }
             )
-            self.note(f"{name}: TAKEN OVER: {found.reason}", failsafe=True)
+            self.note(f"{name}: {'LAND' if found.landing else 'TAKEN OVER'}: {why}", failsafe=True)
+            if found.landing:
+                continue  # its own failsafe, not a pilot: the others carry on
             rc = self.mission.rc
             then = rc.on_takeover if rc is not None else "continue"
             if then != "continue" and self._after_takeover is None:

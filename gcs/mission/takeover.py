@@ -5,8 +5,10 @@ there, armed, is *engaged*. From then on, a heartbeat in another mode, or disarm
 GCS did not ask for means someone else has it: a safety pilot's mode switch or stick override
 (PX4 COM_RC_OVERRIDE switches to Position), a kill switch, or the vehicle's own failsafe (an
 external-vision loss that lands it). The runner then stops streaming to it and takes it out of
-the formation; it never commands that vehicle again. A vehicle the GCS itself lands or holds
-by mode is ``release``d first, so its own requests are never mistaken for a takeover.
+the formation; it never commands that vehicle again. A vehicle that switched to its land mode
+on its own (a battery or vision failsafe) is ``landing`` rather than ``taken over``. A vehicle
+the GCS itself lands or holds by mode is ``release``d first, so its own requests are never
+mistaken for a takeover.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ class Takeover:
     t: float
     mode: str
     reason: str
+    landing: bool = False  # it switched to its land mode: it lands on its own
 
     def __str__(self) -> str:
         return f"{self.vehicle} at {self.t:.1f} s: {self.reason}"
@@ -42,7 +45,13 @@ class TakeoverWatch:
         self._engaged.discard(vehicle)
 
     def update(
-        self, t: float, vehicle: str, mode: str, external_mode: str, armed: bool
+        self,
+        t: float,
+        vehicle: str,
+        mode: str,
+        external_mode: str,
+        armed: bool,
+        land_mode: str = "",
     ) -> Takeover | None:
         """The vehicle's latest heartbeat; a ``Takeover`` the first time it left our control."""
         if vehicle in self.found:
@@ -52,14 +61,17 @@ class TakeoverWatch:
             return None
         if vehicle not in self._engaged:
             return None  # not handed to us yet (taking off, switching)
+        landing = armed and mode == land_mode
         if not armed:
             reason = "disarmed in flight (a kill switch, or the vehicle's own failsafe)"
+        elif landing:
+            reason = f"landing on its own ({mode}, not asked by the GCS: its own failsafe)"
         else:
             reason = (
                 f"left {external_mode} for {mode}, not asked by the GCS (a safety pilot's switch "
                 "or sticks, or the vehicle's own failsafe)"
             )
-        found = Takeover(vehicle, t, mode, reason)
+        found = Takeover(vehicle, t, mode, reason, landing)
         self.found[vehicle] = found
         self._engaged.discard(vehicle)
         return found
