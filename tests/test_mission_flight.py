@@ -221,7 +221,13 @@ def test_stale_mocap_pose_holds_then_lands_that_vehicle(tmp_path: Path) -> None:
     result = dry_run(mission, speed=SPEED, options=quiet(tmp_path))
     fs = result.report.failsafes
     hold = [i for i, f in enumerate(fs) if f.startswith("bravo: HOLD") and "stale" in f]
-    land = [i for i, f in enumerate(fs) if f.startswith("bravo: LAND") and "stale" in f]
+    # Landed by the GCS (pose stale for stale_pose_land_s), or, first, by its own
+    # external-vision failsafe (the simulated PX4's at 0.5 s), which the GCS then notices
+    land = [
+        i
+        for i, f in enumerate(fs)
+        if f.startswith("bravo: LAND") and ("stale" in f or "external vision lost" in f)
+    ]
     assert hold and land and hold[0] < land[0], fs
     assert result.report.vehicles["bravo"]["status"] == "landing"
     assert result.report.completed, result.report.error
