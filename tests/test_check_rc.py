@@ -54,7 +54,9 @@ def _info(link: str, autopilot: int = _mav.MAV_AUTOPILOT_ARDUPILOTMEGA) -> Vehic
         ("/dev/serial/by-id/usb-ArduPilot_Pixhawk1_1F0038-if00", True),
         ("/dev/ttyUSB0:57600", False),  # a telemetry radio: SERIAL1 or later
         ("udpin:0.0.0.0:14550", False),  # cannot be told: the guide says check by hand
-        ("tcp:192.168.1.21:5760", False),
+        ("tcp:127.0.0.1:5760", True),  # ArduPilot SITL's SERIAL0
+        ("tcp:127.0.0.1:5770", True),  # and the second instance's
+        ("tcp:127.0.0.1:5762", False),  # SITL's SERIAL1
     ],
 )
 def test_a_signed_mission_over_ardupilots_usb_is_warned(link: str, usb: bool) -> None:

@@ -38,9 +38,10 @@ ROW_TYPE = "vehicle type"
 ROW_MAVLINK = "MAVLink version"
 ROW_SIGNING = "signing"
 ROW_SIGNING_PORT = "signing port"
-# An autopilot's own USB port: Linux ttyACM, macOS usbmodem, a by-id name from the firmware.
-# A telemetry radio or a UART adapter (ttyUSB, ttyAMA, ttyS) reaches SERIAL1 or later.
-_USB_LINK = re.compile(r"ttyACM|usbmodem|usb-ArduPilot", re.IGNORECASE)
+# An autopilot's own USB port: Linux ttyACM, macOS usbmodem, a by-id name from the firmware;
+# and ArduPilot SITL's SERIAL0, TCP 5760 + 10 i. A telemetry radio or a UART adapter (ttyUSB,
+# ttyAMA, ttyS) reaches SERIAL1 or later.
+_USB_LINK = re.compile(r"ttyACM|usbmodem|usb-ArduPilot|^tcp:[^:]+:5[78][0-9]0$", re.IGNORECASE)
 ROW_FIRMWARE = "firmware"
 ROW_PARAMS = "parameters"
 
