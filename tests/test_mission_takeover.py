@@ -106,6 +106,8 @@ def test_a_pilot_takes_one_vehicle_and_the_rest_fly_on(
     for name in ("alpha", "charlie"):
         assert r.vehicles[name]["landed"] and not r.vehicles[name]["armed"]
     assert r.vehicles["bravo"]["mode"] == pilot_mode  # still the pilot's
+    # the summary's failsafe list says who and when
+    assert any(f.startswith(f"bravo: TAKEN OVER at {took['t']:.1f} s") for f in r.failsafes)
 
 
 @pytest.mark.slow
@@ -143,3 +145,18 @@ def test_rc_loss_lands_the_vehicle_unless_offboard_is_exempt(tmp_path: Path, exe
         assert r.completed, r.error  # the others flew on
     for name, v in r.vehicles.items():
         assert v["landed"] and not v["armed"], name
+
+
+@pytest.mark.slow
+def test_on_takeover_hold_keeps_the_others_still_then_lands_them(tmp_path: Path) -> None:
+    def mutate(d: dict[str, Any]) -> None:
+        _rc("alpha", on_takeover="hold", mode_switch_at_s=AT_S)(d)
+        d["rc"]["hold_s"] = 4.0
+
+    result = dry_run(mission_variant(tmp_path, mutate=mutate), SPEED, quiet(tmp_path))
+    r = result.report
+    assert r.vehicles["alpha"]["status"] == "taken over"
+    assert any("rc.on_takeover: hold" in e for e in r.events)
+    assert not r.completed
+    for name in ("bravo", "charlie"):
+        assert r.vehicles[name]["landed"] and not r.vehicles[name]["armed"]

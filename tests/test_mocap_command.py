@@ -158,3 +158,4 @@ def test_forward_feeds_the_simulated_indoor_vehicles(
         assert all(math.isfinite(fleet[n].vehicle.ev_time) for n in ("alpha", "bravo", "charlie"))
     out = capsys.readouterr().out
     assert "forwarding" in out and "sent" in out
+    assert "TIMESYNC round trip" in out  # each forwarding link's share of the delay, shown

@@ -137,6 +137,17 @@ def _start_poses(config: MocapConfig, mission: Any) -> dict[str, tuple[Any, Any,
     return poses
 
 
+async def show_timesync(links: Any, names: list[str], clock: Clock, console: Console) -> None:
+    """Each forwarding link's round trip and clock offset (the link's share of the delay)."""
+    from gcs.link.timesync import measure
+
+    for name in names:
+        v = links.vehicle(name)
+        r = await measure(v.link, v.state, clock)
+        text = r.describe() if r is not None else "no TIMESYNC answer"
+        console.print(f"{name}: TIMESYNC {text}", markup=False)
+
+
 async def monitor(
     config: MocapConfig,
     mission: Any,
@@ -185,6 +196,7 @@ async def monitor(
             links = LinkManager.from_mission(mission, clock)
             await links.open()
             await links.wait_connected(config.connect_timeout_s, names=list(config.bodies))
+            await show_timesync(links, list(config.bodies), clock, console)
 
             def send(name: str, msg: Any) -> None:
                 links.vehicle(name).send(msg)

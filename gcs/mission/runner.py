@@ -689,7 +689,9 @@ class MissionRunner:
                     "why": why,
                 }
             )
-            self.note(f"{name}: {'LAND' if found.landing else 'TAKEN OVER'}: {why}", failsafe=True)
+            what = "LAND" if found.landing else "TAKEN OVER"
+            # the summary lists failsafes without their stamps: say when in the text
+            self.note(f"{name}: {what} at {found.t:.1f} s: {why}", failsafe=True)
             if found.landing:
                 continue  # its own failsafe, not a pilot: the others carry on
             rc = self.mission.rc
