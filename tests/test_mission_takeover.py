@@ -99,15 +99,18 @@ def test_a_pilot_takes_one_vehicle_and_the_rest_fly_on(
         e.time for e in result.sim_events if e.vehicle == "bravo" and "RC mode switch" in e.text
     )
     assert switched <= took["t"] <= switched + HEARTBEAT_S + 0.5
-    # no setpoint once the GCS saw the switch (at most one heartbeat after it)
-    assert held[0]["bravo"].vehicle.last_setpoint_time <= took["t"] + 0.1
+    # no setpoint once the GCS saw the switch (at most one heartbeat after it); one sent just
+    # before may still be on its way through the loopback link and the simulator's queue
+    assert held[0]["bravo"].vehicle.last_setpoint_time <= took["t"] + 0.25
     assert not any(e.startswith("[") and "bravo: landing" in e for e in r.events)
     assert r.completed, r.error
     for name in ("alpha", "charlie"):
         assert r.vehicles[name]["landed"] and not r.vehicles[name]["armed"]
     assert r.vehicles["bravo"]["mode"] == pilot_mode  # still the pilot's
     # the summary's failsafe list says who and when
-    assert any(f.startswith(f"bravo: TAKEN OVER at {took['t']:.1f} s") for f in r.failsafes)
+    said = [f for f in r.failsafes if f.startswith("bravo: TAKEN OVER at ")]
+    assert len(said) == 1, r.failsafes
+    assert abs(float(said[0].split(" at ")[1].split(" s:")[0]) - took["t"]) <= 0.051
 
 
 @pytest.mark.slow
