@@ -7,6 +7,7 @@ without the firmware's RC exception bits.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -108,9 +109,10 @@ def test_a_pilot_takes_one_vehicle_and_the_rest_fly_on(
         assert r.vehicles[name]["landed"] and not r.vehicles[name]["armed"]
     assert r.vehicles["bravo"]["mode"] == pilot_mode  # still the pilot's
     # the summary's failsafe list says who and when
-    said = [f for f in r.failsafes if f.startswith("bravo: TAKEN OVER at ")]
+    said = [f for f in r.failsafes if f.startswith("bravo: TAKEN OVER: ")]
     assert len(said) == 1, r.failsafes
-    assert abs(float(said[0].split(" at ")[1].split(" s:")[0]) - took["t"]) <= 0.051
+    stamp = re.search(r"\(at ([0-9.]+) s\)$", said[0])
+    assert stamp is not None and abs(float(stamp.group(1)) - took["t"]) <= 0.051, said
 
 
 @pytest.mark.slow

@@ -350,6 +350,7 @@ def test_matching_events_recovers_the_offset(
         ("mission failed: MissionFailed: takeoff; landing every vehicle", FAILSAFE),
         ("not landed within 40.0 s: alpha", FAILSAFE),
         ("alpha: LAND not confirmed (timeout); retrying", FAILSAFE),
+        ("bravo: TAKEN OVER: left OFFBOARD for POSCTL, not asked by the GCS (at 14.2 s)", FAILSAFE),
         ("STATUSTEXT CRITICAL: Failsafe: battery low", FAILSAFE),
         ("geofence breach: alpha stopped", SAFETY),
         ("separation below 0.45 m: bravo-charlie closing motion stopped", SAFETY),

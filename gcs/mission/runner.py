@@ -691,7 +691,7 @@ class MissionRunner:
             )
             what = "LAND" if found.landing else "TAKEN OVER"
             # the summary lists failsafes without their stamps: say when in the text
-            self.note(f"{name}: {what} at {found.t:.1f} s: {why}", failsafe=True)
+            self.note(f"{name}: {what}: {why} (at {found.t:.1f} s)", failsafe=True)
             if found.landing:
                 continue  # its own failsafe, not a pilot: the others carry on
             rc = self.mission.rc

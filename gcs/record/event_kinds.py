@@ -22,7 +22,7 @@ STYLE: dict[str, tuple[str, str]] = {
 }
 
 _FAILSAFE = re.compile(
-    r": (HOLD|LAND|DROP): |^mission failed|^not landed within|LAND not confirmed"
+    r": (HOLD|LAND|DROP|TAKEN OVER): |^mission failed|^not landed within|LAND not confirmed"
     r"|: landing \((?!mission end\))|\babort"  # a landing for any other reason is a failsafe's
 )
 _SAFETY = re.compile(
