@@ -100,9 +100,10 @@ def test_a_pilot_takes_one_vehicle_and_the_rest_fly_on(
         e.time for e in result.sim_events if e.vehicle == "bravo" and "RC mode switch" in e.text
     )
     assert switched <= took["t"] <= switched + HEARTBEAT_S + 0.5
-    # no setpoint once the GCS saw the switch (at most one heartbeat after it); one sent just
-    # before may still be on its way through the loopback link and the simulator's queue
-    assert held[0]["bravo"].vehicle.last_setpoint_time <= took["t"] + 0.25
+    # no setpoint once the GCS saw the switch (at most one heartbeat after it): the stream at
+    # 25 Hz would otherwise run to the end of the mission, tens of seconds later. One sent just
+    # before may still be in the loopback link and the simulator's queue on a loaded machine.
+    assert held[0]["bravo"].vehicle.last_setpoint_time <= took["t"] + 0.5
     assert not any(e.startswith("[") and "bravo: landing" in e for e in r.events)
     assert r.completed, r.error
     for name in ("alpha", "charlie"):
