@@ -22,7 +22,7 @@ world:
 # (`gcs check` audits exactly these parameters before every flight).
 vehicles:
   alpha: {autopilot: px4, link: "udpin:127.0.0.1:14540", sysid: 1, start: [-3.2, -0.6],
-    sim: &sim {params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4}}}
+    sim: &sim {params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4, COM_LOW_BAT_ACT: 2}}}
   bravo: {autopilot: px4, link: "udpin:127.0.0.1:14541", sysid: 2, start: [-3.2, 0.6], sim: *sim}
   charlie: {autopilot: px4, link: "udpin:127.0.0.1:14542", sysid: 3, start: [-2.4, 0.0], sim: *sim}
 qtable: ../qtables/trained-indoor-3.yaml
