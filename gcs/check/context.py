@@ -4,9 +4,8 @@ Which rules apply depends on how the mission flies. The mission file states some
 directly and the rest is inferred, in this order (an explicit argument always wins):
 
 - pose source: ``mocap`` when the mission has a ``mocap`` section, else ``gps``;
-- site: ``indoor`` when the pose source is mocap, any vehicle's simulator runs in indoor
-  mode (``vehicles.NAME.sim.indoor``), or the arena's ceiling is at most ``INDOOR_CEILING_M``
-  (a room; the stricter indoor rules are the safe guess), else ``outdoor``;
+- site: the mission's ``site.kind`` (``indoor`` when the file has no ``site:``, the stricter
+  rules);
 - RC: a safety pilot's transmitter when the mission has an ``rc`` section (or ``--rc``);
 - signing: on when the mission has a ``signing`` section.
 
@@ -28,7 +27,6 @@ from gcs.config.mission import MissionConfig
 FENCE_MARGIN_M = 1.0  # beyond the farthest arena corner
 ALT_MARGIN_M = 0.5  # above the arena ceiling
 LOOSE_FACTOR = 2.0  # a fence more than this times the needed size is "far beyond"
-INDOOR_CEILING_M = 10.0  # an arena no higher than this is taken for a room
 
 
 def _round_up(x: float, step: float = 0.5) -> float:
@@ -67,18 +65,14 @@ def mission_context(
     src: Literal["mocap", "gps"] = pose_source or (
         "mocap" if _has_section(mission, "mocap") else "gps"
     )
-    sim_indoor = any(bool(getattr(v.sim, "indoor", False)) for v in mission.vehicles.values())
-    low = mission.world.arena.ceiling <= INDOOR_CEILING_M
-    where: Literal["indoor", "outdoor"] = site or (
-        "indoor" if src == "mocap" or sim_indoor or low else "outdoor"
-    )
+    where: Literal["indoor", "outdoor"] = site or mission.site.kind
     vehicles = {
         name: VehiclePlan(
             name=name,
             autopilot=v.autopilot,
             link=v.link,
             sysid=v.sysid,
-            refs={**fence_refs(mission, (v.start[0], v.start[1])), **battery_refs(mission, v)},
+            refs={**fence_refs(mission, mission.start_ne(name)), **battery_refs(mission, v)},
         )
         for name, v in mission.vehicles.items()
     }

@@ -39,14 +39,23 @@ def plan_table(mission: MissionConfig) -> Table:
         title=(
             f"{mission.name}: take off to {f.altitude} m, fly {length:.1f} m of path at "
             f"{mission.world.path.speed} m/s, land; control at {f.rate_hz:g} Hz; "
-            f"Q-table {Path(mission.qtable).name if mission.qtable else 'none (fixed gains)'}"
+            f"Q-table {Path(mission.qtable).name if mission.qtable else 'none (fixed gains)'}; "
+            f"{_site_words(mission)}"
         )
     )
     for col in ("vehicle", "autopilot", "sysid", "link", "start [n, e]"):
         t.add_column(col)
     for name, v in mission.vehicles.items():
-        t.add_row(name, v.autopilot, str(v.sysid), v.link, f"[{v.start[0]:.2f}, {v.start[1]:.2f}]")
+        n, e = mission.start_ne(name)
+        t.add_row(name, v.autopilot, str(v.sysid), v.link, f"[{n:.2f}, {e:.2f}]")
     return t
+
+
+def _site_words(mission: MissionConfig) -> str:
+    s = mission.site
+    if not s.outdoor or s.origin is None:
+        return "indoor site (the vehicles' local frame is the mission frame)"
+    return f"outdoor site at {s.lat_deg:.7f}, {s.lon_deg:.7f}, {s.alt_amsl_m:g} m AMSL"
 
 
 def run(args: argparse.Namespace) -> int:

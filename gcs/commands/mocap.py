@@ -132,7 +132,7 @@ def build_table(rows: list[list[str]], title: str) -> Table:
 def _start_poses(config: MocapConfig, mission: Any) -> dict[str, tuple[Any, Any, float]]:
     poses = {}
     for k, (vehicle, body) in enumerate(config.bodies.items()):
-        ne = mission.vehicles[vehicle].start if mission is not None else (0.0, float(k))
+        ne = mission.start_ne(vehicle) if mission is not None else (0.0, float(k))
         poses[body] = (np.array([ne[0], ne[1], 0.0]), np.array([1.0, 0.0, 0.0, 0.0]), 0.0)
     return poses
 

@@ -2,7 +2,10 @@
 
 Vehicles are keyed by name (``alpha``, ``bravo``...); names appear in every message, log and
 error. Defaults live here and nowhere else. Sections owned by other parts of the system are
-composed in: ``sim`` (the simulator, ``sitl.config``).
+composed in: ``sim`` (the simulator, ``sitl.config``), ``site`` (``gcs.config.site``).
+
+A vehicle's ``start`` is ``[north, east]`` in the mission frame, or, on an outdoor site,
+``{lat_deg, lon_deg}`` on the map; ``start_ne`` gives every start in the mission frame.
 """
 
 from __future__ import annotations
@@ -17,7 +20,9 @@ from gcs.config.battery import BatteryPack
 from gcs.config.loader import FrozenModel, load_yaml_model, relative_to_file
 from gcs.config.overrides import controller_params, validate_swarm_overrides
 from gcs.config.rc import RcConfig
+from gcs.config.site import GeodeticStart, SiteConfig
 from gcs.config.world import NE, World
+from gcs.geo import Geodetic, geodetic_to_ned
 from gcs.link.peers import LinkGuardConfig
 from gcs.link.signing import SigningConfig
 from gcs.mission.safety_params import SafetyParams
@@ -41,7 +46,10 @@ class VehicleConfig(FrozenModel):
         description="pymavlink URL: udpin:HOST:PORT, udpout:, tcp:, or a serial device"
     )
     sysid: SysId = Field(description="MAVLink system id (unique in the swarm)")
-    start: NE = Field(description="[north, east] where the vehicle stands before takeoff, m")
+    start: NE | GeodeticStart = Field(
+        description="where the vehicle stands before takeoff: [north, east] in the mission "
+        "frame, m, or (outdoor sites) {lat_deg, lon_deg}"
+    )
     sim: VehicleSim = VehicleSim()
 
     @field_validator("link")
@@ -99,6 +107,7 @@ class MissionConfig(FrozenModel):
 
     fileversion: Literal[1]
     name: str = Field(min_length=1)
+    site: SiteConfig = SiteConfig()
     world: World
     vehicles: dict[str, VehicleConfig] = Field(min_length=1)
     qtable: str | None = Field(
@@ -136,6 +145,15 @@ class MissionConfig(FrozenModel):
         return v
 
     @model_validator(mode="after")
+    def _mocap_indoors(self) -> MissionConfig:
+        if self.mocap is not None and self.site.outdoor:
+            raise ValueError(
+                "site.kind: a mission with a mocap section flies in the motion-capture frame: "
+                "use kind: indoor"
+            )
+        return self
+
+    @model_validator(mode="after")
     def _unique_sysids(self) -> MissionConfig:
         seen: dict[int, str] = {}
         for name, veh in self.vehicles.items():
@@ -144,9 +162,27 @@ class MissionConfig(FrozenModel):
                     f"vehicles.{name}.sysid: {veh.sysid} is already used by vehicle {seen[veh.sysid]!r}"
                 )
             seen[veh.sysid] = name
-            if not self.world.arena.contains_ne(veh.start):
-                raise ValueError(f"vehicles.{name}.start: {list(veh.start)} lies outside the arena")
+            if isinstance(veh.start, GeodeticStart) and self.site.origin is None:
+                raise ValueError(
+                    f"vehicles.{name}.start: a start on the map needs a site with lat_deg, "
+                    "lon_deg and alt_amsl_m"
+                )
+            ne = self.start_ne(name)
+            if not self.world.arena.contains_ne(ne):
+                raise ValueError(
+                    f"vehicles.{name}.start: [{ne[0]:.2f}, {ne[1]:.2f}] lies outside the arena"
+                )
         return self
+
+    def start_ne(self, name: str) -> tuple[float, float]:
+        """Vehicle ``name``'s start as ``(north, east)`` in the mission frame, m."""
+        start = self.vehicles[name].start
+        if isinstance(start, GeodeticStart):
+            origin = self.site.origin
+            assert origin is not None  # the validator above
+            ned = geodetic_to_ned(Geodetic(start.lat_deg, start.lon_deg, origin.alt_amsl_m), origin)
+            return float(ned[0]), float(ned[1])
+        return float(start[0]), float(start[1])
 
     @field_validator("swarm")
     @classmethod

@@ -4,6 +4,8 @@
 # are set up as docs/operator-guide.md tells an operator to set up real ones (EKF2_EV_CTRL...).
 fileversion: 1
 name: indoor-mocap
+# A motion-capture room: every vehicle's local frame is the room's (see docs/operator-guide.md).
+site: {kind: indoor}
 world:
   arena: {north: [-4.0, 4.0], east: [-3.0, 3.0], ceiling: 3.0}
   obstacles:
