@@ -11,7 +11,7 @@ import hashlib
 import os
 import re
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, field_validator
 
@@ -56,6 +56,16 @@ class NoiseConfig(FrozenModel):
     """Estimator and process noise (zero = a perfect estimate)."""
 
     position_std_m: NonNeg = Field(default=0.0, description="noise on reported position, m")
+    gps_std_m: NonNeg = Field(
+        default=0.0,
+        description="GPS noise: on each raw fix (GPS_RAW_INT) and on where the EKF origin lands "
+        "at boot, m",
+    )
+    gps_drift_m_s: NonNeg = Field(
+        default=0.0,
+        description="slow GPS drift: a random walk of the whole position estimate (local and "
+        "global alike), m per square-root second",
+    )
     velocity_std_m_s: NonNeg = Field(default=0.0, description="noise on reported velocity, m/s")
     accel_std_m_s2: NonNeg = Field(default=0.0, description="process noise on acceleration")
 
@@ -89,7 +99,14 @@ class VehicleSim(FrozenModel):
 
     indoor: bool = Field(
         default=False,
-        description="no GPS: the position estimate comes only from external vision",
+        description="no GPS: the position estimate comes only from external vision (its local "
+        "frame is the vision frame)",
+    )
+    local_frame: Literal["boot", "room"] = Field(
+        default="boot",
+        description="boot: like a real GPS autopilot, the local NED frame starts where the "
+        "vehicle booted (its EKF origin); room: the local frame is the simulated world's (a "
+        "room's motion capture fed to the EKF by something other than the GCS)",
     )
     ev_timeout_s: Positive = Field(
         default=0.5, description="external vision older than this is stale, s"

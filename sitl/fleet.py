@@ -29,7 +29,7 @@ from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 from gcs.clock import Clock, ManualClock, ScaledClock
 from gcs.config.world import World
 from sitl.bodies import Bodies
-from sitl.config import SimSection, VehicleSim, resolve_signing_key
+from sitl.config import Origin, SimSection, VehicleSim, resolve_signing_key
 from sitl.faults import LinkFaults
 from sitl.personality import Personality
 from sitl.personality_ardupilot import ArduPilotPersonality
@@ -164,19 +164,28 @@ class Fleet:
 
     @classmethod
     def from_mission(cls, mission: Any, clock: Clock | None = None, network: bool = True) -> Fleet:
-        """A fleet for every vehicle of a ``MissionConfig`` (its links, starts, world, sim)."""
+        """A fleet for every vehicle of a ``MissionConfig`` (its links, starts, world, sim).
+
+        A mission whose site has a geodetic origin puts the simulated world there (its starts
+        are in that frame); otherwise ``sim.origin`` places it.
+        """
         specs = [
             VehicleSpec(
                 name=name,
                 autopilot=v.autopilot,
                 sysid=v.sysid,
                 link=v.link,
-                start_ne=(float(v.start[0]), float(v.start[1])),
+                start_ne=mission.start_ne(name),
                 sim=v.sim,
             )
             for name, v in mission.vehicles.items()
         ]
-        return cls(specs, mission.world, clock, mission.sim, network)
+        sim = mission.sim
+        site = getattr(mission, "site", None)
+        if site is not None and getattr(site, "lat_deg", None) is not None:
+            origin = Origin(lat_deg=site.lat_deg, lon_deg=site.lon_deg, alt_m=site.alt_amsl_m)
+            sim = sim.model_copy(update={"origin": origin})
+        return cls(specs, mission.world, clock, sim, network)
 
     def _add(self, index: int, spec: VehicleSpec, now: float) -> None:
         if spec.autopilot not in PERSONALITIES:

@@ -166,6 +166,18 @@ class Personality(ABC):
     # (ArduPilot's routing takes broadcasts as its own). PX4's evaluate_target_ok takes only
     # its own system id, but for two requests.
     broadcast_commands: frozenset[int] | None = None
+    # The recordings (../shared/golden): PX4 sends a requested message before its COMMAND_ACK,
+    # ArduPilot after it.
+    answer_before_ack: bool = True
+    # ArduPilot sends GPS_GLOBAL_ORIGIN and HOME_POSITION unasked when a GCS first appears.
+    origin_on_connect: bool = False
+    # HOME_POSITION.q: PX4 fills in the heading at home, ArduPilot sends NaN.
+    home_has_attitude: bool = True
+    # SET_GPS_GLOBAL_ORIGIN: PX4's EKF2 moves its origin on request (even in flight); ArduPilot's
+    # EKF3 refuses while it has a GPS origin of its own.
+    accepts_origin_change: bool = True
+    # GPS_RAW_INT.fix_type (PX4 SIH: 3D fix; ArduPilot SITL: RTK fixed).
+    gps_fix_type: int = 3
 
     def ev_loss_action(self, params: dict[str, float]) -> Failsafe:
         """What happens when the external-vision position goes stale in flight."""

@@ -132,6 +132,11 @@ class ArduPilotPersonality(Personality):
         return int(params["VISO_TYPE"]) > 0 and int(params["EK3_SRC1_POSXY"]) == 6
 
     external_can_takeoff = False
+    answer_before_ack = False
+    origin_on_connect = True
+    home_has_attitude = False
+    accepts_origin_change = False
+    gps_fix_type = 6
 
     def disarm_after_land_s(self, params: dict[str, float], landing_mode: bool) -> float:
         # LAND mode disarms on touchdown; elsewhere the DISARM_DELAY idle timer applies.

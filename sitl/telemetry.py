@@ -169,6 +169,7 @@ def local_position_ned(v: Vehicle) -> Message | None:
     if not v.position_valid():
         return None
     p, vel = v.estimate()
+    p = v.to_local(p)
     return _M.MAVLink_local_position_ned_message(
         v.time_boot_ms(), p[0], p[1], p[2], vel[0], vel[1], vel[2]
     )
@@ -219,10 +220,13 @@ def gps_raw_int(v: Vehicle) -> Message | None:
     if v.sim.indoor:
         return None
     p, _ = v.estimate()
+    std = v.sim.noise.gps_std_m
+    if std > 0:
+        p = p + v.rng.normal(0.0, std, 3)
     lat, lon, alt = v.to_geodetic(p)
     return _M.MAVLink_gps_raw_int_message(
         v.time_usec(),
-        _M.GPS_FIX_TYPE_3D_FIX,
+        v.personality.gps_fix_type,
         round(lat * 1e7),
         round(lon * 1e7),
         round(alt * 1000),
@@ -243,18 +247,34 @@ def home_position(v: Vehicle) -> Message | None:
         return None
     h = v.home
     lat, lon, alt = v.to_geodetic(h)
+    local = v.to_local(h)  # x, y, z: home in the vehicle's own local frame
+    nan = math.nan
+    q = [math.cos(v.body.yaw / 2), 0.0, 0.0, math.sin(v.body.yaw / 2)]
     return _M.MAVLink_home_position_message(
         round(lat * 1e7),
         round(lon * 1e7),
         round(alt * 1000),
-        float(h[0]),
-        float(h[1]),
-        float(h[2]),
-        [1.0, 0.0, 0.0, 0.0],
+        float(local[0]),
+        float(local[1]),
+        float(local[2]),
+        q if v.personality.home_has_attitude else [nan, nan, nan, nan],
         0.0,
         0.0,
         0.0,
         v.time_usec(),
+    )
+
+
+def gps_global_origin(v: Vehicle) -> Message | None:
+    """The EKF origin (none for a vehicle on external vision only: it has no geodetic frame)."""
+    if not v.gps:
+        return None
+    lat, lon, alt = v.origin_geodetic()
+    return _M.MAVLink_gps_global_origin_message(
+        round(lat * 1e7),
+        round(lon * 1e7),
+        round(alt * 1000),
+        int((v.origin_set_at - v.boot_time) * 1e6),
     )
 
 
@@ -290,6 +310,7 @@ BUILDERS: dict[int, Callable[[Vehicle], Message | None]] = {
     _M.MAVLINK_MSG_ID_HOME_POSITION: home_position,
     _M.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
     _M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+    _M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: gps_global_origin,
 }
-# Sent on request only, never streamed.
-ONE_SHOT = frozenset({_M.MAVLINK_MSG_ID_AUTOPILOT_VERSION})
+# Sent on request (or, for the origin, when it changes) only, never streamed.
+ONE_SHOT = frozenset({_M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, _M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN})

@@ -1,5 +1,11 @@
 """One simulated autopilot: its state machine, message and command handlers, failsafes, telemetry.
 
+Frames: the body lives in the fleet's world frame (NED about ``sim.origin``). Like a real GPS
+autopilot, a vehicle reports and takes local positions in *its own* local NED frame, which starts
+at its EKF origin: where it booted (``local_frame: boot``, the default), or the world's own frame
+for a vehicle fed the room's motion capture (``indoor``, or ``local_frame: room``). Its
+GPS_GLOBAL_ORIGIN, HOME_POSITION and GLOBAL_POSITION_INT carry the difference.
+
 A ``Vehicle`` is pure logic over a ``Body`` (its row of the fleet's physics arrays): feed it
 decoded MAVLink messages with ``handle(msg, now)``, advance it with ``update(now)``, and collect
 what it would send with ``take_outbox()``. No sockets here, so it is tested by feeding messages
@@ -180,6 +186,7 @@ class Vehicle:
             "TIMESYNC": self._on_timesync,
             "VISION_POSITION_ESTIMATE": self._on_vision,
             "ODOMETRY": self._on_vision,
+            "SET_GPS_GLOBAL_ORIGIN": self._on_set_gps_global_origin,
         }
         self._commands: dict[int, Callable[[list[float], int, float], int | None]] = {
             _M.MAV_CMD_COMPONENT_ARM_DISARM: self._cmd_arm,
@@ -218,9 +225,48 @@ class Vehicle:
         self._gcs_lost = False
         self._fence_breached = False
         self.home: np.ndarray | None = self.body.pos
+        self.ekf_origin = self._boot_origin()
+        self.origin_set_at = now
+        self.gps_bias = np.zeros(3)
+        self._gcs_seen = False
         self.streams = telemetry.StreamSchedule(self.rates, now)
         self._last_update = now
         self._failsafe: str | None = None
+
+    @property
+    def gps(self) -> bool:
+        """Whether the vehicle flies on GPS (its frame then starts at its own EKF origin)."""
+        return not self.sim.indoor
+
+    def _boot_origin(self) -> np.ndarray:
+        """World-frame position of the EKF origin a (re)boot sets."""
+        if not self.gps or self.sim.local_frame == "room":
+            return np.zeros(3)
+        # The origin is the first GPS fix: where the vehicle stands, give or take GPS noise.
+        origin = np.array(self.body.pos, dtype=float)
+        std = self.sim.noise.gps_std_m
+        if std > 0:
+            origin = origin + self.rng.normal(0.0, std, 3)
+        return origin
+
+    def to_local(self, world: np.ndarray) -> np.ndarray:
+        """A world-frame NED point in this vehicle's local frame."""
+        return np.asarray(world, dtype=float) - self.ekf_origin
+
+    def from_local(self, local: np.ndarray) -> np.ndarray:
+        return np.asarray(local, dtype=float) + self.ekf_origin
+
+    def origin_geodetic(self) -> tuple[float, float, float]:
+        return self.to_geodetic(self.ekf_origin)
+
+    def set_origin(self, lat: float, lon: float, alt: float, now: float) -> None:
+        """Move the EKF origin (SET_GPS_GLOBAL_ORIGIN, an EKF reset): the vehicle stays put,
+        its local coordinates jump."""
+        o = self.origin
+        self.ekf_origin = np.array(geodetic_to_ned(lat, lon, alt, o.lat_deg, o.lon_deg, o.alt_m))
+        self.origin_set_at = now
+        self.event("origin", "EKF origin set")
+        self.send(telemetry.gps_global_origin(self))
 
     @property
     def booting(self) -> bool:
@@ -248,7 +294,7 @@ class Vehicle:
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray]:
         """Position and velocity as the estimator reports them (truth plus configured noise)."""
-        p, v = self.body.pos, self.body.vel
+        p, v = self.body.pos + self.gps_bias, self.body.vel
         n = self.sim.noise
         if n.position_std_m > 0:
             p = p + self.rng.normal(0.0, n.position_std_m, 3)
@@ -264,7 +310,7 @@ class Vehicle:
 
     def home_amsl(self) -> float:
         home = self.home if self.home is not None else np.zeros(3)
-        return self.origin.alt_m - float(home[2])
+        return self.to_geodetic(home)[2]
 
     def landed(self) -> bool:
         return self.body.resting_near_ground(_LANDED_ALT, _LANDED_SPEED)
@@ -465,6 +511,10 @@ class Vehicle:
 
     def _on_heartbeat(self, msg: Any, now: float) -> None:
         if msg.type == _M.MAV_TYPE_GCS:
+            if not self._gcs_seen and self.personality.origin_on_connect:
+                self.send(telemetry.gps_global_origin(self))
+                self.send(telemetry.home_position(self))
+            self._gcs_seen = True
             self.gcs_heartbeat = now
             if self._gcs_lost:
                 self._gcs_lost = False
@@ -575,8 +625,11 @@ class Vehicle:
         msg = builder(self)
         if msg is None:
             return _M.MAV_RESULT_FAILED
+        if self.personality.answer_before_ack:
+            self.send(msg)
         self.ack(_M.MAV_CMD_REQUEST_MESSAGE, _M.MAV_RESULT_ACCEPTED, self._src)
-        self.send(msg)
+        if not self.personality.answer_before_ack:
+            self.send(msg)
         return None
 
     def _cmd_capabilities(self, p: list[float], frame: int, now: float) -> int | None:
@@ -655,8 +708,8 @@ class Vehicle:
             c, s = math.cos(yaw), math.sin(yaw)
             rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
             pos, vel, acc = rot @ pos, rot @ vel, rot @ acc
-        if frame != _M.MAV_FRAME_LOCAL_NED:
-            pos = pos + self.body.pos
+        # LOCAL_NED targets are in the vehicle's own frame; offset frames are relative to it.
+        pos = self.from_local(pos) if frame == _M.MAV_FRAME_LOCAL_NED else pos + self.body.pos
         self._accept_setpoint(pos, vel, acc, mask, msg.yaw, msg.yaw_rate, now)
 
     def _on_position_target_global(self, msg: Any, now: float) -> None:
@@ -770,6 +823,14 @@ class Vehicle:
         self._timesync_asked.add(ts1)
         self.send(_M.MAVLink_timesync_message(0, ts1))
 
+    def _on_set_gps_global_origin(self, msg: Any, now: float) -> None:
+        if msg.target_system not in (0, self.sysid) or not self.gps:
+            return
+        if not self.personality.accepts_origin_change:
+            self.event("origin_refused", "EKF origin not changed: GPS in use", 4)
+            return
+        self.set_origin(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0, now)
+
     def _on_vision(self, msg: Any, now: float) -> None:
         if self.personality.ev_in_use(self._pdict()):
             self.ev_time = now
@@ -788,6 +849,9 @@ class Vehicle:
             self.body.command(False)
             return
         pd = self._pdict()
+        drift = self.sim.noise.gps_drift_m_s
+        if drift > 0 and self.gps and dt > 0:
+            self.gps_bias = self.gps_bias + self.rng.normal(0.0, drift * math.sqrt(dt), 3)
         self.battery.drain(dt, self.armed and not self.landed())
         self._check_battery(now, pd)
         self._ask_timesync(now)
