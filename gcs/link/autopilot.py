@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pymavlink import mavutil
@@ -27,6 +27,9 @@ from gcs.link.vehicle_state import VehicleState
 from gcs.link.waiting import wait_until
 
 _mav = mavutil.mavlink
+
+TakeoffReference = Literal["home", "amsl"]
+"""What a takeoff altitude is measured from: the vehicle's home, or mean sea level."""
 
 MODE_CONFIRM_TIMEOUT = 3.0
 """Clock seconds to see a requested mode (or arming state) in the heartbeat after the ACK."""
@@ -104,6 +107,8 @@ class AutopilotStrategy(ABC):
     """The mode in which the vehicle follows our setpoint stream (OFFBOARD, GUIDED)."""
     land_mode: ClassVar[str]
     """The mode in which the vehicle lands where it is (AUTO.LAND, LAND)."""
+    takeoff_param7_amsl: ClassVar[bool]
+    """NAV_TAKEOFF param7 is an altitude above mean sea level (PX4); else above home (ArduPilot)."""
 
     def __init__(self, policy: CommandPolicy | None = None) -> None:
         self.policy = policy or CommandPolicy()
@@ -186,9 +191,35 @@ class AutopilotStrategy(ABC):
             raise PreconditionFailed(state.name, f"accepted, but the heartbeat never showed {word}")
 
     @abstractmethod
-    async def takeoff(self, link: Link, state: VehicleState, altitude: float | None) -> None:
-        """Climb to ``altitude`` m above home (``None``: the autopilot's default). Needs arming
-        first (``arm``)."""
+    async def takeoff(
+        self,
+        link: Link,
+        state: VehicleState,
+        altitude: float | None,
+        reference: TakeoffReference = "home",
+    ) -> None:
+        """Climb to ``altitude`` m above home, or above mean sea level with ``reference="amsl"``
+        (``None``: the autopilot's default). Needs arming first (``arm``)."""
+
+    async def takeoff_param7(
+        self, link: Link, state: VehicleState, altitude: float, reference: TakeoffReference
+    ) -> float:
+        """NAV_TAKEOFF param7 for ``altitude`` (above home or AMSL) in this autopilot's convention.
+
+        Home is asked for when the conversion needs it and it has not been heard yet.
+        """
+        if reference == "amsl" and self.takeoff_param7_amsl:
+            return float(altitude)
+        if reference == "home" and not self.takeoff_param7_amsl:
+            return float(altitude)
+        if state.home is None:
+            from gcs.link.commands import request_message
+
+            await request_message(link, state, _mav.MAVLINK_MSG_ID_HOME_POSITION)
+        if state.home is None:
+            raise PreconditionFailed(state.name, "takeoff: home position unknown")
+        home = state.home.altitude_amsl_m
+        return home + float(altitude) if reference == "home" else float(altitude) - home
 
     @abstractmethod
     async def start_offboard(self, link: Link, state: VehicleState) -> None:
@@ -220,6 +251,7 @@ class Px4Strategy(AutopilotStrategy):
     setpoint_timeout_param = "COM_OF_LOSS_T"
     external_mode = "OFFBOARD"
     land_mode = "AUTO.LAND"
+    takeoff_param7_amsl = True
 
     # PX4_CUSTOM_MAIN_MODE_*
     MAIN_MANUAL = 1
@@ -284,20 +316,19 @@ class Px4Strategy(AutopilotStrategy):
         main, sub = self.MODES[mode]
         return float(_mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(main), float(sub)
 
-    async def takeoff(self, link: Link, state: VehicleState, altitude: float | None) -> None:
+    async def takeoff(
+        self,
+        link: Link,
+        state: VehicleState,
+        altitude: float | None,
+        reference: TakeoffReference = "home",
+    ) -> None:
         self.require(state)
         self._require_armed(state, "takeoff")
         if altitude is None:
             amsl = math.nan  # PX4 then climbs to MIS_TAKEOFF_ALT
         else:
-            if state.home is None:
-                from gcs.link.commands import request_message
-
-                await request_message(link, state, _mav.MAVLINK_MSG_ID_HOME_POSITION)
-            if state.home is None:
-                raise PreconditionFailed(state.name, "takeoff: home position unknown")
-            # PX4 reads NAV_TAKEOFF param7 as an altitude above mean sea level
-            amsl = state.home.altitude_amsl_m + float(altitude)
+            amsl = await self.takeoff_param7(link, state, altitude, reference)
         nan = math.nan
         await send_command(
             link,
@@ -348,6 +379,7 @@ class ArduPilotStrategy(AutopilotStrategy):
     setpoint_timeout_param = "GUID_TIMEOUT"
     external_mode = "GUIDED"
     land_mode = "LAND"
+    takeoff_param7_amsl = False
 
     MODES: ClassVar[dict[str, int]] = {
         "STABILIZE": 0,
@@ -403,19 +435,29 @@ class ArduPilotStrategy(AutopilotStrategy):
             await self.set_mode(link, state, "GUIDED")
         await super().arm(link, state, force)
 
-    async def takeoff(self, link: Link, state: VehicleState, altitude: float | None) -> None:
+    async def takeoff(
+        self,
+        link: Link,
+        state: VehicleState,
+        altitude: float | None,
+        reference: TakeoffReference = "home",
+    ) -> None:
         self.require(state)
         if state.mode != "GUIDED":
             await self.set_mode(link, state, "GUIDED")
         self._require_armed(state, "takeoff")
         if altitude is None:
             raise PreconditionFailed(state.name, "takeoff: ArduPilot needs an explicit altitude")
-        # ArduPilot reads NAV_TAKEOFF param7 relative to home
+        relative = await self.takeoff_param7(link, state, altitude, reference)
+        if not relative > 0:
+            raise PreconditionFailed(
+                state.name, f"takeoff: {relative:.2f} m above home is not a climb"
+            )
         await send_command(
             link,
             state,
             _mav.MAV_CMD_NAV_TAKEOFF,
-            (0.0, 0.0, 0.0, math.nan, 0.0, 0.0, float(altitude)),
+            (0.0, 0.0, 0.0, math.nan, 0.0, 0.0, relative),
             policy=self.policy,
         )
 

@@ -12,7 +12,12 @@ from typing import Any
 import numpy as np
 
 from gcs.link import commands, params
-from gcs.link.autopilot import STRATEGIES_BY_NAME, AutopilotStrategy, velocity_setpoint
+from gcs.link.autopilot import (
+    STRATEGIES_BY_NAME,
+    AutopilotStrategy,
+    TakeoffReference,
+    velocity_setpoint,
+)
 from gcs.link.commands import DEFAULT_POLICY, CommandPolicy
 from gcs.link.connection import Link
 from gcs.link.errors import VehicleNotFound, WrongAutopilot
@@ -155,8 +160,9 @@ class Vehicle:
     async def disarm(self, force: bool = False) -> None:
         await self.strategy.disarm(self.link, self.state, force)
 
-    async def takeoff(self, altitude_above_home: float | None) -> None:
-        await self.strategy.takeoff(self.link, self.state, altitude_above_home)
+    async def takeoff(self, altitude: float | None, reference: TakeoffReference = "home") -> None:
+        """Climb to ``altitude`` m above home (or mean sea level, ``reference="amsl"``)."""
+        await self.strategy.takeoff(self.link, self.state, altitude, reference)
 
     async def start_offboard(self) -> None:
         await self.strategy.start_offboard(self.link, self.state)

@@ -105,6 +105,42 @@ class Home:
 
 
 @dataclass(frozen=True)
+class GlobalOrigin:
+    """GPS_GLOBAL_ORIGIN: where the autopilot's local NED frame starts (deg, m AMSL)."""
+
+    latitude_deg: float
+    longitude_deg: float
+    altitude_amsl_m: float
+    received: float
+
+
+@dataclass(frozen=True)
+class GlobalPosition:
+    """GLOBAL_POSITION_INT: the fused position on the map (deg, m AMSL) and NED velocity."""
+
+    latitude_deg: float
+    longitude_deg: float
+    altitude_amsl_m: float
+    relative_altitude_m: float
+    velocity: np.ndarray
+    time_boot_ms: int
+    received: float
+
+
+@dataclass(frozen=True)
+class GpsFix:
+    """GPS_RAW_INT: the receiver's fix type (GPS_FIX_TYPE) and satellites."""
+
+    fix_type: int
+    satellites: int
+    received: float
+
+    @property
+    def has_3d_fix(self) -> bool:
+        return self.fix_type >= _mav.GPS_FIX_TYPE_3D_FIX
+
+
+@dataclass(frozen=True)
 class StatusText:
     severity: int
     text: str
@@ -209,6 +245,11 @@ class VehicleState:
     landed_state: int = _mav.MAV_LANDED_STATE_UNDEFINED
     landed_state_received: float | None = None
     home: Home | None = None
+    origin: GlobalOrigin | None = None
+    global_position: GlobalPosition | None = None
+    gps: GpsFix | None = None
+    reboots: int = 0
+    """How often the autopilot's boot clock went back (a reboot: its frame starts afresh)."""
     version: AutopilotVersion | None = None
     statustext: deque[StatusText] = field(default_factory=lambda: deque(maxlen=STATUSTEXT_KEEP))
     params: dict[str, ParamValue] = field(default_factory=dict)
@@ -305,7 +346,14 @@ def _on_heartbeat(s: VehicleState, m: Any, now: float) -> None:
     )
 
 
+def _rebooted(s: VehicleState, time_boot_ms: int) -> None:
+    last = s.position
+    if last is not None and time_boot_ms + 1000 < last.time_boot_ms:
+        s.reboots += 1
+
+
 def _on_local_position(s: VehicleState, m: Any, now: float) -> None:
+    _rebooted(s, m.time_boot_ms)
     s.position = LocalPosition(
         position=np.array([m.x, m.y, m.z], dtype=float),
         velocity=np.array([m.vx, m.vy, m.vz], dtype=float),
@@ -366,6 +414,31 @@ def _on_home_position(s: VehicleState, m: Any, now: float) -> None:
     )
 
 
+def _on_gps_global_origin(s: VehicleState, m: Any, now: float) -> None:
+    s.origin = GlobalOrigin(
+        latitude_deg=m.latitude * 1e-7,
+        longitude_deg=m.longitude * 1e-7,
+        altitude_amsl_m=m.altitude / 1000.0,
+        received=now,
+    )
+
+
+def _on_global_position(s: VehicleState, m: Any, now: float) -> None:
+    s.global_position = GlobalPosition(
+        latitude_deg=m.lat * 1e-7,
+        longitude_deg=m.lon * 1e-7,
+        altitude_amsl_m=m.alt / 1000.0,
+        relative_altitude_m=m.relative_alt / 1000.0,
+        velocity=np.array([m.vx, m.vy, m.vz], dtype=float) / 100.0,
+        time_boot_ms=m.time_boot_ms,
+        received=now,
+    )
+
+
+def _on_gps_raw(s: VehicleState, m: Any, now: float) -> None:
+    s.gps = GpsFix(fix_type=m.fix_type, satellites=m.satellites_visible, received=now)
+
+
 def _on_statustext(s: VehicleState, m: Any, now: float) -> None:
     text = m.text if isinstance(m.text, str) else bytes(m.text).decode("utf-8", "replace")
     s.statustext.append(StatusText(severity=m.severity, text=text.rstrip("\x00"), received=now))
@@ -406,6 +479,9 @@ HANDLERS: dict[str, Handler] = {
     "BATTERY_STATUS": _on_battery_status,
     "EXTENDED_SYS_STATE": _on_extended_sys_state,
     "HOME_POSITION": _on_home_position,
+    "GPS_GLOBAL_ORIGIN": _on_gps_global_origin,
+    "GLOBAL_POSITION_INT": _on_global_position,
+    "GPS_RAW_INT": _on_gps_raw,
     "STATUSTEXT": _on_statustext,
     "AUTOPILOT_VERSION": _on_autopilot_version,
     "PARAM_VALUE": _on_param_value,

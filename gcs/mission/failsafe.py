@@ -9,6 +9,8 @@ Rules (thresholds from ``SafetyParams``):
 - stale pose > ``stale_pose_land_s``: LAND (final).
 - nothing heard for ``link_lost_s``: DROP from the formation (final; rejoin is not automatic).
 - battery below ``battery_land_fraction``: LAND (final).
+- its frame moved (outdoors: the EKF origin changed, the autopilot rebooted): HOLD at once, for
+  ``origin_hold_s``, then LAND (final): its poses no longer say where it is in the mission frame.
 Final states never go back to flying.
 """
 
@@ -46,6 +48,9 @@ class Observation:
     pose_age: float
     heard_age: float
     battery_fraction: float | None
+    frame_moved_age: float | None = None
+    """Seconds since the vehicle's frame was found to have moved (None: it has not)."""
+    frame_moved_reason: str = ""
 
 
 @dataclass(frozen=True)
@@ -94,6 +99,15 @@ class FailsafeMonitor:
                         f"low battery: {obs.battery_fraction:.0%} < {p.battery_land_fraction:.0%}",
                     )
                 )
+                continue
+            if obs.frame_moved_age is not None:
+                why = obs.frame_moved_reason or "its frame moved"
+                if obs.frame_moved_age >= p.origin_hold_s:
+                    self.status[name] = Status.LANDING
+                    out.append(Decision(name, Action.LAND, f"{why}: landing"))
+                elif st is Status.FLYING:
+                    self.status[name] = Status.HOLDING
+                    out.append(Decision(name, Action.HOLD, f"{why}: holding, then landing"))
                 continue
             if obs.pose_age > p.stale_pose_land_s:
                 self.status[name] = Status.LANDING

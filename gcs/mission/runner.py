@@ -9,6 +9,13 @@ and not landing, from before the offboard switch (PX4 needs a stream before OFFB
 landing, at ``flight.rate_hz`` at least: a tick runs when new poses arrive (low latency) but
 never faster than 1.5x the rate, and at the latest one period after the previous one.
 
+Frames: the controller, the preflight and the summary see every position in the mission frame
+(``gcs.pose.mission_frames``): outdoors each vehicle's origin is asked for at connect time, its
+local estimate placed through it, and watched in flight (asked again every
+``ORIGIN_POLL_S``); a vehicle whose origin moves holds, then lands. Velocity setpoints stay
+local NED; the takeoff altitude goes to each autopilot as mission height above the site, in
+that autopilot's own convention (its strategy's).
+
 Failsafes (``gcs.mission.failsafe``) act per vehicle: a held vehicle gets zero velocity, a
 landing one gets LAND and no more setpoints, a dropped one (link lost) gets no more setpoints,
 so its own offboard-loss failsafe takes over; the rest fly on. A vehicle that leaves its
@@ -55,9 +62,11 @@ from gcs.mission.preflight import (
     PreflightFailed,
     check_separation,
     check_vehicle,
+    mission_position,
 )
 from gcs.mission.takeover import TakeoverWatch
 from gcs.pose.mavlink_source import MavlinkPoseSource
+from gcs.pose.mission_frames import MissionFrames
 from gcs.pose.source import PoseSource
 from gcs.record.controller_log import ControllerLogWriter
 from gcs.record.flight_folder import FlightFolder
@@ -77,6 +86,15 @@ TELEMETRY_RATES_HZ = {
 
 
 STATUSTEXT_RECENT_S = 3.0  # a vehicle's message this recent explains why it left our control
+# Outdoors: where each vehicle's frame starts (asked for at connect time) and how it is kept.
+GPS_TELEMETRY_RATES_HZ = {
+    _M.MAVLINK_MSG_ID_GPS_RAW_INT: 2.0,
+    _M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5.0,
+    _M.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+}
+ORIGIN_POLL_S = 2.0  # in flight, GPS_GLOBAL_ORIGIN is asked for again this often (clock s)
+
+
 TEARDOWN_TIMEOUT_S = 5.0  # wall seconds any connect or teardown step may take
 
 
@@ -180,6 +198,7 @@ class MissionRunner:
         self.watch = TakeoverWatch()
         self._after_takeover: str | None = None  # "hold" / "land": what the others now do
         self._hold_until = 0.0
+        self.frames = MissionFrames(mission)
         self.abort = self.opts.abort or Abort(self.opts.notify)
         self.stats = LoopStats()
         self.phase = "preflight"
@@ -256,8 +275,10 @@ class MissionRunner:
         try:
             await manager.open()
             try:
-                make_source = self.opts.pose_source or MavlinkPoseSource
-                self.poses = make_source(manager, self.clock)
+                if self.opts.pose_source is not None:
+                    self.poses = self.opts.pose_source(manager, self.clock)
+                else:
+                    self.poses = MavlinkPoseSource(manager, self.clock, frames=self.frames)
                 async with asyncio.timeout(TEARDOWN_TIMEOUT_S):
                     await self.poses.start()
                 try:
@@ -322,6 +343,7 @@ class MissionRunner:
         for name in self.names:
             _ = self.vehicle(name).strategy  # WrongAutopilot names the vehicle
         await self._request_telemetry()
+        await self._learn_origins()
         await self._preflight()
         if self.abort.level:
             self.report.outcome = "aborted before takeoff"
@@ -330,6 +352,11 @@ class MissionRunner:
         async with asyncio.TaskGroup() as tg:
             self._tg = tg
             loop = tg.create_task(self._control_loop(), name="control-loop")
+            watch = (
+                tg.create_task(self._poll_origins(), name="origin-watch")
+                if self.frames.outdoor
+                else None
+            )
             view = (
                 tg.create_task(self._status_task(), name="status-view")
                 if self.opts.status
@@ -349,6 +376,8 @@ class MissionRunner:
                 await self._land_all()
                 self.phase = "done"
                 loop.cancel()
+                if watch is not None:
+                    watch.cancel()
                 if view is not None:
                     view.cancel()
         if self.report.error:
@@ -363,6 +392,8 @@ class MissionRunner:
     async def _request_telemetry(self) -> None:
         rates = {_M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: self.mission.flight.rate_hz}
         rates.update(TELEMETRY_RATES_HZ)
+        if self.frames.outdoor:
+            rates.update(GPS_TELEMETRY_RATES_HZ)
         for name in self.names:
             veh = self.vehicle(name)
             for msg_id, hz in rates.items():
@@ -371,14 +402,58 @@ class MissionRunner:
                 except LinkError as exc:
                     self.note(f"{name}: could not set the rate of message {msg_id}: {exc}")
 
+    async def _learn_origins(self) -> None:
+        """Outdoors: ask every vehicle where its local frame starts, and place it."""
+        if not self.frames.outdoor:
+            return
+
+        async def one(name: str) -> None:
+            veh = self.vehicle(name)
+            for msg_id in (_M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, _M.MAVLINK_MSG_ID_HOME_POSITION):
+                try:
+                    await veh.request_message(msg_id)
+                except LinkError as exc:
+                    self.note(f"{name}: no answer to the request for message {msg_id}: {exc}")
+            frame = self.frames.learn(name, veh.state)
+            if frame is not None and frame.origin is not None:
+                o, t = frame.origin, frame.offset
+                self.note(
+                    f"{name}: EKF origin {o.lat_deg:.7f}, {o.lon_deg:.7f}, {o.alt_amsl_m:.2f} m "
+                    f"AMSL ({self.frames.source(name)}): [{t[0]:.2f}, {t[1]:.2f}, {t[2]:.2f}] "
+                    "in the mission frame"
+                )
+
+        await asyncio.gather(*(one(n) for n in self.names))
+
+    async def _poll_origins(self) -> None:
+        """In flight: ask for every flying vehicle's origin again (ArduPilot does not announce a
+        new one); what comes back is checked by the pose source (``MissionFrames.watch``)."""
+        while True:
+            await self.clock.sleep(ORIGIN_POLL_S)
+            for name in self.monitor.flying():
+                with contextlib.suppress(LinkError):
+                    await self.vehicle(name).request_message(_M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN)
+                self.frames.watch(name, self.vehicle(name).state, self.clock.now())
+
     async def _preflight(self) -> None:
         self.phase = "preflight"
         # Position, battery and landed state need a moment of telemetry after the rate requests.
         await self.clock.sleep(1.0)
         now = self.clock.now()
         states = {n: self.vehicle(n).state for n in self.names}
-        failures = [c for n in self.names for c in check_vehicle(n, states[n], self.mission, now)]
-        failures += check_separation(states, self.mission)
+        frames = self.frames
+        failures = [
+            c for n in self.names for c in check_vehicle(n, states[n], self.mission, now, frames)
+        ]
+        failures += check_separation(states, self.mission, frames)
+        for n in self.names:
+            where = mission_position(n, states[n], frames)
+            if where is not None:
+                sn, se = self.mission.start_ne(n)
+                self.note(
+                    f"{n}: at [{where[0]:.2f}, {where[1]:.2f}, {where[2]:.2f}] in the mission "
+                    f"frame (start [{sn:.2f}, {se:.2f}])"
+                )
         if self.opts.audit != "off":
             failures += await self._audit()
         if failures:
@@ -417,7 +492,7 @@ class MissionRunner:
             veh = self.vehicle(name)
             await self._again_if_busy(veh.arm, name, "arm")
             self.note(f"{name}: armed")
-            await self._again_if_busy(lambda: veh.takeoff(f.altitude), name, "takeoff")
+            await self._again_if_busy(lambda: self._takeoff(veh), name, "takeoff")
             self.note(f"{name}: taking off to {f.altitude} m")
 
         await asyncio.gather(*(one(n) for n in self.names))
@@ -426,6 +501,15 @@ class MissionRunner:
             low = [n for n in self.names if not self._at_altitude(n)]
             raise MissionFailed(f"takeoff: {', '.join(low)} did not reach {f.altitude} m in time")
         self.note(f"all at {f.altitude} m")
+
+    async def _takeoff(self, veh: Vehicle) -> None:
+        site = self.mission.site
+        if site.outdoor and site.alt_amsl_m is not None:
+            # The mission altitude is a height above the site; each autopilot gets it in its
+            # own convention (PX4: AMSL, ArduPilot: above its home), converted by its strategy.
+            await veh.takeoff(site.alt_amsl_m + self.mission.flight.altitude, "amsl")
+        else:
+            await veh.takeoff(self.mission.flight.altitude)
 
     async def _again_if_busy(
         self, request: Callable[[], Awaitable[None]], name: str, what: str
@@ -452,8 +536,9 @@ class MissionRunner:
                 self.note(f"{name}: {what}: {exc}; trying again")
 
     def _altitude(self, name: str) -> float | None:
-        pos = self.vehicle(name).state.position
-        return None if pos is None else -float(pos.position[2])
+        """Height above the mission frame's origin (indoors: above the vehicle's own origin)."""
+        pos = self.frames.position(name, self.vehicle(name).state)
+        return None if pos is None else -float(pos[2])
 
     def _at_altitude(self, name: str) -> bool:
         alt = self._altitude(name)
@@ -629,9 +714,9 @@ class MissionRunner:
             sample = self.poses.latest(name)
             if sample is not None:
                 positions[i] = sample.position_ned
-            tel = self.vehicle(name).state.position
-            if tel is not None:
-                velocities[i] = tel.velocity
+            vel = self.frames.velocity(name, self.vehicle(name).state)
+            if vel is not None:
+                velocities[i] = vel
         if self.phase in ("offboard", "formation"):
             self._takeovers(now)
             self._failsafes(now)
@@ -655,7 +740,8 @@ class MissionRunner:
                 self.last_sent[name] = np.zeros(3) if held else rec.sent[i]
         for name in list(self.streaming):
             try:
-                self.vehicle(name).send_velocity(self.last_sent[name])
+                local = self.frames.velocity_to_local(name, self.last_sent[name])
+                self.vehicle(name).send_velocity(local)
             except LinkError as exc:
                 self.note(f"{name}: setpoint not sent: {exc}")
         hold = self.mission.safety.stale_pose_hold_s
@@ -707,10 +793,13 @@ class MissionRunner:
         for name in self.monitor.flying():
             st = self.vehicle(name).state
             bat = st.battery.remaining_pct if st.battery is not None else None
+            moved = self.frames.watch(name, st, now)
             obs[name] = Observation(
                 pose_age=self.poses.pose_age(name, now),
                 heard_age=st.stats.age(now),
                 battery_fraction=None if bat is None else bat / 100.0,
+                frame_moved_age=None if moved is None else now - moved.since,
+                frame_moved_reason="" if moved is None else moved.reason,
             )
         for d in self.monitor.update(obs):
             self.note(f"{d.vehicle}: {d.action.value.upper()}: {d.reason}", failsafe=True)
@@ -752,8 +841,9 @@ class MissionRunner:
                     "link_loss_pct": None,
                 }
                 continue
-            pos = st.position
+            pos = self.frames.position(name, st)
             fs = self.monitor.status[name]
+            moved = self.frames.moved(name)
             self.report.vehicles[name] = {
                 "state": activity(st, fs, heard=True),
                 # the failsafe state: "ok" unless a failsafe held, landed or dropped the vehicle
@@ -762,6 +852,9 @@ class MissionRunner:
                 "armed": st.armed,
                 "landed": st.landed,
                 "battery_pct": st.battery.remaining_pct if st.battery else None,
-                "position": [round(float(x), 3) for x in pos.position] if pos else None,
+                # in the mission frame
+                "position": [round(float(x), 3) for x in pos] if pos is not None else None,
                 "link_loss_pct": round(st.stats.loss_pct, 2),
             }
+            if moved is not None:
+                self.report.vehicles[name]["frame"] = moved.reason

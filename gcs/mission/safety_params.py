@@ -20,6 +20,8 @@ class SafetyParams:
         stale_pose_hold_s: a pose older than this holds the vehicle (zero velocity), s (> 0).
         stale_pose_land_s: a pose older than this lands the vehicle, s (> stale_pose_hold_s).
         link_lost_s: no packet for this long drops the vehicle from the formation, s (> 0).
+        origin_hold_s: after a vehicle's EKF origin moved in flight (outdoors), it holds this
+            long before it lands, s (> 0).
     """
 
     geofence_margin: float = 0.3
@@ -30,6 +32,7 @@ class SafetyParams:
     stale_pose_hold_s: float = 0.3
     stale_pose_land_s: float = 2.0
     link_lost_s: float = 2.0
+    origin_hold_s: float = 1.0
 
     def __post_init__(self) -> None:
         _check(self.geofence_margin >= 0, "geofence_margin", self.geofence_margin, ">= 0")
@@ -46,6 +49,7 @@ class SafetyParams:
             "> stale_pose_hold_s",
         )
         _check(self.link_lost_s > 0, "link_lost_s", self.link_lost_s, "> 0")
+        _check(self.origin_hold_s > 0, "origin_hold_s", self.origin_hold_s, "> 0")
 
 
 def _check(ok: bool, name: str, value: float, rule: str) -> None:

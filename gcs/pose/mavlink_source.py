@@ -1,7 +1,13 @@
 """Poses from the vehicles' own telemetry: LOCAL_POSITION_NED through the link layer.
 
-The autopilot's local NED estimate is used as is: on an indoor mission all vehicles share the
-mocap (or simulator) frame, so their local frames coincide with the mission's.
+Positions are in the mission frame. Indoors the local NED estimate is used as is (every
+vehicle's estimator is fed the room's frame); outdoors each vehicle's LOCAL_POSITION_NED is
+placed through its own EKF origin (``gcs.pose.mission_frames``). Local position plus origin,
+rather than GLOBAL_POSITION_INT: LOCAL_POSITION_NED is the estimate the autopilot's own
+position controller flies on, comes at the higher rate, in float metres (GLOBAL_POSITION_INT is
+quantised to 1e-7 deg and mm), and with its velocity in the same frame; GLOBAL_POSITION_INT and
+HOME_POSITION keep checking that the origin stays put. A vehicle whose origin is unknown has no
+pose (it is stale, so it never flies).
 LOCAL_POSITION_NED carries no capture time we can map without TIMESYNC, so ``t_capture`` is the
 arrival time (zero latency as far as this source knows); the link layer's receive path is the
 only delay. Frozen-pose detection is off by default: an autopilot's estimate of a vehicle
@@ -18,16 +24,24 @@ import numpy as np
 from gcs.clock import Clock
 from gcs.link import LinkManager
 from gcs.link.vehicle_state import VehicleState
+from gcs.pose.mission_frames import MissionFrames
 from gcs.pose.source import BufferedPoseSource, PoseBuffer, PoseSample
 
 
 class MavlinkPoseSource(BufferedPoseSource):
     """A ``PoseSource`` fed by LOCAL_POSITION_NED of the manager's vehicles."""
 
-    def __init__(self, manager: LinkManager, clock: Clock, frozen_after: float | None = None):
+    def __init__(
+        self,
+        manager: LinkManager,
+        clock: Clock,
+        frozen_after: float | None = None,
+        frames: MissionFrames | None = None,
+    ):
         super().__init__(PoseBuffer(list(manager.vehicles), frozen_after=frozen_after))
         self.manager = manager
         self.clock = clock
+        self.frames = frames
         self._unsubscribe: list[Callable[[], None]] = []
         self._frames: dict[str, int] = {}
 
@@ -43,11 +57,18 @@ class MavlinkPoseSource(BufferedPoseSource):
     def _handler(self, name: str) -> Callable[[VehicleState, Any], None]:
         def on_position(state: VehicleState, msg: Any) -> None:
             now = self.clock.now()
+            pos = np.array([msg.x, msg.y, msg.z], dtype=np.float64)
+            if self.frames is not None:
+                self.frames.watch(name, state, now)
+                frame = self.frames.frame(name)
+                if frame is None:
+                    return  # outdoors with no origin yet: no pose in the mission frame
+                pos = frame.to_mission(pos)
             self._frames[name] += 1
             self.buffer.publish(
                 name,
                 PoseSample(
-                    position_ned=np.array([msg.x, msg.y, msg.z], dtype=np.float64),
+                    position_ned=pos,
                     quaternion_wxyz=None,
                     t_capture=now,
                     t_received=now,
