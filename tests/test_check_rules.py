@@ -313,10 +313,18 @@ def test_mission_context_from_the_shipped_mission() -> None:
     assert ctx.site == "indoor" and ctx.pose_source == "mocap" and not ctx.rc
     assert {p.sysid for p in ctx.vehicles.values()} == {1, 2, 3}
     assert mission_context(m, site="outdoor").site == "outdoor"
-    assert mission_context(m).site == "indoor"  # a 3 m ceiling is a room
+    assert mission_context(m).site == "indoor"  # site.kind: indoor
+    # The site says where the mission flies, not the height of the arena.
     high = m.world.arena.model_copy(update={"ceiling": 40.0})
-    m_out = m.model_copy(update={"world": m.world.model_copy(update={"arena": high})})
+    m_high = m.model_copy(update={"world": m.world.model_copy(update={"arena": high})})
+    assert mission_context(m_high).site == "indoor"
+    out = m.site.model_copy(
+        update={"kind": "outdoor", "lat_deg": 47.0, "lon_deg": 8.0, "alt_amsl_m": 400.0}
+    )
+    m_out = m.model_copy(update={"site": out})
     assert mission_context(m_out).site == "outdoor" and mission_context(m_out).pose_source == "gps"
+    field = load_mission(MISSION.parent / "field-px4.yaml")
+    assert mission_context(field).site == "outdoor"
 
 
 @given(n=st.floats(-10, 10), e=st.floats(-10, 10), ceiling=st.floats(0.5, 50), w=st.floats(1, 40))

@@ -28,6 +28,8 @@ END = "<!-- mission-keys:end -->"
 EXTRA: dict[str, str] = {
     "fileversion": "file format version; must be 1",
     "name": "mission name, shown in logs and reports",
+    "site": "where the mission frame is and whether it is indoor (mocap) or outdoor (GPS); none "
+    "= indoor",
     "world": "arena, obstacles and the leader's path",
     "world.arena": "the box the swarm must stay in",
     "world.obstacles": "list of obstacles, each `kind: cylinder` or `kind: sphere`",
@@ -54,7 +56,8 @@ EXTRA: dict[str, str] = {
     "safety": "hard limits of the safety filter and the failsafes",
     "link_guard": "how udpin links pin each vehicle's address (docs/link.md, Pinned peers)",
     "sim": "fleet-wide simulator settings (dry runs only)",
-    "sim.origin": "geodetic position of the simulated arena origin",
+    "sim.origin": "geodetic position of the simulated arena origin (a site with an origin "
+    "overrides it)",
     "sim.origin.lat_deg": "degrees",
     "sim.origin.lon_deg": "degrees",
     "sim.origin.alt_m": "m above mean sea level",

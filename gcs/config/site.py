@@ -81,5 +81,9 @@ class SiteConfig(FrozenModel):
 class GeodeticStart(FrozenModel):
     """A start given on the map: where the vehicle stands, deg (outdoor sites only)."""
 
-    lat_deg: Annotated[float, Field(ge=-90, le=90, allow_inf_nan=False)]
-    lon_deg: Annotated[float, Field(ge=-180, le=180, allow_inf_nan=False)]
+    lat_deg: Annotated[float, Field(ge=-90, le=90, allow_inf_nan=False)] = Field(
+        description="start on the map (outdoor sites): latitude where the vehicle stands, deg"
+    )
+    lon_deg: Annotated[float, Field(ge=-180, le=180, allow_inf_nan=False)] = Field(
+        description="start on the map (outdoor sites): longitude where the vehicle stands, deg"
+    )
