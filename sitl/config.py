@@ -49,6 +49,16 @@ class FaultConfig(FrozenModel):
     reboot_at_s: NonNeg | None = Field(
         default=None, description="sim time the autopilot reboots (even in flight), s"
     )
+    gps_fix_at_s: NonNeg | None = Field(
+        default=None,
+        description="sim time the GPS gets its first 3D fix; until then no fix, no position, "
+        "no EKF origin, no home (none: a fix from boot), s",
+    )
+    origin_reset_at_s: NonNeg | None = Field(
+        default=None,
+        description="sim time the EKF moves its origin to where the vehicle then is (as an EKF "
+        "reset or a SET_GPS_GLOBAL_ORIGIN from elsewhere does), s",
+    )
     mocap_dropout: MocapDropout | None = None
 
 

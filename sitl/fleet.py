@@ -506,6 +506,12 @@ class Fleet:
         if f.reboot_at_s is not None and t >= f.reboot_at_s and "reboot" not in m.fired:
             m.fired.add("reboot")
             v.reboot(now)
+        if f.gps_fix_at_s is not None and t >= f.gps_fix_at_s and "fix" not in m.fired:
+            m.fired.add("fix")
+            v.gps_fix(now)
+        if f.origin_reset_at_s is not None and t >= f.origin_reset_at_s and "origin" not in m.fired:
+            m.fired.add("origin")
+            v.set_origin(*v.to_geodetic(v.body.pos), now)
         d = f.mocap_dropout
         if d is not None:
             inside = d.at_s <= t < d.at_s + d.duration_s

@@ -226,7 +226,7 @@ def gps_raw_int(v: Vehicle) -> Message | None:
     lat, lon, alt = v.to_geodetic(p)
     return _M.MAVLink_gps_raw_int_message(
         v.time_usec(),
-        v.personality.gps_fix_type,
+        v.personality.gps_fix_type if v.gps_fixed else _M.GPS_FIX_TYPE_NO_FIX,
         round(lat * 1e7),
         round(lon * 1e7),
         round(alt * 1000),
@@ -267,7 +267,7 @@ def home_position(v: Vehicle) -> Message | None:
 
 def gps_global_origin(v: Vehicle) -> Message | None:
     """The EKF origin (none for a vehicle on external vision only: it has no geodetic frame)."""
-    if not v.gps:
+    if not v.gps or not v.gps_fixed:
         return None
     lat, lon, alt = v.origin_geodetic()
     return _M.MAVLink_gps_global_origin_message(

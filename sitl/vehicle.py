@@ -172,6 +172,7 @@ class Vehicle:
         """Setpoints accepted since start-up (a reboot keeps counting)."""
         self.mocap_dropout = False
         self._start_time = now
+        self.gps_fixed = sim.faults.gps_fix_at_s is None or sim.indoor
         self._reset(now)
         self._handlers: dict[str, Callable[[Any, float], None]] = {
             "HEARTBEAT": self._on_heartbeat,
@@ -224,7 +225,7 @@ class Vehicle:
         self.gcs_heartbeat = -math.inf
         self._gcs_lost = False
         self._fence_breached = False
-        self.home: np.ndarray | None = self.body.pos
+        self.home: np.ndarray | None = self.body.pos if self.gps_fixed else None
         self.ekf_origin = self._boot_origin()
         self.origin_set_at = now
         self.gps_bias = np.zeros(3)
@@ -248,6 +249,16 @@ class Vehicle:
         if std > 0:
             origin = origin + self.rng.normal(0.0, std, 3)
         return origin
+
+    def gps_fix(self, now: float) -> None:
+        """The first 3D fix: the EKF origin and home are set where the vehicle stands."""
+        if self.gps_fixed:
+            return
+        self.gps_fixed = True
+        self.ekf_origin = self._boot_origin()
+        self.origin_set_at = now
+        self.home = self.body.pos
+        self.event("gps", "GPS 3D fix")
 
     def to_local(self, world: np.ndarray) -> np.ndarray:
         """A world-frame NED point in this vehicle's local frame."""
@@ -286,7 +297,7 @@ class Vehicle:
 
     def position_valid(self) -> bool:
         if not self.sim.indoor:
-            return True
+            return self.gps_fixed
         return (
             self.personality.ev_in_use(self._pdict())
             and self._last_update - self.ev_time <= self.sim.ev_timeout_s
