@@ -97,7 +97,8 @@ def test_px4_and_ardupilot_fly_arm_takeoff_offboard_land() -> None:
                     assert abs(moved[1]) < 0.2 and abs(moved[2]) < 0.3, (veh.name, moved)
                     assert veh.state.landed and not veh.state.armed
                     assert veh.state.position is not None
-                    true_pos = truth[veh.name][0]
+                    # in the vehicle's own frame, which starts where it booted (a GPS EKF)
+                    true_pos = fleet[veh.name].vehicle.to_local(truth[veh.name][0])
                     assert np.allclose(veh.state.position.position, true_pos, atol=0.3)
                     assert veh.state.stats.received > 100 and veh.state.stats.loss_pct < 1.0
 
