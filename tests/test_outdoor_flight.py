@@ -15,9 +15,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from gcs.mission.dry_run import DryRunResult, dry_run
+from gcs.mission.dry_run import DryRunResult
 from gcs.mission.runner import RunOptions
 from sitl.fleet import Fleet
+from tests.flight_helpers import dry_run_on_a_busy_machine as dry_run
 from tests.flight_helpers import mission_variant
 
 SPEED = 5.0
