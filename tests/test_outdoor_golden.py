@@ -26,6 +26,7 @@ from gcs.link import LinkManager
 from gcs.link.vehicle_state import VehicleState
 from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.pose.mission_frames import MissionFrames
+from gcs.record.replay import ReplayParams, analyse, load_flight, mission_frame_site, placed_poses
 from sitl.testing import free_udp_ports
 
 GOLDEN = Path(__file__).resolve().parents[1].parent / "shared" / "golden"
@@ -189,3 +190,24 @@ def test_a_recorded_flight_never_looks_like_an_origin_change(firmware: str) -> N
     st.handle(fake, 1e9)
     move = frames.watch("alpha", st, 1e9)
     assert move is not None and "moved" in move.reason
+
+
+@pytest.mark.parametrize("firmware", sorted(FIRMWARES))
+def test_replay_of_a_recorded_swarm_keeps_its_layout(firmware: str) -> None:
+    """``gcs replay`` of a bare real three-vehicle .tlog: each vehicle placed through the origin
+    it told, so they stand 0.00005 deg of longitude apart, not on top of each other."""
+    flight = load_flight(recording(firmware, "flight-three-vehicles.tlog"))
+    rp = analyse(flight, ReplayParams())
+    assert rp.tlog is not None
+    site = mission_frame_site(flight, rp.tlog)
+    assert site is not None
+    first = {}
+    for sysid, tr in rp.tlog.vehicles.items():
+        t, pos, _ = placed_poses(tr, site)
+        if len(t):
+            first[sysid] = pos[0]
+    assert sorted(first) == [1, 2, 3]
+    spacing = geodetic_to_ned(true_home(firmware, 1), true_home(firmware, 0))[1]
+    for a, b in ((1, 2), (2, 3)):
+        gap = first[b][:2] - first[a][:2]
+        assert abs(gap[1] - spacing) < TOLERANCE_M + 0.2 and abs(gap[0]) < TOLERANCE_M, (a, b, gap)

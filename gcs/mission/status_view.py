@@ -53,7 +53,7 @@ def status_table(r: MissionRunner, width: int = WIDE_COLUMNS) -> Table:
     for name in r.names:
         veh = r.vehicle(name)
         st = veh.state
-        pos = st.position
+        pos = r.frames.position(name, st)  # in the mission frame
         sp = r.last_sent[name]
         state = activity(st, r.monitor.status[name], heard=veh.connected)
         battery = (
@@ -61,7 +61,7 @@ def status_table(r: MissionRunner, width: int = WIDE_COLUMNS) -> Table:
             if st.battery is None or st.battery.remaining_pct is None
             else f"{st.battery.remaining_pct:.0f}%"
         )
-        pos_s = "-" if pos is None else _triple(pos.position)
+        pos_s = "-" if pos is None else _triple(pos)
         sp_s = _triple(sp) if name in r.streaming else "-"
         age = st.stats.age(now)
         link = "never" if age == float("inf") else f"{age:.1f} s {st.stats.loss_pct:.0f}%"

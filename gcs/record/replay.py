@@ -20,6 +20,7 @@ import numpy as np
 from gcs.config.loader import ConfigError, read_yaml, validate_model
 from gcs.config.mission import MissionConfig
 from gcs.config.world import World
+from gcs.geo import Geodetic, VehicleFrame
 from gcs.record import flight_folder as ff
 from gcs.record import timebase as tb_mod
 from gcs.record.controller_log import ControllerLog, load_controller_log
@@ -35,7 +36,13 @@ from gcs.record.flight_data import FlightData, Series
 from gcs.record.records import TickRecord
 from gcs.record.timebase import EventLine, TimeBase
 from gcs.record.tlog import TlogScan, read_tlog_raw
-from gcs.record.tlog_metrics import PairDistances, TlogAnalysis, analyse_tlog, pair_distances
+from gcs.record.tlog_metrics import (
+    PairDistances,
+    SourceTrack,
+    TlogAnalysis,
+    analyse_tlog,
+    pair_distances,
+)
 
 
 @dataclass
@@ -271,6 +278,31 @@ def _nothing_recorded(fl: Flight, scan: TlogScan | None, analysis: TlogAnalysis 
         )
 
 
+def mission_frame_site(fl: Flight, analysis: TlogAnalysis | None) -> Geodetic | None:
+    """Where to place GPS vehicles' local poses: the mission's outdoor site, or for a bare
+    ``.tlog`` the first vehicle's own origin (so the swarm keeps its true layout)."""
+    if fl.mission is not None:
+        return fl.mission.site.origin if fl.mission.site.outdoor else None
+    if analysis is None:
+        return None
+    for tr in analysis.vehicles.values():
+        if tr.origin is not None:
+            return Geodetic(*tr.origin)
+    return None
+
+
+def placed_poses(
+    tr: SourceTrack, site: Geodetic | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``tr.poses()`` in the mission frame: through the vehicle's own origin when there is a
+    site and the vehicle told its origin, else as recorded."""
+    t, pos, vel = tr.poses()
+    if site is None or tr.origin is None or not len(t):
+        return t, pos, vel
+    frame = VehicleFrame.between(Geodetic(*tr.origin), site)
+    return t, frame.to_mission(pos), frame.velocity_to_mission(vel)
+
+
 def analyse(fl: Flight, params: ReplayParams) -> Replay:
     """Metrics and figure data of ``fl``; RecordingError when it holds nothing to replay."""
     names = vehicle_names(fl)
@@ -287,8 +319,9 @@ def analyse(fl: Flight, params: ReplayParams) -> Replay:
         if scan.bad_crc or scan.skipped_bytes:
             fl.notes.append(f"tlog: {scan.bad_crc} bad records, {scan.skipped_bytes} bytes skipped")
         streams = {}
+        site = mission_frame_site(fl, analysis)
         for sysid, tr in analysis.vehicles.items():
-            t, pos, _ = tr.poses()
+            t, pos, _ = placed_poses(tr, site)
             streams[sysid] = (t, pos)
         pairs = pair_distances(streams)
     cm = None
@@ -319,9 +352,10 @@ def build_flight_data(rp: Replay) -> FlightData:
     a = rp.tlog
     t_tlog0 = tb.unix_offset
     if a is not None:
+        site = mission_frame_site(fl, a)
         for sysid, tr in a.vehicles.items():
             name = rp.name(sysid)
-            t, pos, vel = tr.poses()
+            t, pos, vel = placed_poses(tr, site)
             if len(t):
                 data.trajectories[name] = Series(t - t_tlog0, pos)
                 data.speeds[name] = Series(t - t_tlog0, np.linalg.norm(vel, axis=1))

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from pymavlink import mavutil
 
+from gcs.geo import Geodetic, ned_to_geodetic
 from gcs.record.mavframe import severity_name
 from gcs.record.tlog import RawRecord
 
@@ -103,6 +104,10 @@ class SourceTrack:
     battery_pct: list[float] = field(default_factory=list)
     texts: list[tuple[float, str, str]] = field(default_factory=list)
     setpoint_t: list[float] = field(default_factory=list)
+    origin: tuple[float, float, float] | None = None
+    """The first EKF origin the vehicle told (GPS_GLOBAL_ORIGIN, else the one its first
+    HOME_POSITION implies), deg, deg, m AMSL: where its local frame starts."""
+    origin_from_home: bool = False
     _last_seq: dict[int, int] = field(default_factory=dict)
 
     @property
@@ -210,6 +215,19 @@ def analyse_tlog(records: Iterable[RawRecord]) -> TlogAnalysis:
     return TlogAnalysis(sources=sources, records=n, t0=t0, t1=t1)
 
 
+def _home_origin(msg: Any) -> tuple[float, float, float] | None:
+    """The origin a HOME_POSITION implies: home on the map, less home's local NED."""
+    local = np.array([msg.x, msg.y, msg.z], dtype=float)
+    if not np.all(np.isfinite(local)):
+        return None
+    try:
+        home = Geodetic(msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude / 1000.0)
+    except ValueError:
+        return None
+    o = ned_to_geodetic(-local, home)
+    return (o.lat_deg, o.lon_deg, o.alt_amsl_m)
+
+
 def _account(tr: SourceTrack, msg: Any, t: float) -> None:
     kind = msg.get_type()
     tr.counts[kind] += 1
@@ -228,6 +246,12 @@ def _account(tr: SourceTrack, msg: Any, t: float) -> None:
     stream = _stream_for(tr.streams, comp, int(boot), t) if isinstance(boot, int) else -1
     if kind == "HEARTBEAT":
         tr.heartbeat_types.add(int(msg.type))
+    elif kind == "GPS_GLOBAL_ORIGIN" and (tr.origin is None or tr.origin_from_home):
+        tr.origin = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude / 1000.0)
+        tr.origin_from_home = False
+    elif kind == "HOME_POSITION" and tr.origin is None:
+        tr.origin = _home_origin(msg)
+        tr.origin_from_home = tr.origin is not None
     elif kind == "LOCAL_POSITION_NED":
         tr.pose_t.append(t)
         tr.pose_stream.append(stream)
