@@ -261,3 +261,52 @@ def test_a_moved_frame_holds_then_lands_and_never_flies_again() -> None:
     assert [(x.vehicle, x.action) for x in d] == [("a", Action.LAND)]
     assert mon.status == {"a": Status.LANDING, "b": Status.FLYING}
     assert mon.update({"a": ok, "b": ok}) == []
+
+
+def test_an_origin_that_moved_before_takeoff_is_refused() -> None:
+    m = field()
+    frames = MissionFrames(m)
+    s = state_at(SITE, (0.0, 0.0, 0.0), SITE)
+    frames.learn("alpha", s)
+    assert check_vehicle("alpha", s, m, 0.5, frames) == []
+    s.handle(_origin_msg(ned_to_geodetic((0.0, 3.0, 0.0), SITE)), 0.4)
+    frames.watch("alpha", s, 0.4)
+    got = [str(f) for f in check_vehicle("alpha", s, m, 0.5, frames)]
+    assert any(g.startswith("alpha: EKF origin: changed since connect") for g in got), got
+
+
+def _global(s: VehicleState, where: Geodetic, boot_ms: int, t: float) -> None:
+    s.handle(
+        M.MAVLink_global_position_int_message(
+            boot_ms,
+            round(where.lat_deg * 1e7),
+            round(where.lon_deg * 1e7),
+            round(where.alt_amsl_m * 1e3),
+            0,
+            0,
+            0,
+            0,
+            0,
+        ),
+        t,
+    )
+
+
+def test_a_silent_origin_move_shows_as_global_and_local_disagreeing() -> None:
+    frames = MissionFrames(field())
+    s = state_at(SITE, (1.0, 2.0, 0.0), SITE)
+    frames.learn("alpha", s)
+    here = ned_to_geodetic((1.0, 2.0, 0.0), SITE)
+    for k in range(10):  # in agreement: quiet
+        _global(s, here, 5000, float(k))
+        assert frames.watch("alpha", s, float(k)) is None
+    # the local frame jumped 3 m (the origin moved) but no origin message came
+    s.handle(M.MAVLink_local_position_ned_message(5100, -2.0, 2.0, 0.0, 0, 0, 0), 10.0)
+    got = [
+        frames.watch("alpha", s, 10.0 + k)
+        for k in range(6)
+        if _global(s, here, 5100, 10.0 + k) is None
+    ]
+    assert got[:4] == [None] * 4  # one glitch is not a move: five in a row are
+    move = frames.moved("alpha")
+    assert move is not None and "GLOBAL_POSITION_INT is 3.0 m" in move.reason

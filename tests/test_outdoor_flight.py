@@ -122,7 +122,7 @@ def test_two_vehicles_swapped_on_their_links_are_both_refused(tmp_path: Path) ->
 def test_an_origin_change_in_flight_holds_then_lands_that_vehicle(tmp_path: Path) -> None:
     def reset_bravo(d: dict[str, Any]) -> None:
         no_qtable(d)
-        d["vehicles"]["bravo"]["sim"]["faults"] = {"origin_reset_at_s": 16.0}
+        d["vehicles"]["bravo"]["sim"]["faults"] = {"origin_reset_at_s": 30.0}
 
     path = mission_variant(tmp_path, "field-px4.yaml", mutate=reset_bravo)
     result = dry_run(path, SPEED, quiet(tmp_path))

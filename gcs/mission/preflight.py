@@ -60,6 +60,9 @@ def check_gps(name: str, state: VehicleState, frames: MissionFrames) -> list[Che
         out.append(
             CheckFailure(name, "GPS", f"no 3D fix (fix type {state.gps.fix_type}): wait for one")
         )
+    moved = frames.moved(name)
+    if moved is not None:
+        out.append(CheckFailure(name, "EKF origin", f"changed since connect: {moved.reason}"))
     if frames.frame(name) is None:
         out.append(
             CheckFailure(

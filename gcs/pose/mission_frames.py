@@ -10,7 +10,11 @@ the origin). ``learn`` places the frame; ``watch`` notices when it moves afterwa
   when its EKF resets its origin; the runner also asks for it every few seconds in flight);
 - a HOME_POSITION whose implied origin is that far off (a new home that keeps the frame, as
   PX4's home at arming does, implies the same origin and is not a change);
-- a reboot (the boot clock of LOCAL_POSITION_NED went back): the frame starts afresh.
+- a reboot (the boot clock of LOCAL_POSITION_NED went back): the frame starts afresh;
+- GLOBAL_POSITION_INT disagreeing with the local position placed through the learnt origin
+  by more than twice the tolerance, ``DISAGREE_SAMPLES`` times running (both are outputs of the
+  same estimator, so they agree to centimetres while the origin stays put: this catches a moved
+  origin that nothing announced).
 
 Pure bookkeeping over ``VehicleState`` snapshots; times are the caller's clock.
 """
@@ -22,8 +26,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs.config.mission import MissionConfig
-from gcs.geo import FloatArray, Geodetic, VehicleFrame, ned_to_geodetic
+from gcs.geo import FloatArray, Geodetic, VehicleFrame, geodetic_to_ned, ned_to_geodetic
 from gcs.link.vehicle_state import VehicleState
+
+
+DISAGREE_SAMPLES = 5
+"""GLOBAL_POSITION_INT samples in a row that must disagree before the frame counts as moved."""
+SAME_INSTANT_MS = 60
+"""Local and global samples this close in boot time are compared (at 5 m/s: 0.3 m apart)."""
 
 
 @dataclass(frozen=True)
@@ -66,7 +76,8 @@ class MissionFrames:
             n: (None if self.site.outdoor else VehicleFrame.identity()) for n in self.names
         }
         self._source: dict[str, str] = dict.fromkeys(self.names, "")
-        self._seen: dict[str, tuple[object, object, int]] = {}
+        self._seen: dict[str, tuple[object, object, int, object]] = {}
+        self._disagree: dict[str, int] = dict.fromkeys(self.names, 0)
         self._moved: dict[str, FrameMove] = {}
 
     @property
@@ -95,8 +106,9 @@ class MissionFrames:
         frame = VehicleFrame.between(origin, site)
         self._frames[name] = frame
         self._source[name] = source
-        self._seen[name] = (state.origin, state.home, state.reboots)
+        self._seen[name] = (state.origin, state.home, state.reboots, state.global_position)
         self._moved.pop(name, None)
+        self._disagree[name] = 0
         return frame
 
     def watch(self, name: str, state: VehicleState, now: float) -> FrameMove | None:
@@ -106,7 +118,7 @@ class MissionFrames:
         frame = self._frames[name]
         if not self.outdoor or frame is None:
             return None
-        seen = (state.origin, state.home, state.reboots)
+        seen = (state.origin, state.home, state.reboots, state.global_position)
         last = self._seen.get(name)
         if last is not None and all(a is b for a, b in zip(seen, last, strict=True)):
             return None  # nothing new: cheap on every pose
@@ -122,10 +134,34 @@ class MissionFrames:
         if not reason and implied is not None and (d := frame.origin_distance(implied)) > tol:
             reason = f"EKF origin moved {d:.1f} m (HOME_POSITION implies a new frame)"
         if not reason:
+            reason = self._global_disagrees(name, frame, state)
+        if not reason:
             return None
         move = FrameMove(reason, now)
         self._moved[name] = move
         return move
+
+    def _global_disagrees(self, name: str, frame: VehicleFrame, state: VehicleState) -> str:
+        g, pos = state.global_position, state.position
+        site = self.site.origin
+        if g is None or pos is None or site is None:
+            return ""
+        if abs(g.time_boot_ms - pos.time_boot_ms) > SAME_INSTANT_MS:
+            return ""
+        try:
+            on_map = geodetic_to_ned(
+                Geodetic(g.latitude_deg, g.longitude_deg, g.altitude_amsl_m), site
+            )
+        except ValueError:
+            return ""
+        d = float(np.linalg.norm(on_map - frame.to_mission(pos.position)))
+        if d <= 2.0 * self.site.origin_tolerance_m:
+            self._disagree[name] = 0
+            return ""
+        self._disagree[name] += 1
+        if self._disagree[name] < DISAGREE_SAMPLES:
+            return ""
+        return f"EKF origin moved: GLOBAL_POSITION_INT is {d:.1f} m from the local position"
 
     def moved(self, name: str) -> FrameMove | None:
         return self._moved.get(name)

@@ -13,8 +13,9 @@ site:
   alt_amsl_m: 488.0
 world:
   arena: {north: [-15.0, 35.0], east: [-15.0, 20.0], ceiling: 10.0}
+  # A tree beside the path: the swarm keeps clear of it (obstacles as indoors).
   obstacles:
-    - {kind: cylinder, center: [12.0, 1.0], radius: 0.5, height: 8.0}
+    - {kind: cylinder, center: [14.0, -7.0], radius: 1.0, height: 8.0}
   path:
     waypoints: [[2.0, 3.8], [27.0, 3.8]]
     speed: 1.0
@@ -34,11 +35,10 @@ flight:
   altitude: 3.0
   rate_hz: 20
   formup_radius: 4.0
-# GPS puts a vehicle within a metre or two: the swarm keeps wider spacing than indoors.
+# GPS puts a vehicle within a metre or two: the swarm keeps wider spacing than indoors, and
+# the hard separation leaves room to brake (the filter stops closing motion only inside it).
 swarm:
   boids: {d0: 3.0, d_com: 10.0}
-  limits: {max_speed: 2.0}
-  leader_max_speed: 1.5
 safety:
-  min_separation: 1.5
+  min_separation: 2.0
   geofence_margin: 1.0
