@@ -29,7 +29,6 @@ from gcs.config.mission import MissionConfig
 from gcs.geo import FloatArray, Geodetic, VehicleFrame, geodetic_to_ned, ned_to_geodetic
 from gcs.link.vehicle_state import VehicleState
 
-
 DISAGREE_SAMPLES = 5
 """GLOBAL_POSITION_INT samples in a row that must disagree before the frame counts as moved."""
 SAME_INSTANT_MS = 60
