@@ -116,6 +116,9 @@ async def _replay(firmware: str) -> dict[str, np.ndarray]:
             for i, name in enumerate(NAMES):
                 state = manager.vehicle(name).state
                 recs = packets(recording(firmware, f"connect-vehicle-{i + 1}.tlog"))
+                # The GCS hears a vehicle's HEARTBEAT before it asks for the origin (the link
+                # pins the vehicle's address on it): the recording's first one goes first.
+                recs = [next(r for r in recs if r[0] == "HEARTBEAT"), *recs]
                 for k, (_, raw, _) in enumerate(recs):
                     sender.sendto(raw, ("127.0.0.1", ports[i]))
                     if k % 20 == 0:
@@ -148,7 +151,11 @@ def test_recorded_vehicles_land_at_their_true_offsets(firmware: str) -> None:
     for a, b in (("alpha", "bravo"), ("bravo", "charlie"), ("alpha", "charlie")):
         d_true = truth[b][:2] - truth[a][:2]
         d_got = got[b][:2] - got[a][:2]
-        assert np.linalg.norm(d_got - d_true) <= TOLERANCE_M, (a, b, d_got, d_true)
+        err = float(np.linalg.norm(d_got - d_true))
+        print(
+            f"{firmware}: {a}->{b} offset {d_got.round(3)} m, true {d_true.round(3)}, error {err:.3f} m"
+        )
+        assert err <= TOLERANCE_M, (a, b, d_got, d_true)
     # the local frames really do all start near (0, 0): without the origins they would coincide
     assert np.linalg.norm(truth["charlie"][:2] - truth["alpha"][:2]) > 7.0
 
