@@ -7,6 +7,8 @@
 # scale limits and gains are ours (docs/swarm.md, "Circular formation").
 fileversion: 1
 name: indoor-circle-px4
+# A motion-capture room: every vehicle's local frame is the room's (see docs/operator-guide.md).
+site: {kind: indoor}
 world:
   arena: {north: [-4.0, 4.0], east: [-3.0, 3.0], ceiling: 3.0}
   obstacles:
@@ -19,10 +21,12 @@ world:
     waypoints: [[-3.0, 0.0], [3.0, 0.0]]
     speed: 0.3
 # The simulated vehicles are configured as docs/operator-guide.md says real ones must be
-# (`gcs check` audits exactly these parameters before every flight).
+# (`gcs check` audits exactly these parameters before every flight). `local_frame: room`: the
+# room's motion capture reaches each EKF from outside the GCS (a companion computer), so the
+# vehicles' local frames are the room's.
 vehicles:
   alpha: {autopilot: px4, link: "udpin:127.0.0.1:14540", sysid: 1, start: [-3.2, -0.6],
-    sim: &sim {params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4, COM_LOW_BAT_ACT: 2}}}
+    sim: &sim {local_frame: room, params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4, COM_LOW_BAT_ACT: 2}}}
   bravo: {autopilot: px4, link: "udpin:127.0.0.1:14541", sysid: 2, start: [-3.2, 0.6], sim: *sim}
   charlie: {autopilot: px4, link: "udpin:127.0.0.1:14542", sysid: 3, start: [-2.4, 0.0], sim: *sim}
 qtable: ../qtables/trained-indoor-3.yaml
