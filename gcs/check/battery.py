@@ -56,7 +56,8 @@ def flight_time_s(mission: MissionConfig, vehicle: VehicleConfig) -> float:
     """Planned time in the air: climb, reach the path, fly it, land (s)."""
     alt = mission.flight.altitude
     wps = [tuple(map(float, w)) for w in mission.world.path.waypoints]
-    start = (float(vehicle.start[0]), float(vehicle.start[1]))
+    name = next(n for n, v in mission.vehicles.items() if v is vehicle)
+    start = mission.start_ne(name)  # in the mission frame (a start may be on the map)
     legs = [start, *wps]
     length = sum(math.dist(a, b) for a, b in itertools.pairwise(legs))
     return alt / CLIMB_SPEED_M_S + length / mission.world.path.speed + alt / LAND_SPEED_M_S

@@ -27,7 +27,7 @@ world:
 vehicles:
   alpha: {autopilot: ardupilot, link: "tcp:127.0.0.1:5760", sysid: 1,
     start: {lat_deg: -35.363261, lon_deg: 149.165230},
-    sim: &sim {params: {FENCE_ACTION: 2}}}
+    sim: &sim {params: {FENCE_ACTION: 2, BATT_FS_LOW_ACT: 1, BATT_FS_CRT_ACT: 1, BATT_LOW_VOLT: 14.4, BATT_CRT_VOLT: 14.0}}}
   bravo: {autopilot: ardupilot, link: "tcp:127.0.0.1:5770", sysid: 2,
     start: {lat_deg: -35.363261, lon_deg: 149.165280}, sim: *sim}
   charlie: {autopilot: ardupilot, link: "tcp:127.0.0.1:5780", sysid: 3,

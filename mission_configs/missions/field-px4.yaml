@@ -26,7 +26,7 @@ world:
 vehicles:
   alpha: {autopilot: px4, link: "udpin:127.0.0.1:14540", sysid: 1,
     start: {lat_deg: 47.397742, lon_deg: 8.545594},
-    sim: &sim {params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4}}}
+    sim: &sim {params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4, COM_LOW_BAT_ACT: 2}}}
   bravo: {autopilot: px4, link: "udpin:127.0.0.1:14541", sysid: 2,
     start: {lat_deg: 47.397742, lon_deg: 8.545644}, sim: *sim}
   charlie: {autopilot: px4, link: "udpin:127.0.0.1:14542", sysid: 3,
