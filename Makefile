@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test check lint types pytest dry-run bench clean
+.PHONY: install test check lint types pytest dry-run bench mutation clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,10 @@ dry-run: install
 
 bench: install
 	@for b in bench/bench_*.py; do echo "== $$b"; MAVLINK20=1 $(BIN)/python $$b || exit 1; done
+
+# Slow (minutes per module on two cores), so not part of `make test`; MODULES=safety rules ... picks some.
+mutation: install
+	MAVLINK20=1 nice -n 5 $(BIN)/python tests/mutation/run.py $(MODULES)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache build *.egg-info
