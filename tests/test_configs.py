@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -28,8 +29,29 @@ def test_there_are_configs() -> None:
 def test_every_config_loads(path: Path) -> None:
     from tests.config_loaders import LOADERS
 
-    loader = LOADERS[_kind(path)]
-    loader(path)
+    kind = _kind(path)
+    loaded = LOADERS[kind](path)
+    raw = yaml.safe_load(path.read_text())
+    # what was loaded is what the file says, not just something that did not raise
+    assert raw["fileversion"] == 1
+    assert loaded.name == raw["name"]
+    if kind == "missions":
+        assert list(loaded.vehicles) == list(raw["vehicles"])
+        for name, v in raw["vehicles"].items():
+            got = loaded.vehicles[name]
+            assert (got.autopilot, got.sysid, got.link) == (v["autopilot"], v["sysid"], v["link"])
+            assert tuple(got.start) == tuple(v["start"])
+    if kind in ("missions", "scenarios"):
+        arena = raw["world"]["arena"]
+        assert loaded.world.arena.ceiling == arena["ceiling"]
+        assert loaded.world.arena.lo_ned()[:2].tolist() == [arena["north"][0], arena["east"][0]]
+        assert len(loaded.world.cylinders()) + len(loaded.world.spheres()) == len(
+            raw["world"].get("obstacles", [])
+        )
+    if kind == "qtables":
+        assert loaded.values.shape == (5, 11) and np.isfinite(loaded.values).all()
+        rows = [raw["values"][f"S{i + 1}"] for i in range(5)]  # rows S1..S5 as printed
+        np.testing.assert_allclose(loaded.values, np.array(rows, dtype=float))
 
 
 def _mission_with(tmp_path: Path, mutate) -> Path:  # type: ignore[no-untyped-def]

@@ -155,7 +155,23 @@ def test_tree_path_handles_many_coincident_agents(monkeypatch: pytest.MonkeyPatc
     p = np.zeros((20, 3))
     nbs = neighbour_indices(p, PARAMS)
     assert all(i not in row and len(row) == PARAMS.neighbours for i, row in enumerate(nbs))
-    assert np.isfinite(boids_velocity(p, PARAMS, 1.0, 1.0)).all()
+    # Stacked agents are pushed apart along the north axis, each by at most one full repulsion
+    # (k_rep * d0) per neighbour: the lowest index has only higher neighbours and goes south at
+    # full strength, the highest goes north.
+    u = boids_velocity(p, PARAMS, 1.0, 1.0)
+    k = PARAMS.neighbours
+    np.testing.assert_array_equal(u[:, 1:], 0.0)
+    assert np.all(np.abs(u[:, 0]) <= k * 1.0 * PARAMS.d0 + 1e-12)
+    assert u[0, 0] == pytest.approx(-k * PARAMS.d0) and u[-1, 0] == pytest.approx(k * PARAMS.d0)
+
+
+def test_a_small_stacked_swarm_is_pushed_apart_without_net_motion() -> None:
+    # all-to-all neighbours (dense path): the pushes cancel, and they are ordered by index
+    p = np.full((4, 3), 2.5)
+    u = boids_velocity(p, PARAMS, 0.7, 2.0)
+    np.testing.assert_allclose(u.sum(axis=0), 0.0, atol=1e-12)
+    np.testing.assert_array_equal(u[:, 1:], 0.0)
+    np.testing.assert_allclose(u[:, 0], [-3.0 * 2.0, -1.0 * 2.0, 1.0 * 2.0, 3.0 * 2.0])
 
 
 def test_single_and_empty_swarm() -> None:

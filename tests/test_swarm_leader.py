@@ -99,9 +99,15 @@ def test_direction_points_to_the_leader_and_is_finite_when_coincident() -> None:
     # Softened inside soft_radius: proportional to the offset, zero at the leader.
     near = np.array([[0.5 * PARAMS.soft_radius, 0.0, 0.0]])
     np.testing.assert_allclose(direction_term(near, np.zeros(3), PARAMS, boids), [[-0.5, 0, 0]])
+    # Four agents stacked on the leader: no pull towards it (they are there), and the repulsion,
+    # clamped at repulsion_floor, pushes them apart along north with no net motion, the lowest
+    # index southwards: each neighbour adds w2 / repulsion_floor.
     stacked = np.zeros((4, 3))
     d = direction_term(stacked, np.zeros(3), PARAMS, boids)
-    assert np.isfinite(d).all()
+    unit = PARAMS.w2 / PARAMS.repulsion_floor
+    np.testing.assert_allclose(d[:, 0], [-3 * unit, -unit, unit, 3 * unit])
+    np.testing.assert_array_equal(d[:, 1:], 0.0)
+    np.testing.assert_allclose(d.sum(axis=0), 0.0, atol=1e-12)
 
 
 def test_direction_repulsion_pushes_neighbours_apart() -> None:

@@ -1,0 +1,253 @@
+"""Each audited parameter at its bounds, just inside and just outside, in every kind of mission.
+
+The expectations are written out here, from the firmware documentation and the mission's needs,
+not derived from the rule table: a table whose bound, severity or mission kind moved must turn
+one of these red. A mission kind is (pose source, site, RC bound); ``expect`` maps a condition
+to the verdict the audit must give, the first condition that matches the mission wins, and
+``None`` means the audit does not judge the parameter in that mission at all.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import pytest
+
+from gcs.check.audit import evaluate, fixes
+from gcs.check.model import MissionContext, VehicleInfo, VehiclePlan
+from gcs.check.rules import RULES, Autopilot
+
+SYSID = 3
+REFS = {
+    "fence_radius_m": 8.5,
+    "fence_radius_max_m": 17.0,
+    "fence_alt_m": 3.5,
+    "fence_alt_max_m": 7.0,
+    "ceiling_m": 3.0,
+}
+KINDS = list(itertools.product(("mocap", "gps"), ("indoor", "outdoor"), (False, True)))
+
+
+def context(autopilot: Autopilot, pose: str, site: str, rc: bool) -> MissionContext:
+    plan = VehiclePlan("alpha", autopilot, "udpin:127.0.0.1:14540", SYSID, REFS)
+    return MissionContext(
+        mission="bounds",
+        pose_source=pose,  # type: ignore[arg-type]
+        site=site,  # type: ignore[arg-type]
+        rc=rc,
+        signing=False,
+        vehicles={"alpha": plan},
+    )
+
+
+def verdict_of(autopilot: Autopilot, param: str, value: float, kind: tuple[Any, ...]) -> Any:
+    ctx = context(autopilot, *kind)
+    found = [
+        v
+        for v in evaluate(
+            RULES, {param: value}, VehicleInfo(name="alpha", link="", reachable=True), ctx
+        )
+        if v.parameter == param
+    ]
+    assert len(found) <= 1
+    return found[0] if found else None
+
+
+def expected(expect: dict[str, str | None], kind: tuple[Any, ...]) -> str | None:
+    pose, site, rc = kind
+    tags = {"*", pose, site, "rc" if rc else "no_rc"}
+    for cond, verdict in expect.items():
+        if all(c in tags for c in cond.split("+")):
+            return verdict
+    raise AssertionError(f"no expectation for {kind} in {expect}")
+
+
+OK, WARN, FAIL = "ok", "warn", "fail"
+
+# (autopilot, parameter, value, {condition: verdict})
+SPEC: list[tuple[Autopilot, str, float, dict[str, str | None]]] = [
+    # PX4 offboard loss: fail outside 0.1-2 s, warn outside 0.3-1 s
+    ("px4", "COM_OF_LOSS_T", 0.05, {"*": FAIL}),
+    ("px4", "COM_OF_LOSS_T", 0.1, {"*": WARN}),
+    ("px4", "COM_OF_LOSS_T", 0.25, {"*": WARN}),
+    ("px4", "COM_OF_LOSS_T", 0.3, {"*": OK}),
+    ("px4", "COM_OF_LOSS_T", 1.0, {"*": OK}),
+    ("px4", "COM_OF_LOSS_T", 1.05, {"*": WARN}),
+    ("px4", "COM_OF_LOSS_T", 2.0, {"*": WARN}),
+    ("px4", "COM_OF_LOSS_T", 2.05, {"*": FAIL}),
+    ("px4", "COM_OF_LOSS_T", 60.0, {"*": FAIL}),
+    ("px4", "COM_OBL_RC_ACT", 0, {"*": FAIL}),
+    ("px4", "COM_OBL_RC_ACT", 1, {"*": FAIL}),
+    ("px4", "COM_OBL_RC_ACT", 2, {"*": FAIL}),
+    ("px4", "COM_OBL_RC_ACT", 3, {"indoor": FAIL, "outdoor": WARN}),
+    ("px4", "COM_OBL_RC_ACT", 4, {"*": OK}),
+    ("px4", "COM_OBL_RC_ACT", 5, {"*": WARN}),
+    ("px4", "COM_OBL_RC_ACT", 6, {"*": FAIL}),
+    ("px4", "COM_OBL_RC_ACT", 7, {"*": FAIL}),
+    # no RC transmitter: PX4 must not expect sticks, and RC loss must not fire in offboard
+    ("px4", "COM_RC_IN_MODE", 4, {"no_rc": OK, "rc": None}),
+    ("px4", "COM_RC_IN_MODE", 3, {"no_rc": FAIL, "rc": None}),
+    ("px4", "COM_RC_IN_MODE", 0, {"no_rc": FAIL, "rc": None}),
+    ("px4", "COM_RCL_EXCEPT", 4, {"no_rc": OK, "rc": None}),
+    ("px4", "COM_RCL_EXCEPT", 7, {"no_rc": OK, "rc": None}),
+    ("px4", "COM_RCL_EXCEPT", 3, {"no_rc": FAIL, "rc": None}),
+    ("px4", "COM_RCL_EXCEPT", 0, {"no_rc": FAIL, "rc": None}),
+    # GCS loss
+    ("px4", "NAV_DLL_ACT", 0, {"*": WARN}),
+    ("px4", "NAV_DLL_ACT", 1, {"*": OK}),
+    ("px4", "NAV_DLL_ACT", 2, {"indoor": FAIL, "outdoor": OK}),
+    ("px4", "NAV_DLL_ACT", 3, {"*": OK}),
+    ("px4", "NAV_DLL_ACT", 5, {"*": FAIL}),
+    ("px4", "NAV_DLL_ACT", 6, {"*": FAIL}),
+    # estimator
+    ("px4", "EKF2_EV_CTRL", 11, {"mocap": OK, "gps": None}),
+    ("px4", "EKF2_EV_CTRL", 15, {"mocap": OK, "gps": None}),
+    ("px4", "EKF2_EV_CTRL", 3, {"mocap": WARN, "gps": None}),
+    ("px4", "EKF2_EV_CTRL", 9, {"mocap": FAIL, "gps": None}),
+    ("px4", "EKF2_EV_CTRL", 10, {"mocap": FAIL, "gps": None}),
+    ("px4", "EKF2_HGT_REF", 3, {"mocap": OK, "gps": WARN}),
+    ("px4", "EKF2_HGT_REF", 0, {"mocap": FAIL, "gps": OK}),
+    ("px4", "EKF2_HGT_REF", 1, {"mocap": FAIL, "gps": OK}),
+    ("px4", "EKF2_HGT_REF", 2, {"mocap": FAIL, "gps": WARN}),
+    ("px4", "EKF2_GPS_CTRL", 0, {"mocap": OK, "gps": FAIL}),
+    ("px4", "EKF2_GPS_CTRL", 7, {"mocap": WARN, "gps": OK}),
+    ("px4", "EKF2_GPS_CTRL", 5, {"mocap": WARN, "gps": OK}),
+    ("px4", "EKF2_GPS_CTRL", 1, {"mocap": WARN, "gps": FAIL}),
+    ("px4", "EKF2_GPS_CTRL", 4, {"mocap": WARN, "gps": FAIL}),
+    ("px4", "MAV_SYS_ID", SYSID, {"*": OK}),
+    ("px4", "MAV_SYS_ID", SYSID + 1, {"*": FAIL}),
+    # geofence
+    ("px4", "GF_ACTION", 0, {"*": WARN}),
+    ("px4", "GF_ACTION", 1, {"*": WARN}),
+    ("px4", "GF_ACTION", 2, {"*": OK}),
+    ("px4", "GF_ACTION", 3, {"indoor": FAIL, "outdoor": OK}),
+    ("px4", "GF_ACTION", 4, {"*": FAIL}),
+    ("px4", "GF_ACTION", 5, {"*": OK}),
+    ("px4", "GF_MAX_HOR_DIST", 0, {"*": WARN}),
+    ("px4", "GF_MAX_HOR_DIST", 8.4, {"*": FAIL}),
+    ("px4", "GF_MAX_HOR_DIST", 8.5, {"*": OK}),
+    ("px4", "GF_MAX_HOR_DIST", 17.0, {"*": OK}),
+    ("px4", "GF_MAX_HOR_DIST", 17.1, {"*": WARN}),
+    ("px4", "GF_MAX_VER_DIST", 0, {"*": WARN}),
+    ("px4", "GF_MAX_VER_DIST", 2.9, {"*": FAIL}),
+    ("px4", "GF_MAX_VER_DIST", 3.0, {"*": OK}),
+    ("px4", "GF_MAX_VER_DIST", 7.0, {"*": OK}),
+    ("px4", "GF_MAX_VER_DIST", 7.1, {"*": WARN}),
+    # ArduPilot GUIDED timeout: fail outside 0.1-3 s, indoors warn above 1 s
+    ("ardupilot", "GUID_TIMEOUT", 0.05, {"*": FAIL}),
+    ("ardupilot", "GUID_TIMEOUT", 0.1, {"*": OK}),
+    ("ardupilot", "GUID_TIMEOUT", 1.0, {"*": OK}),
+    ("ardupilot", "GUID_TIMEOUT", 1.05, {"indoor": WARN, "outdoor": OK}),
+    ("ardupilot", "GUID_TIMEOUT", 3.0, {"indoor": WARN, "outdoor": OK}),
+    ("ardupilot", "GUID_TIMEOUT", 3.05, {"*": FAIL}),
+    ("ardupilot", "GUID_TIMEOUT", 30.0, {"*": FAIL}),
+    ("ardupilot", "VISO_TYPE", 1, {"mocap": OK, "gps": None}),
+    ("ardupilot", "VISO_TYPE", 3, {"mocap": OK, "gps": None}),
+    ("ardupilot", "VISO_TYPE", 0, {"mocap": FAIL, "gps": None}),
+    ("ardupilot", "VISO_TYPE", 2, {"mocap": FAIL, "gps": None}),
+    ("ardupilot", "EK3_SRC1_POSXY", 6, {"mocap": OK, "gps": FAIL}),
+    ("ardupilot", "EK3_SRC1_POSXY", 3, {"mocap": FAIL, "gps": OK}),
+    ("ardupilot", "EK3_SRC1_VELXY", 6, {"mocap": OK, "gps": WARN}),
+    ("ardupilot", "EK3_SRC1_VELXY", 0, {"mocap": OK, "gps": WARN}),
+    ("ardupilot", "EK3_SRC1_VELXY", 3, {"mocap": FAIL, "gps": OK}),
+    ("ardupilot", "EK3_SRC1_POSZ", 6, {"mocap": OK, "gps": None}),
+    ("ardupilot", "EK3_SRC1_POSZ", 1, {"mocap": WARN, "gps": None}),
+    ("ardupilot", "EK3_SRC1_YAW", 6, {"mocap": OK, "gps": None}),
+    ("ardupilot", "EK3_SRC1_YAW", 1, {"mocap": FAIL, "gps": None}),
+    # GCS failsafe: never disabled; indoors never a return flight
+    ("ardupilot", "FS_GCS_ENABLE", 0, {"*": WARN}),
+    ("ardupilot", "FS_GCS_ENABLE", 1, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "FS_GCS_ENABLE", 2, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "FS_GCS_ENABLE", 3, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "FS_GCS_ENABLE", 4, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "FS_GCS_ENABLE", 5, {"*": OK}),
+    ("ardupilot", "FS_GCS_ENABLE", 6, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "FS_GCS_ENABLE", 7, {"*": OK}),
+    ("ardupilot", "ARMING_CHECK", 0, {"*": FAIL}),
+    ("ardupilot", "ARMING_CHECK", 1, {"*": OK}),
+    ("ardupilot", "ARMING_CHECK", 2, {"*": WARN}),
+    ("ardupilot", "FENCE_ENABLE", 1, {"*": OK}),
+    ("ardupilot", "FENCE_ENABLE", 0, {"*": WARN}),
+    ("ardupilot", "FENCE_TYPE", 3, {"*": OK}),
+    ("ardupilot", "FENCE_TYPE", 7, {"*": OK}),
+    ("ardupilot", "FENCE_TYPE", 1, {"*": WARN}),
+    ("ardupilot", "FENCE_TYPE", 2, {"*": WARN}),
+    ("ardupilot", "FENCE_ACTION", 0, {"*": WARN}),
+    ("ardupilot", "FENCE_ACTION", 1, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "FENCE_ACTION", 2, {"*": OK}),
+    ("ardupilot", "FENCE_ACTION", 3, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "FENCE_ACTION", 4, {"*": OK}),
+    ("ardupilot", "FENCE_ACTION", 5, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "FENCE_ALT_MAX", 2.9, {"*": FAIL}),
+    ("ardupilot", "FENCE_ALT_MAX", 3.0, {"*": OK}),
+    ("ardupilot", "FENCE_ALT_MAX", 7.0, {"*": OK}),
+    ("ardupilot", "FENCE_ALT_MAX", 7.1, {"*": WARN}),
+    ("ardupilot", "FENCE_RADIUS", 8.4, {"*": FAIL}),
+    ("ardupilot", "FENCE_RADIUS", 8.5, {"*": OK}),
+    ("ardupilot", "FENCE_RADIUS", 17.0, {"*": OK}),
+    ("ardupilot", "FENCE_RADIUS", 17.1, {"*": WARN}),
+    ("ardupilot", "SYSID_THISMAV", SYSID, {"*": OK}),
+    ("ardupilot", "SYSID_THISMAV", SYSID + 1, {"*": FAIL}),
+]
+
+
+@pytest.mark.parametrize("kind", KINDS, ids=lambda k: f"{k[0]}-{k[1]}-{'rc' if k[2] else 'norc'}")
+@pytest.mark.parametrize(
+    ("autopilot", "param", "value", "expect"),
+    SPEC,
+    ids=[f"{a}-{p}={v:g}" for a, p, v, _ in SPEC],
+)
+def test_a_parameter_at_its_bound(
+    autopilot: Autopilot,
+    param: str,
+    value: float,
+    expect: dict[str, str | None],
+    kind: tuple[Any, ...],
+) -> None:
+    got = verdict_of(autopilot, param, float(value), kind)
+    want = expected(expect, kind)
+    if want is None:
+        assert got is None, f"{param}={value:g} judged in a {kind} mission: {got}"
+        return
+    assert got is not None, f"{param} not judged in a {kind} mission"
+    assert got.verdict == want, f"{param}={value:g} in {kind}: {got.verdict} ({got.why})"
+    if want == OK:
+        assert got.fix is None
+        return
+    # not ok: the fix the audit offers is itself judged ok in the same mission
+    assert got.fix is not None
+    again = verdict_of(autopilot, param, got.fix, kind)
+    assert again is not None and again.verdict == OK, f"fix {got.fix} of {param}: {again}"
+
+
+def test_the_spec_names_every_parameter_of_the_table() -> None:
+    # a new rule comes with its bounds here
+    named = {(a, p) for a, p, _, _ in SPEC}
+    table = {(r.autopilot, r.param) for r in RULES}
+    assert table <= named, sorted(table - named)
+
+
+@pytest.mark.parametrize(
+    ("autopilot", "param", "value", "fixed"),
+    [
+        ("px4", "COM_OF_LOSS_T", 60.0, 1.0),
+        ("px4", "COM_OF_LOSS_T", 0.05, 1.0),
+        ("px4", "COM_OBL_RC_ACT", 0, 4),
+        ("px4", "NAV_DLL_ACT", 0, 3),
+        ("px4", "COM_RCL_EXCEPT", 3, 7),  # bit 2 added, the others kept
+        ("px4", "EKF2_EV_CTRL", 8, 11),
+        ("px4", "GF_MAX_HOR_DIST", 0, 8.5),
+        ("px4", "GF_MAX_VER_DIST", 0, 3.5),
+        ("ardupilot", "GUID_TIMEOUT", 30.0, 1.0),
+        ("ardupilot", "FS_GCS_ENABLE", 1, 5),
+        ("ardupilot", "FENCE_ACTION", 1, 2),
+        ("ardupilot", "FENCE_TYPE", 1, 3),
+        ("ardupilot", "FENCE_RADIUS", 300, 8.5),
+    ],
+)
+def test_the_fix_written_for_an_indoor_mocap_mission(
+    autopilot: Autopilot, param: str, value: float, fixed: float
+) -> None:
+    ctx = context(autopilot, "mocap", "indoor", False)
+    assert fixes(RULES, {param: float(value)}, "alpha", ctx)[param] == pytest.approx(fixed)

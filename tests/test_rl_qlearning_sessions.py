@@ -1,0 +1,109 @@
+"""Algorithm 1 over whole sessions against scripted environments: every step, the last included.
+
+A scripted environment plays fixed transitions, so the table after training is known by hand:
+each number below is worked out from line 6 of Algorithm 1 with the given alpha and gamma.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gcs.rl.qlearning import QLearningParams, epsilon, train
+
+
+class Script:
+    """Sessions of fixed transitions: ``sessions[k]`` = (x0, [(r, x', over), ...])."""
+
+    def __init__(self, n_states: int, n_actions: int, sessions: list[tuple[int, list]]) -> None:
+        self.n_states, self.n_actions = n_states, n_actions
+        self.sessions = sessions
+        self.k = -1
+        self.t = 0
+        self.actions: list[list[int]] = []
+
+    def reset(self, rng: np.random.Generator) -> int:
+        self.k += 1
+        self.t = 0
+        self.actions.append([])
+        return self.sessions[self.k % len(self.sessions)][0]
+
+    def step(self, action: int) -> tuple[float, int, bool]:
+        steps = self.sessions[self.k % len(self.sessions)][1]
+        out = steps[min(self.t, len(steps) - 1)]
+        self.t += 1
+        self.actions[-1].append(action)
+        return out
+
+
+def test_the_last_step_of_a_session_bootstraps_from_its_next_state() -> None:
+    # session 0 from state 1: reward 4, ends in state 0; session 1 from state 0: reward 0, ends in
+    # state 1, whose value (4) the final update must carry back: Q[0] = 0 + 0.5 * 4
+    env = Script(2, 1, [(1, [(4.0, 0, True)]), (0, [(0.0, 1, True)])])
+    res = train(env, QLearningParams(alpha=1.0, gamma=0.5, sessions=2), np.random.default_rng(0))
+    assert res.q[1, 0] == pytest.approx(4.0)
+    assert res.q[0, 0] == pytest.approx(2.0)
+
+
+def test_a_session_of_several_steps_updates_each_in_turn() -> None:
+    # 0 -> 1 -> 2 (over) with rewards 1, 2 and alpha = 0.5, gamma = 0.5, twice
+    env = Script(3, 1, [(0, [(1.0, 1, False), (2.0, 2, True)])])
+    res = train(env, QLearningParams(alpha=0.5, gamma=0.5, sessions=2), np.random.default_rng(0))
+    # session 0: Q0 = 0.5 * 1 = 0.5, Q1 = 0.5 * 2 = 1.0
+    # session 1: Q0 = 0.5 + 0.5 * (1 + 0.5 * 1.0 - 0.5) = 1.0, Q1 = 1.0 + 0.5 * (2 - 1) = 1.5
+    np.testing.assert_allclose(res.q[:, 0], [1.0, 1.5, 0.0])
+    assert res.returns == [3.0, 3.0]
+    assert res.decisions == 4
+    np.testing.assert_array_equal(res.visits[:, 0], [2, 2, 0])
+
+
+def test_a_session_that_never_ends_stops_at_max_decisions() -> None:
+    env = Script(1, 2, [(0, [(1.0, 0, False)])])
+    params = QLearningParams(alpha=0.5, gamma=0.0, sessions=3, max_decisions=7)
+    seen: list[tuple[int, float]] = []
+    res = train(env, params, np.random.default_rng(1), on_session=lambda n, r: seen.append((n, r)))
+    assert [len(a) for a in env.actions] == [7, 7, 7]
+    assert res.decisions == 21 and res.returns == [7.0, 7.0, 7.0]
+    assert seen == [(0, 7.0), (1, 7.0), (2, 7.0)]
+    assert int(res.visits.sum()) == 21
+
+
+def test_the_greedy_policy_is_the_argmax_of_the_learned_row() -> None:
+    # one state, action 2 pays, the others cost: after training the policy is 2 in every cell seen
+    class Bandit:
+        n_states, n_actions = 1, 3
+
+        def reset(self, rng: np.random.Generator) -> int:
+            return 0
+
+        def step(self, action: int) -> tuple[float, int, bool]:
+            return (1.0 if action == 2 else -1.0), 0, True
+
+    res = train(
+        Bandit(), QLearningParams(alpha=0.5, gamma=0.0, sessions=40), np.random.default_rng(3)
+    )
+    assert res.policy[0] == 2 == int(np.argmax(res.q[0]))
+    assert res.q[0, 2] > 0 > max(res.q[0, 0], res.q[0, 1])
+
+
+def test_exploitation_follows_eq_24() -> None:
+    # with eps = 0 past session 100 the policy is followed on every step
+    class Bandit:
+        n_states, n_actions = 1, 4
+
+        def __init__(self) -> None:
+            self.picks: list[int] = []
+
+        def reset(self, rng: np.random.Generator) -> int:
+            return 0
+
+        def step(self, action: int) -> tuple[float, int, bool]:
+            self.picks.append(action)
+            return (1.0 if action == 1 else 0.0), 0, True
+
+    env = Bandit()
+    res = train(env, QLearningParams(alpha=1.0, gamma=0.0, sessions=130), np.random.default_rng(5))
+    assert epsilon(100) == 0.0
+    assert res.policy[0] == 1
+    assert set(env.picks[100:]) == {1}
+    assert len(set(env.picks[:10])) > 1  # eps = 1: random at first

@@ -1,0 +1,167 @@
+"""The simulator refuses what a real autopilot refuses, in the state where the refusal matters.
+
+Each refusal is checked where a kinder simulator would get it wrong: ArduPilot in GUIDED but
+disarmed, a vehicle asked to arm while still in the air, a disarm in flight. The GCS-loss
+failsafe (PX4 NAV_DLL_ACT after COM_DL_LOSS_T, ArduPilot FS_GCS_ENABLE after FS_GCS_TIMEOUT)
+is checked with the GCS heartbeat really stopping. All in lock-step: no sockets, no wall clock.
+"""
+
+from __future__ import annotations
+
+import pytest
+from pymavlink import mavutil
+
+from sitl.fleet import Fleet
+from sitl.personality_ardupilot import COPTER_MODE_GUIDED
+from sitl.testing import as_received, run_for
+from tests.test_sitl_vehicle import CUSTOM, command, failsafe_events, lockstep, take_off
+
+M = mavutil.mavlink
+ARM = M.MAV_CMD_COMPONENT_ARM_DISARM
+FORCE = 21196  # MAV_CMD_COMPONENT_ARM_DISARM param2: skip the checks (both firmwares)
+REFUSED = {"px4": M.MAV_RESULT_TEMPORARILY_REJECTED, "ardupilot": M.MAV_RESULT_FAILED}
+BOTH = ["px4", "ardupilot"]
+
+
+def gcs_heartbeat(fleet: Fleet) -> None:
+    hb = M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
+    fleet.deliver("v", as_received(hb))
+
+
+def other_heartbeat(fleet: Fleet) -> None:
+    # another vehicle's heartbeat on the same link is not a ground station
+    hb = M.MAVLink_heartbeat_message(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, 0, 0, 0, 3)
+    fleet.deliver("v", as_received(hb))
+
+
+def with_heartbeat(fleet: Fleet, seconds: float, beat=gcs_heartbeat) -> None:  # type: ignore[no-untyped-def]
+    for _ in range(round(seconds)):
+        beat(fleet)
+        run_for(fleet, 1.0)
+
+
+def events_of(fleet: Fleet, kind: str) -> list:
+    return [e for e in fleet.events if e.kind == kind]
+
+
+# -- takeoff ------------------------------------------------------------------------------------
+def test_ardupilot_takeoff_in_guided_but_disarmed_is_refused() -> None:
+    f = lockstep("ardupilot")
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, COPTER_MODE_GUIDED) == M.MAV_RESULT_ACCEPTED
+    assert f["v"].state().mode == "GUIDED" and not f["v"].state().armed
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 2) == M.MAV_RESULT_FAILED
+    run_for(f, 2.0)
+    assert f["v"].state().position[2] == 0.0
+    assert not events_of(f, "takeoff")
+    # the same request once armed is accepted: the refusal was about arming
+    assert command(f, ARM, 1) == M.MAV_RESULT_ACCEPTED
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 2) == M.MAV_RESULT_ACCEPTED
+    run_for(f, 4.0)
+    assert f["v"].state().position[2] == pytest.approx(-2.0, abs=0.15)
+
+
+# -- arming and disarming in the air ------------------------------------------------------------
+@pytest.mark.parametrize("autopilot", BOTH)
+def test_disarm_in_flight_is_refused_and_the_vehicle_flies_on(autopilot: str) -> None:
+    f = lockstep(autopilot)
+    take_off(f)
+    assert command(f, ARM, 0) == REFUSED[autopilot]
+    run_for(f, 1.0)
+    st = f["v"].state()
+    assert st.armed and st.position[2] == pytest.approx(-2.0, abs=0.15)
+    assert events_of(f, "disarm_refused")
+
+
+@pytest.mark.parametrize("autopilot", BOTH)
+def test_a_forced_disarm_in_flight_is_obeyed(autopilot: str) -> None:
+    f = lockstep(autopilot)
+    take_off(f)
+    assert command(f, ARM, 0, FORCE) == M.MAV_RESULT_ACCEPTED
+    assert not f["v"].state().armed
+
+
+@pytest.mark.parametrize("autopilot", BOTH)
+def test_arming_while_not_landed_is_refused(autopilot: str) -> None:
+    f = lockstep(autopilot)
+    take_off(f)
+    assert command(f, ARM, 0, FORCE) == M.MAV_RESULT_ACCEPTED
+    run_for(f, 0.05)  # falling, still well above the ground
+    assert f["v"].state().position[2] < -1.0
+    assert command(f, ARM, 1) == REFUSED[autopilot]
+    assert not f["v"].state().armed
+    assert any("not landed" in e.text for e in events_of(f, "arm_refused"))
+    run_for(f, 5.0)  # on the ground and at rest: the same request is accepted
+    assert command(f, ARM, 1) == M.MAV_RESULT_ACCEPTED
+
+
+@pytest.mark.parametrize("autopilot", BOTH)
+def test_arm_then_disarm_on_the_ground_is_accepted(autopilot: str) -> None:
+    f = lockstep(autopilot)
+    assert command(f, ARM, 1) == M.MAV_RESULT_ACCEPTED
+    assert f["v"].state().armed
+    assert command(f, ARM, 1) == M.MAV_RESULT_ACCEPTED  # already armed: no change, no refusal
+    assert command(f, ARM, 0) == M.MAV_RESULT_ACCEPTED
+    assert not f["v"].state().armed
+
+
+# -- GCS loss -----------------------------------------------------------------------------------
+GCS_LOSS = [
+    ("px4", {"NAV_DLL_ACT": 3, "COM_DL_LOSS_T": 3.0}, 3.0, "AUTO_LAND"),
+    ("px4", {"NAV_DLL_ACT": 2, "COM_DL_LOSS_T": 3.0}, 3.0, "AUTO_RTL"),
+    ("ardupilot", {"FS_GCS_ENABLE": 5, "FS_GCS_TIMEOUT": 3.0}, 3.0, "LAND"),
+    ("ardupilot", {"FS_GCS_ENABLE": 1, "FS_GCS_TIMEOUT": 3.0}, 3.0, "RTL"),
+]
+
+
+@pytest.mark.parametrize(("autopilot", "params", "timeout_s", "mode"), GCS_LOSS)
+def test_gcs_loss_failsafe_fires_once_the_heartbeat_stops(
+    autopilot: str, params: dict, timeout_s: float, mode: str
+) -> None:
+    f = lockstep(autopilot, params=params)
+    take_off(f)
+    before = f["v"].state().mode
+    with_heartbeat(f, 6.0)  # twice the timeout with the GCS alive: nothing happens
+    assert f["v"].state().mode == before and not failsafe_events(f)
+    gcs_heartbeat(f)
+    last = f.clock.now()
+    run_for(f, timeout_s - 0.1)
+    assert f["v"].state().mode == before, "still within the timeout"
+    run_for(f, 0.3)
+    assert f["v"].state().mode == mode
+    fs = failsafe_events(f)
+    assert len(fs) == 1 and "data link lost" in fs[0].text
+    assert fs[0].time - last == pytest.approx(timeout_s, abs=0.05)
+    gcs_heartbeat(f)
+    assert any("regained" in e.text for e in events_of(f, "link"))
+
+
+@pytest.mark.parametrize("autopilot", BOTH)
+def test_heartbeats_from_another_vehicle_do_not_keep_the_gcs_alive(autopilot: str) -> None:
+    params = {"NAV_DLL_ACT": 3, "COM_DL_LOSS_T": 2.0}
+    if autopilot == "ardupilot":
+        params = {"FS_GCS_ENABLE": 5, "FS_GCS_TIMEOUT": 2.0}
+    f = lockstep(autopilot, params=params)
+    take_off(f)
+    gcs_heartbeat(f)
+    with_heartbeat(f, 3.0, beat=other_heartbeat)
+    assert any("data link lost" in e.text for e in failsafe_events(f))
+
+
+@pytest.mark.parametrize(
+    ("autopilot", "params"),
+    [("px4", {"NAV_DLL_ACT": 0, "COM_DL_LOSS_T": 2.0}), ("ardupilot", {"FS_GCS_TIMEOUT": 2.0})],
+)
+def test_gcs_loss_with_the_failsafe_disabled_changes_nothing(autopilot: str, params: dict) -> None:
+    f = lockstep(autopilot, params=params)
+    take_off(f)
+    before = f["v"].state().mode
+    gcs_heartbeat(f)
+    run_for(f, 5.0)
+    assert f["v"].state().mode == before and not failsafe_events(f)
+
+
+def test_gcs_loss_is_not_a_failsafe_on_the_ground_disarmed() -> None:
+    f = lockstep("px4", params={"NAV_DLL_ACT": 3, "COM_DL_LOSS_T": 2.0})
+    gcs_heartbeat(f)
+    run_for(f, 4.0)
+    assert not failsafe_events(f)
