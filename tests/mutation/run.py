@@ -52,20 +52,25 @@ TARGETS: tuple[Target, ...] = (
     Target(
         "failsafe",
         ("gcs/mission/failsafe.py", "gcs/mission/abort.py"),
-        ("tests/test_mission_failsafe.py", "tests/test_mission_abort.py"),
+        ("tests/test_mission_failsafe.py", "tests/test_mission_failsafe_bounds.py"),
     ),
     Target(
         "commands",
         ("gcs/link/commands.py",),
         ("tests/test_link_commands.py", "tests/test_link_commands_acks.py"),
     ),
-    Target("params", ("gcs/link/params.py",), ("tests/test_link_params.py",)),
+    Target(
+        "params",
+        ("gcs/link/params.py",),
+        ("tests/test_link_params.py", "tests/test_link_params_errors.py"),
+    ),
     Target(
         "rules",
-        ("gcs/check/rules.py", "gcs/check/fix.py"),
+        ("gcs/check/rules.py", "gcs/check/audit.py"),
         ("tests/test_check_rule_bounds.py", "tests/test_check_rules.py"),
         table="gcs/check/rules.py",
     ),
+    Target("fix", ("gcs/check/fix.py",), ("tests/test_check_fix.py", "tests/test_check_sitl.py")),
     Target(
         "vehicle",
         ("sitl/vehicle.py",),
