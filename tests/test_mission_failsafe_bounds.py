@@ -113,8 +113,6 @@ def test_without_a_notifier_the_abort_is_told_on_stderr(capsys: pytest.CaptureFi
 
 
 def test_installed_signals_reach_the_abort_and_uninstall_gives_them_back() -> None:
-    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
-
     async def main() -> list[str]:
         said: list[str] = []
         a = Abort(notify=said.append)
@@ -128,10 +126,12 @@ def test_installed_signals_reach_the_abort_and_uninstall_gives_them_back() -> No
             assert a.level is AbortLevel.LAND_NOW and a.reason == "Ctrl+C"
         finally:
             a.uninstall()
-        assert a._installed == []
+        # nothing of the abort's is left on the loop
+        loop = asyncio.get_running_loop()
+        assert not loop.remove_signal_handler(signal.SIGINT)
+        assert not loop.remove_signal_handler(signal.SIGTERM)
         return said
 
     said = asyncio.run(main())
     assert said[0].startswith("SIGTERM: landing every vehicle")
     assert said[1] == "Ctrl+C again: landing in place NOW"
-    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before

@@ -372,3 +372,54 @@ def test_misshapen_input_is_named(
 ) -> None:
     with pytest.raises(ValueError, match=message):
         safety_filter(positions, velocity, active, NO_OBSTACLES, LO, HI, PARAMS)
+
+
+@pytest.mark.parametrize(("face", "axis", "sign"), FACES)
+def test_exactly_on_the_band_edge_is_outside_the_band(face: str, axis: int, sign: int) -> None:
+    edge = (HI - MARGIN) - MARGIN if sign > 0 else (LO + MARGIN) + MARGIN
+    p = CENTRE.copy()
+    p[axis] = edge[axis]
+    v = towards(axis, sign)
+    res = filter_one(p, v)
+    np.testing.assert_array_equal(res.velocity[0], v)
+    assert res.fence_limited == ()
+    p[axis] += sign * 1e-6  # a micrometre into the band
+    assert filter_one(p, v).fence_limited == (0,)
+
+
+def test_vehicles_on_the_same_spot_lose_a_component_and_gain_none() -> None:
+    # whatever direction the filter picks for a coincident pair, it may only take away: the
+    # result is the projection of the command (v' . v = |v'|^2), never a turn into a new direction
+    p = np.array([[0.5, 0.5, -1.0], [0.5, 0.5, -1.0]])
+    for v in (
+        np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]),
+        np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]),
+        np.array([[0.7, 0.2, -0.3], [-0.1, 0.4, 0.6]]),
+    ):
+        res = safety_filter(p, v, np.ones(2, bool), NO_OBSTACLES, LO, HI, PARAMS)
+        for k in range(2):
+            out = res.velocity[k]
+            assert out @ v[k] == pytest.approx(out @ out, abs=1e-12)
+            assert out @ out <= v[k] @ v[k] + 1e-12
+
+
+def test_a_zero_obstacle_clearance_switches_the_obstacle_rule_off() -> None:
+    params = SafetyParams(obstacle_clearance=0.0)
+    for x in (1.0 - 0.25 - 0.01, 1.0 - 0.2):  # just outside the column, and inside it
+        p = np.array([[x, 0.0, -1.0]])
+        v = np.array([[1.0, 0.0, 0.0]])
+        res = safety_filter(p, v, np.ones(1, bool), COLUMN, LO, HI, params)
+        assert res.near_obstacle == ()
+        np.testing.assert_array_equal(res.velocity, v)
+
+
+def test_exactly_at_the_obstacle_clearance_is_not_near() -> None:
+    params = SafetyParams(obstacle_clearance=0.25)
+    p = np.array([[0.5, 0.0, -1.0]])  # 0.5 m from the axis: exactly 0.25 m from the surface
+    assert clearance(p, COLUMN)[0] == 0.25
+    v = np.array([[1.0, 0.0, 0.0]])
+    res = safety_filter(p, v, np.ones(1, bool), COLUMN, LO, HI, params)
+    assert res.near_obstacle == ()
+    np.testing.assert_array_equal(res.velocity, v)
+    p[0, 0] += 1e-6
+    assert safety_filter(p, v, np.ones(1, bool), COLUMN, LO, HI, params).near_obstacle == (0,)

@@ -141,16 +141,32 @@ def _results(work: Path, target: Target) -> dict[str, int | None]:
     return out
 
 
-def _diff(work: Path, mutmut: Path, name: str) -> str:
+_DIFFS = """
+import sys
+from mutmut.__main__ import find_mutant, get_diff_for_mutant
+for name in sys.argv[1:]:
+    diff = get_diff_for_mutant(name, path=find_mutant(name).path)
+    lines = [ln for ln in diff.splitlines() if ln[:1] in "+-" and ln[:3] not in ("---", "+++")]
+    print("\\x00" + name + "\\n" + "\\n".join(lines))
+"""
+
+
+def _diffs(work: Path, names: list[str]) -> dict[str, str]:
+    """Each survivor's changed lines, from one process (``mutmut show`` per mutant is slow)."""
+    if not names:
+        return {}
     shown = subprocess.run(
-        [str(mutmut), "show", name], cwd=work, capture_output=True, text=True, check=False
+        [sys.executable, "-c", _DIFFS, *names],
+        cwd=work,
+        capture_output=True,
+        text=True,
+        check=False,
     )
-    lines = [
-        ln
-        for ln in shown.stdout.splitlines()
-        if ln.startswith(("-", "+")) and not ln.startswith(("---", "+++"))
-    ]
-    return "\n".join("        " + ln for ln in lines)
+    out: dict[str, str] = {}
+    for block in shown.stdout.split("\x00")[1:]:
+        name, _, body = block.partition("\n")
+        out[name] = "\n".join("        " + ln for ln in body.strip("\n").splitlines())
+    return out
 
 
 def run_target(target: Target, mutmut: Path, jobs: int, verbose: bool) -> tuple[float, int]:
@@ -179,10 +195,11 @@ def run_target(target: Target, mutmut: Path, jobs: int, verbose: bool) -> tuple[
         f"{target.name:10s} {score:5.1f}%  {killed}/{len(counted)} killed, "
         f"{len(survivors)} survived  ({', '.join(target.sources)}; {elapsed:.0f} s)"
     )
+    diffs = _diffs(work, survivors)
     for name in survivors:
         print(f"    survived: {name}  (exit {codes[name]})")
-        if verbose or os.environ.get("MUTATION_DIFFS", "1") == "1":
-            print(_diff(work, mutmut, name))
+        if diffs.get(name):
+            print(diffs[name])
     if target.table is None:
         return score, len(survivors)
     t_killed, t_total, t_survivors = run_table_mutants(ROOT, target.table, target.tests, jobs)
