@@ -23,6 +23,7 @@ import subprocess
 import sys
 import time
 from dataclasses import dataclass
+from fnmatch import fnmatch
 from pathlib import Path
 
 from table_mutants import run_table_mutants  # beside this file
@@ -41,6 +42,19 @@ class Target:
     tests: tuple[str, ...]
     table: str | None = None
     """A module whose rule table (module-level data, which mutmut leaves alone) is mutated too."""
+    functions: tuple[str, ...] = ()
+    """Only these functions (``Class.method`` or ``function``, globs allowed); empty: all."""
+
+    def patterns(self) -> list[str]:
+        """mutmut's mangled-name globs for ``functions``."""
+        out = []
+        for src in self.sources:
+            module = src.removesuffix(".py").replace("/", ".")
+            for f in self.functions:
+                cls, _, name = f.rpartition(".")
+                mangled = f"x\u01c1{cls}\u01c1{name}" if cls else f"x_{name}"
+                out.append(f"{module}.{mangled}__mutmut_*")
+        return out
 
 
 TARGETS: tuple[Target, ...] = (
@@ -67,14 +81,44 @@ TARGETS: tuple[Target, ...] = (
     Target(
         "rules",
         ("gcs/check/rules.py", "gcs/check/audit.py"),
-        ("tests/test_check_rule_bounds.py", "tests/test_check_rules.py"),
+        (
+            "tests/test_check_rule_bounds.py",
+            "tests/test_check_audit_text.py",
+            "tests/test_check_rules.py",
+        ),
         table="gcs/check/rules.py",
     ),
     Target("fix", ("gcs/check/fix.py",), ("tests/test_check_fix.py", "tests/test_check_sitl.py")),
     Target(
         "vehicle",
         ("sitl/vehicle.py",),
-        ("tests/test_sitl_vehicle.py", "tests/test_sitl_refusals.py"),
+        ("tests/test_sitl_refusals.py", "tests/test_sitl_vehicle.py"),
+        # the arming, takeoff, mode and failsafe logic; telemetry, parameters, physics glue and
+        # message parsing are covered by the wire and end-to-end tests instead
+        functions=(
+            "Vehicle.landed",
+            "Vehicle.set_mode",
+            "Vehicle._enter",
+            "Vehicle._offboard_stream_ok",
+            "Vehicle.prearm_failure",
+            "Vehicle.arm",
+            "Vehicle.disarm",
+            "Vehicle.failsafe",
+            "Vehicle._on_heartbeat",
+            "Vehicle._cmd_arm",
+            "Vehicle._refused",
+            "Vehicle._cmd_takeoff",
+            "Vehicle._cmd_land",
+            "Vehicle._cmd_rtl",
+            "Vehicle._cmd_set_mode",
+            "Vehicle.update",
+            "Vehicle._check_battery",
+            "Vehicle._check_setpoint_loss",
+            "Vehicle._check_vision",
+            "Vehicle._check_gcs",
+            "Vehicle._check_fence",
+            "Vehicle._check_landed",
+        ),
     ),
     Target(
         "swarm",
@@ -174,7 +218,7 @@ def run_target(target: Target, mutmut: Path, jobs: int, verbose: bool) -> tuple[
     env = dict(os.environ, MAVLINK20="1", PYTHONDONTWRITEBYTECODE="1")
     t0 = time.monotonic()
     proc = subprocess.run(
-        [str(mutmut), "run", "--max-children", str(jobs)],
+        [str(mutmut), "run", "--max-children", str(jobs), *target.patterns()],
         cwd=work,
         env=env,
         capture_output=not verbose,
@@ -183,6 +227,8 @@ def run_target(target: Target, mutmut: Path, jobs: int, verbose: bool) -> tuple[
     )
     elapsed = time.monotonic() - t0
     codes = _results(work, target)
+    if target.functions:
+        codes = {k: v for k, v in codes.items() if any(fnmatch(k, g) for g in target.patterns())}
     if proc.returncode != 0 or not codes:
         tail = (proc.stdout or "")[-3000:] + (proc.stderr or "")[-3000:]
         print(f"{target.name}: mutmut failed (exit {proc.returncode})\n{tail}")
