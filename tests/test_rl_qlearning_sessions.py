@@ -9,7 +9,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gcs.rl.qlearning import QLearningParams, epsilon, train
+from gcs.rl.qlearning import (
+    QLearningParams,
+    argmax_random,
+    epsilon,
+    epsilon_greedy,
+    td_update,
+    train,
+)
 
 
 class Script:
@@ -107,3 +114,56 @@ def test_exploitation_follows_eq_24() -> None:
     assert res.policy[0] == 1
     assert set(env.picks[100:]) == {1}
     assert len(set(env.picks[:10])) > 1  # eps = 1: random at first
+
+
+def test_a_greedy_action_of_zero_is_followed() -> None:
+    # action 0 is a real action, not "no greedy action yet" (that is -1)
+    rng = np.random.default_rng(2)
+    assert all(epsilon_greedy(0, 11, 0.0, rng) == 0 for _ in range(50))
+    assert len({epsilon_greedy(0, 11, 1.0, rng) for _ in range(200)}) == 11
+
+
+def test_the_update_leaves_its_input_alone_and_refuses_a_flat_table() -> None:
+    q = np.arange(6.0).reshape(2, 3)
+    before = q.copy()
+    out = td_update(q, 0, 1, 2.0, 1, alpha=0.5, gamma=0.5)
+    np.testing.assert_array_equal(q, before)
+    assert out[0, 1] == pytest.approx(1.0 + 0.5 * (2.0 + 0.5 * 5.0 - 1.0))
+    with pytest.raises(
+        ValueError, match=r"q: expected a \(states, actions\) table, got shape \(6,\)"
+    ):
+        td_update(np.zeros(6), 0, 0, 1.0, 0, 0.5, 0.5)
+
+
+def test_a_unique_maximum_is_always_picked() -> None:
+    rng = np.random.default_rng(4)
+    assert {argmax_random(np.array([0.0, -1.0, 2.0, 1.9]), rng) for _ in range(50)} == {2}
+    assert {argmax_random(np.array([5.0]), rng) for _ in range(5)} == {0}
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        ({"alpha": 0.0}, "alpha: must be in"),
+        ({"alpha": 1.01}, "alpha: must be in"),
+        ({"gamma": -0.01}, "gamma: must be in"),
+        ({"gamma": 1.0}, "gamma: must be in"),
+        ({"sessions": 0}, "sessions: must be >= 1, got 0"),
+        ({"max_decisions": 0}, "max_decisions: must be >= 1, got 0"),
+    ],
+)
+def test_parameters_outside_their_range_are_named(kw: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        QLearningParams(**kw)
+
+
+def test_the_edges_of_each_range_are_accepted() -> None:
+    p = QLearningParams(alpha=1.0, gamma=0.0, sessions=1, max_decisions=1)
+    assert (p.alpha, p.gamma, p.sessions, p.max_decisions) == (1.0, 0.0, 1, 1)
+    assert QLearningParams(alpha=1e-6, gamma=0.999).gamma == 0.999
+
+
+def test_epsilon_names_a_negative_session() -> None:
+    with pytest.raises(ValueError, match="num: session index must be >= 0, got -1"):
+        epsilon(-1)
+    assert epsilon(0) == 1.0 and epsilon(9) == 1.0 and epsilon(10) == pytest.approx(0.9)
