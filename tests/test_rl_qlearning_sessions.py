@@ -167,3 +167,56 @@ def test_epsilon_names_a_negative_session() -> None:
     with pytest.raises(ValueError, match="num: session index must be >= 0, got -1"):
         epsilon(-1)
     assert epsilon(0) == 1.0 and epsilon(9) == 1.0 and epsilon(10) == pytest.approx(0.9)
+
+
+def test_an_integer_table_is_updated_in_floating_point() -> None:
+    out = td_update(np.zeros((2, 2), dtype=int), 0, 0, 1.0, 1, alpha=0.5, gamma=0.5)
+    assert out[0, 0] == 0.5
+
+
+def test_a_state_first_met_while_exploiting_is_explored_at_random() -> None:
+    # sessions 0-99 stay in state 0; from session 100 (eps = 0) each session starts in a state
+    # not met before: with no greedy action yet, its first action is random, not a fixed column
+    n = 40
+
+    class Tour:
+        n_states, n_actions = n + 1, 11
+
+        def __init__(self) -> None:
+            self.k = -1
+            self.first: list[int] = []
+            self.x = 0
+
+        def reset(self, rng: np.random.Generator) -> int:
+            self.k += 1
+            self.x = 0 if self.k < 100 else self.k - 99
+            return self.x
+
+        def step(self, action: int) -> tuple[float, int, bool]:
+            if self.x > 0:
+                self.first.append(action)
+            return 0.0, self.x, True
+
+    env = Tour()
+    train(env, QLearningParams(sessions=100 + n), np.random.default_rng(6))
+    assert len(env.first) == n
+    assert len(set(env.first)) > 5
+
+
+def test_the_session_start_draws_from_the_training_generator() -> None:
+    seen: list[object] = []
+
+    class Random:
+        n_states, n_actions = 3, 2
+
+        def reset(self, rng: np.random.Generator) -> int:
+            seen.append(rng)
+            return int(rng.integers(3))
+
+        def step(self, action: int) -> tuple[float, int, bool]:
+            return 1.0, 0, True
+
+    rng = np.random.default_rng(9)
+    res = train(Random(), QLearningParams(sessions=4), rng)
+    assert seen == [rng] * 4
+    assert res.visits.dtype.kind == "i" and int(res.visits.sum()) == 4

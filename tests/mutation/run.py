@@ -88,7 +88,7 @@ TARGETS: tuple[Target, ...] = (
         ),
         table="gcs/check/rules.py",
     ),
-    Target("fix", ("gcs/check/fix.py",), ("tests/test_check_fix.py", "tests/test_check_sitl.py")),
+    Target("fix", ("gcs/check/fix.py",), ("tests/test_check_fix.py",)),
     Target(
         "vehicle",
         ("sitl/vehicle.py",),
