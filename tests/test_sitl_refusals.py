@@ -13,6 +13,8 @@ from pymavlink import mavutil
 
 from sitl.fleet import Fleet
 from sitl.personality_ardupilot import COPTER_MODE_GUIDED
+from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_AUTO as PX4_AUTO
+from sitl.personality_px4 import PX4_CUSTOM_SUB_MODE_AUTO_LAND as PX4_SUB_LAND
 from sitl.testing import as_received, run_for
 from tests.test_sitl_vehicle import CUSTOM, command, failsafe_events, lockstep, take_off
 
@@ -165,3 +167,75 @@ def test_gcs_loss_is_not_a_failsafe_on_the_ground_disarmed() -> None:
     gcs_heartbeat(f)
     run_for(f, 4.0)
     assert not failsafe_events(f)
+
+
+# -- land, return, mode changes and what they report ----------------------------------------------
+LAND_RTL = [
+    ("px4", M.MAV_CMD_NAV_LAND, "AUTO_LAND"),
+    ("px4", M.MAV_CMD_NAV_RETURN_TO_LAUNCH, "AUTO_RTL"),
+    ("ardupilot", M.MAV_CMD_NAV_LAND, "LAND"),
+    ("ardupilot", M.MAV_CMD_NAV_RETURN_TO_LAUNCH, "RTL"),
+]
+
+
+@pytest.mark.parametrize(("autopilot", "cmd", "mode"), LAND_RTL)
+def test_land_and_return_commands_switch_mode_and_say_so(
+    autopilot: str, cmd: int, mode: str
+) -> None:
+    f = lockstep(autopilot)
+    take_off(f)
+    assert command(f, cmd) == M.MAV_RESULT_ACCEPTED
+    assert f["v"].state().mode == mode
+    assert events_of(f, "mode")[-1].text == f"mode {mode} (command)"
+
+
+@pytest.mark.parametrize(("autopilot", "cmd", "mode"), LAND_RTL)
+def test_land_and_return_without_a_position_are_refused(
+    autopilot: str, cmd: int, mode: str
+) -> None:
+    f = lockstep(autopilot, indoor=True)  # no external vision: no position estimate
+    assert not f["v"].state().position_valid
+    result = command(f, cmd)
+    if cmd == M.MAV_CMD_NAV_LAND:
+        # landing needs no position: it is the way down whatever the estimate says
+        assert result == M.MAV_RESULT_ACCEPTED and f["v"].state().mode == mode
+    else:
+        assert result == REFUSED[autopilot]
+        assert f["v"].state().mode != mode
+        assert any("no position estimate" in e.text for e in events_of(f, "mode_refused"))
+
+
+def test_px4_set_mode_takes_the_sub_mode_from_param3() -> None:
+    f = lockstep("px4")
+    take_off(f)
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_AUTO, PX4_SUB_LAND) == 0
+    assert f["v"].state().mode == "AUTO_LAND"
+    assert events_of(f, "mode")[-1].text == "mode AUTO_LAND (command)"
+
+
+def test_a_refused_takeoff_is_logged_as_a_warning() -> None:
+    f = lockstep("ardupilot")
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 2) == M.MAV_RESULT_FAILED
+    (e,) = events_of(f, "takeoff_refused")
+    assert e.severity == M.MAV_SEVERITY_WARNING and "not armed in guided mode" in e.text
+
+
+def test_a_disarm_is_logged_with_its_reason() -> None:
+    f = lockstep("px4")
+    assert command(f, ARM, 1) == 0
+    assert command(f, ARM, 0) == 0
+    assert events_of(f, "disarmed")[-1].text == "Disarmed (command)"
+    assert not f["v"].state().armed
+
+
+def test_a_regained_gcs_can_be_lost_again() -> None:
+    f = lockstep("px4", params={"NAV_DLL_ACT": 1, "COM_DL_LOSS_T": 2.0})  # 1 = Hold
+    take_off(f)
+    gcs_heartbeat(f)
+    run_for(f, 2.5)
+    with_heartbeat(f, 3.0)  # back: "Data link regained"
+    run_for(f, 2.5)
+    fs = [e for e in failsafe_events(f) if "data link lost" in e.text]
+    assert len(fs) == 2
+    assert fs[0].text == "Failsafe: data link lost: hold"
+    assert fs[0].severity == M.MAV_SEVERITY_CRITICAL
