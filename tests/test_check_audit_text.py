@@ -241,9 +241,9 @@ def test_a_custom_rule_table_is_used_as_given() -> None:
     ],
 )
 def test_a_malformed_rule_is_refused_by_name(kw: dict, message: str) -> None:
-    kind = kw.pop("kind")
+    rest = {k: v for k, v in kw.items() if k != "kind"}
     with pytest.raises(ValueError, match=message):
-        Rule("px4", "P", kind, "fail", "why", **kw)
+        Rule("px4", "P", kw["kind"], "fail", "why", **rest)
 
 
 def test_a_one_bit_mask_is_a_rule() -> None:

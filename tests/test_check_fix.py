@@ -8,6 +8,7 @@ simulator-backed end-to-end runs of the same paths are in test_check_sitl.py.
 from __future__ import annotations
 
 import io
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -59,6 +60,7 @@ class Autopilot:
     heard_at: float | None = 0.0
     arm_after_writes: int | None = None
     refuse: set[str] = field(default_factory=set)
+    refuse_detail: str = "no PARAM_VALUE after 3 writes"
     clamp: dict[str, float] = field(default_factory=dict)
     writes: list[tuple[str, float]] = field(default_factory=list)
     state: VehicleState = field(init=False)
@@ -92,9 +94,9 @@ class Session:
 @pytest.fixture(autouse=True)
 def recorded_link(monkeypatch: pytest.MonkeyPatch) -> None:
     async def param_set(link: Autopilot, state: VehicleState, name: str, value: float, **kw: Any):  # type: ignore[no-untyped-def]
-        assert kw["policy"] is POLICY.params
+        assert kw["policy"] is POLICY.params and state is link.state
         if name in link.refuse:
-            raise ParamError(link.name, name, "no PARAM_VALUE after 3 writes")
+            raise ParamError(link.name, name, link.refuse_detail)
         link.writes.append((name, value))
         link.params[name] = link.clamp.get(name, value)
         if link.arm_after_writes is not None and len(link.writes) >= link.arm_after_writes:
@@ -102,6 +104,7 @@ def recorded_link(monkeypatch: pytest.MonkeyPatch) -> None:
             link.beat()
 
     async def param_read(link: Autopilot, state: VehicleState, name: str, **kw: Any):  # type: ignore[no-untyped-def]
+        assert kw["policy"] is POLICY.params and state is link.state
         return ParamValue(name, link.params[name], _mav.MAV_PARAM_TYPE_REAL32, 0, 1, 0.0)
 
     monkeypatch.setattr(fix_mod, "param_set", param_set)
@@ -160,14 +163,15 @@ def test_nothing_to_fix_writes_nothing_and_asks_nothing() -> None:
 def test_declined_writes_nothing_and_lists_every_row_as_skipped() -> None:
     a = Autopilot("a", {"P1": 0.0, "P2": 7.0})
     asked: list[str] = []
-    rep = report(verdict("a", "P1", 0.0, 4.0), verdict("a", "P2", 7.0, 1.5))
+    rep = report(verdict("a", "P1", 0.0, 4.0), verdict("a", "P2", 7.0, 0.0))
     res, text = run(fix(rep, Session(a), confirm=lambda q: asked.append(q) or False))
     assert asked == ["write 2 parameter(s)?"]
     assert a.writes == []
     assert res.outcomes == (
         FixOutcome("a", "P1", 0.0, 4.0, "skipped", "declined"),
-        FixOutcome("a", "P2", 7.0, 1.5, "skipped", "declined"),
+        FixOutcome("a", "P2", 7.0, 0.0, "skipped", "declined"),
     )
+    assert "gcs check --fix: parameters to write" in text  # the diff was shown first
     assert not res.ok and res.written == []
     assert "nothing written" in text
 
@@ -208,9 +212,11 @@ def test_an_armed_vehicle_is_refused_and_the_others_written() -> None:
     res, text = run(fix(rep, Session(a, b), yes=True))
     assert a.writes == [] and b.writes == [("P1", 4.0)]
     refused = [o for o in res.outcomes if o.vehicle == "a"]
-    assert [o.status for o in refused] == ["refused", "refused"]
     why = "vehicle 'a' is armed: refusing to write parameters (disarm it first)"
-    assert all(o.message == why for o in refused)
+    assert refused == [
+        FixOutcome("a", "P1", 0.0, 4.0, "refused", why),
+        FixOutcome("a", "P2", 0.0, 1.0, "refused", why),
+    ]
     assert f"a: P1 not written: {why}" in text and "1 of 3 written" in text
 
 
@@ -252,8 +258,8 @@ def test_a_failed_write_is_reported_and_the_next_one_still_tried() -> None:
     res, text = run(fix(rep, Session(a), yes=True))
     assert a.writes == [("P2", 2.0)]
     first, second = res.outcomes
-    assert (first.status, first.old, first.new) == ("failed", 0.0, 4.0)
-    assert first.message == "vehicle 'a': parameter P1: no PARAM_VALUE after 3 writes"
+    why = "vehicle 'a': parameter P1: no PARAM_VALUE after 3 writes"
+    assert first == FixOutcome("a", "P1", 0.0, 4.0, "failed", why)
     assert second.status == "written"
     assert "1 of 2 written" in text
 
@@ -263,8 +269,9 @@ def test_a_value_that_reads_back_different_is_a_failure() -> None:
     rep = report(verdict("a", "P1", 0.0, 4.0), verdict("a", "P2", 0.0, 1.0))
     res, _ = run(fix(rep, Session(a), yes=True))
     first, second = res.outcomes
-    assert first.status == "failed"
-    assert first.message == "vehicle 'a': P1 reads back 2.5, wrote 4"
+    assert first == FixOutcome(
+        "a", "P1", 0.0, 4.0, "failed", "vehicle 'a': P1 reads back 2.5, wrote 4"
+    )
     assert second.status == "written"  # within float32 read-back precision
 
 
@@ -276,3 +283,79 @@ def test_a_link_error_is_a_failure_too(monkeypatch: pytest.MonkeyPatch) -> None:
     a = Autopilot("a", {"P1": 0.0})
     res, _ = run(fix(report(verdict("a", "P1", 0.0, 4.0)), Session(a), yes=True))
     assert [(o.status, o.message) for o in res.outcomes] == [("failed", "vehicle 'a': link closed")]
+
+
+def test_the_read_back_tolerance_scales_with_the_value() -> None:
+    # float32 read-back: 1e-5 relative above 1, 1e-5 absolute below
+    a = Autopilot(
+        "a",
+        {"BIG": 0.0, "BIG_OFF": 0.0, "ONE": 0.0, "ONE_OFF": 0.0},
+        clamp={"BIG": 1000.005, "BIG_OFF": 1000.02, "ONE": 1.000005, "ONE_OFF": 1.000015},
+    )
+    rep = report(
+        verdict("a", "BIG", 0.0, 1000.0),
+        verdict("a", "BIG_OFF", 0.0, 1000.0),
+        verdict("a", "ONE", 0.0, 1.0),
+        verdict("a", "ONE_OFF", 0.0, 1.0),
+    )
+    res, _ = run(fix(rep, Session(a), yes=True))
+    assert [o.status for o in res.outcomes] == ["written", "failed", "written", "failed"]
+
+
+def test_a_recent_heartbeat_late_in_the_session_is_fresh() -> None:
+    a = Autopilot("a", {"P1": 0.0}, heard_at=100.0)
+    res, _ = run(
+        fix(report(verdict("a", "P1", 0.0, 4.0)), Session(a, clock=ManualClock(101.0)), yes=True)
+    )
+    assert res.ok
+
+
+class _ArmedOnce:
+    """A heartbeat that reads armed the first time it is asked, disarmed after."""
+
+    def __init__(self) -> None:
+        self.received = 0.0
+        self.asked = 0
+
+    @property
+    def armed(self) -> bool:
+        self.asked += 1
+        return self.asked == 1
+
+
+def test_once_refused_a_vehicle_stays_refused_for_the_rest_of_its_values() -> None:
+    a = Autopilot("a", {"P1": 0.0, "P2": 0.0})
+    a.state.heartbeat = _ArmedOnce()  # type: ignore[assignment]
+    rep = report(verdict("a", "P1", 0.0, 4.0), verdict("a", "P2", 0.0, 1.0))
+    res, _ = run(fix(rep, Session(a), yes=True))
+    assert a.writes == [] and [o.status for o in res.outcomes] == ["refused", "refused"]
+
+
+@pytest.mark.parametrize(
+    ("answer", "written"), [(" Yes ", True), ("y", True), ("n", False), ("", False)]
+)
+def test_without_a_confirm_function_the_operator_is_asked_on_the_console(
+    monkeypatch: pytest.MonkeyPatch, answer: str, written: bool
+) -> None:
+    prompts: list[str] = []
+    con, _ = console()
+    monkeypatch.setattr(con, "input", lambda q: prompts.append(q) or answer)
+    a = Autopilot("a", {"P1": 0.0})
+    res = run(apply_fix(report(verdict("a", "P1", 0.0, 4.0)), Session(a), console=con))  # type: ignore[arg-type]
+    assert prompts == ["write 1 parameter(s)? [y/N] "]
+    assert (a.writes == [("P1", 4.0)]) is written and res.ok is written
+
+
+def test_problems_are_red_reboots_yellow_and_messages_not_markup() -> None:
+    out = io.StringIO()
+    con = Console(file=out, width=200, force_terminal=True, color_system="standard")
+    a = Autopilot("a", {"P1": 0.0, "P2": 0.0}, refuse={"P1"}, refuse_detail="[bold]x[/bold]")
+    rep = report(verdict("a", "P1", 0.0, 4.0), verdict("a", "P2", 0.0, 1.0, reboot=True))
+    run(apply_fix(rep, Session(a), yes=True, console=con))  # type: ignore[arg-type]
+    text = out.getvalue()
+    not_written = next(ln for ln in text.splitlines() if "not written" in ln)
+    assert "\x1b[31m" in not_written  # red
+    plain = re.sub("\x1b\\[[0-9;]*m", "", not_written)
+    assert "[bold]x[/bold]" in plain  # printed as given, not read as markup
+    reboot = next(ln for ln in text.splitlines() if "reboot the vehicle" in ln)
+    assert "\x1b[33m" in reboot  # yellow
