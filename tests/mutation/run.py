@@ -71,7 +71,11 @@ TARGETS: tuple[Target, ...] = (
     Target(
         "commands",
         ("gcs/link/commands.py",),
-        ("tests/test_link_commands.py", "tests/test_link_commands_acks.py"),
+        (
+            "tests/test_link_commands.py",
+            "tests/test_link_commands_acks.py",
+            "tests/test_link_commands_more.py",
+        ),
     ),
     Target(
         "params",
@@ -164,6 +168,9 @@ def _prepare(target: Target) -> Path:
             'pytest_add_cli_args = ["-q", "-p", "no:cacheprovider", "-x"]',
             'also_copy = ["mission_configs", "docs", "README.md"]',
             "use_git_change_detection = false",
+            # a mutant that hangs (a wait that never ends) is killed after 5x its tests' clean
+            # time instead of mutmut's 15x: the link tests have many such mutants
+            "timeout_multiplier = 5.0",
             # Case and "XX" wrapping of string literals mostly rewrite log and error text; the
             # strings that matter here (parameter and mode names) are also guarded by the tests
             # that look the names up, so these three kinds only add noise (docs/testing.md).
