@@ -10,7 +10,7 @@ import pytest
 from pymavlink import mavutil
 
 from gcs.link import CommandPolicy, CommandTimeout, Vehicle
-from gcs.link.commands import request_message
+from gcs.link.commands import request_message, set_message_interval
 from tests.test_link_commands import FAST, SPEED, run_with
 from tests.test_link_peer import PeerVehicle, ScriptedPeer
 
@@ -167,3 +167,52 @@ def test_a_policy_that_cannot_work_is_refused(kw: dict, message: str) -> None:
 def test_the_smallest_working_policy_is_accepted() -> None:
     p = CommandPolicy(timeout=0.01, attempts=1, in_progress_timeout=0.5)
     assert (p.timeout, p.attempts, p.in_progress_timeout) == (0.01, 1, 0.5)
+
+
+def test_request_message_and_message_interval_use_the_policy_given() -> None:
+    req = _mav.MAV_CMD_REQUEST_MESSAGE
+    rate = _mav.MAV_CMD_SET_MESSAGE_INTERVAL
+    pv = PeerVehicle(49, ack_script={req: [None] * 9, rate: [None] * 9})
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        one = CommandPolicy(timeout=0.3, attempts=1)
+        with pytest.raises(CommandTimeout) as err:
+            await request_message(
+                veh.link, veh.state, _mav.MAVLINK_MSG_ID_HOME_POSITION, policy=one
+            )
+        assert err.value.attempts == 1
+        with pytest.raises(CommandTimeout) as err:
+            await set_message_interval(
+                veh.link, veh.state, _mav.MAVLINK_MSG_ID_ATTITUDE, 10.0, policy=one
+            )
+        assert err.value.attempts == 1
+        sent = pv.received_of("COMMAND_LONG")
+        assert [m.command for m in sent] == [req, rate]
+
+    run_with(pv, body)
+
+
+def test_a_requested_message_may_come_late_up_to_every_attempts_worth_of_timeout() -> None:
+    pv = PeerVehicle(50)
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        async def answer_late() -> None:
+            while not pv.received_of("COMMAND_LONG"):
+                await asyncio.sleep(0.005)
+            await asyncio.sleep(1.0 / SPEED)  # 1 clock s: past one timeout, within three
+            peer.send(
+                pv,
+                pv.mav.home_position_encode(
+                    473977418, 85455939, 488000, 0, 0, 0, [1, 0, 0, 0], 0, 0, 0
+                ),
+            )
+
+        helper = asyncio.create_task(answer_late())
+        policy = CommandPolicy(timeout=0.5, attempts=3)
+        msg = await request_message(
+            veh.link, veh.state, _mav.MAVLINK_MSG_ID_HOME_POSITION, policy=policy
+        )
+        await helper
+        assert msg.get_type() == "HOME_POSITION"
+
+    run_with(pv, body)

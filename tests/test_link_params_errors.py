@@ -4,16 +4,27 @@ edges of the protocol: name lengths, a silent vehicle, a list nobody answers, Na
 
 from __future__ import annotations
 
+import asyncio
 import math
 import struct
 
 import pytest
 from pymavlink import mavutil
 
-from gcs.link import ParamError, ParamPolicy, Vehicle
-from gcs.link.params import decode_param, encode_param, is_int_type
+from gcs.clock import ScaledClock
+from gcs.link import LinkManager, ParamError, ParamPolicy, Vehicle, VehicleState
+from gcs.link.params import (
+    decode_param,
+    encode_param,
+    is_int_type,
+    param_encoding,
+    param_set,
+)
+from gcs.link.vehicle_state import AutopilotVersion
 from tests.test_link_params import FAST, INT32, REAL32, params_px4, with_vehicle
-from tests.test_link_peer import PeerVehicle, ScriptedPeer
+from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, running_peer
+
+SPEED = 10.0  # the clock of with_vehicle
 
 _mav = mavutil.mavlink
 QUICK = ParamPolicy(timeout=0.3, attempts=2, list_quiet=0.2, list_timeout=3.0)
@@ -222,3 +233,160 @@ def test_type_tables() -> None:
 
     wire = encode_param(200, _mav.MAV_PARAM_TYPE_UINT8, "bytewise")
     assert struct.pack("<f", wire) == bytes([200, 0, 0, 0])
+
+
+# -- which PARAM_VALUE answers, and when -------------------------------------------------------
+def test_a_read_waits_for_its_own_name_even_when_another_arrives_alone() -> None:
+    pv = PeerVehicle(32, params=params_px4())
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        original = peer._answer
+        reads = {"n": 0}
+
+        def stray_then_answer(v: PeerVehicle, m: object) -> None:
+            if getattr(m, "get_type", lambda: "")() == "PARAM_REQUEST_READ":
+                reads["n"] += 1
+                if reads["n"] == 1:
+                    peer._param_value(v, "MAV_SYS_ID")  # only an unrelated value this time
+                    return
+            original(v, m)
+
+        peer._answer = stray_then_answer  # type: ignore[method-assign]
+        got = await veh.param_read("NAV_DLL_ACT", policy=QUICK)
+        assert got.name == "NAV_DLL_ACT" and reads["n"] == 2
+
+    with_vehicle(pv, body)
+
+
+def _late(peer: ScriptedPeer, kind: str, delay_s: float) -> None:
+    original = peer._answer
+
+    def later(v: PeerVehicle, m: object) -> None:
+        if getattr(m, "get_type", lambda: "")() == kind:
+            asyncio.get_running_loop().call_later(delay_s, original, v, m)
+            return
+        original(v, m)
+
+    peer._answer = later  # type: ignore[method-assign]
+
+
+def test_late_answers_within_the_timeout_are_taken_without_asking_again() -> None:
+    pv = PeerVehicle(33, params=params_px4())
+    slow = ParamPolicy(timeout=3.0, attempts=3)
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        _late(peer, "PARAM_REQUEST_READ", 1.0 / SPEED)  # one clock second
+        assert (await veh.param_read("NAV_DLL_ACT", policy=slow)).value == 0
+        assert len(pv.received_of("PARAM_REQUEST_READ")) == 1
+        _late(peer, "PARAM_SET", 1.0 / SPEED)
+        assert (await veh.param_set("NAV_DLL_ACT", 3, policy=slow)).value == 3
+        assert len(pv.received_of("PARAM_SET")) == 1
+
+    with_vehicle(pv, body)
+
+
+def test_the_protocol_function_refuses_an_armed_vehicle_by_default() -> None:
+    pv = PeerVehicle(34, params=params_px4(), armed=True)
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        with pytest.raises(ParamError, match="armed"):
+            await param_set(veh.link, veh.state, "NAV_DLL_ACT", 3, policy=FAST)
+        assert not pv.received_of("PARAM_SET")
+
+    with_vehicle(pv, body)
+
+
+def test_an_integer_the_vehicle_holds_differently_is_refused_even_if_float32_agrees() -> None:
+    # 2**24 + 1 and 2**24 are the same float32, but not the same INT32
+    params = {"BIG": (float(2**24), INT32)}
+    pv = PeerVehicle(35, params=params)
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        original = peer._answer
+
+        def keeps(v: PeerVehicle, m: object) -> None:
+            if getattr(m, "get_type", lambda: "")() == "PARAM_SET":
+                peer._param_value(v, "BIG")  # unchanged
+                return
+            original(v, m)
+
+        peer._answer = keeps  # type: ignore[method-assign]
+        with pytest.raises(ParamError) as err:
+            await veh.param_set("BIG", 2**24 + 1, policy=FAST)
+        assert (err.value.vehicle, err.value.name) == ("alpha", "BIG")
+        assert err.value.detail == f"wrote {2**24 + 1}, vehicle holds {2**24}"
+
+    with_vehicle(pv, body)
+
+
+def test_a_list_takes_only_its_own_vehicles_values() -> None:
+    a = PeerVehicle(36, params={"A0": (0.0, REAL32), "A1": (1.0, REAL32)})
+    b = PeerVehicle(37, params={"B0": (5.0, REAL32)})
+
+    async def main() -> dict:
+        port = free_udp_port()
+        mgr = LinkManager(ScaledClock(SPEED))
+        va = mgr.add_vehicle("alpha", f"udpin:127.0.0.1:{port}", a.sysid)
+        mgr.add_vehicle("bravo", f"udpin:127.0.0.1:{port}", b.sysid)
+        async with mgr, running_peer([a, b], connect_to=port) as peer:
+            await va.wait_heartbeat(10)
+            original = peer._answer
+
+            def both_answer(v: PeerVehicle, m: object) -> None:
+                original(v, m)
+                if getattr(m, "get_type", lambda: "")() == "PARAM_REQUEST_LIST":
+                    original(b, m)  # bravo answers alpha's list request too
+
+            peer._answer = both_answer  # type: ignore[method-assign]
+            return await va.param_list(policy=FAST)
+
+    got = asyncio.run(main())
+    assert list(got) == ["A0", "A1"]
+
+
+def test_an_incomplete_list_names_the_vehicle() -> None:
+    params = {f"Q{i}": (float(i), REAL32) for i in range(4)}
+    pv = PeerVehicle(38, params=params, drop_first_list={2})
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        deaf_to(peer, "PARAM_REQUEST_READ")
+        with pytest.raises(ParamError) as err:
+            await veh.param_list(policy=ParamPolicy(timeout=0.5, list_quiet=0.3, list_timeout=2.0))
+        assert (err.value.vehicle, err.value.name) == ("alpha", "*")
+        assert err.value.detail == "list incomplete: 1 of 4 parameters missing after 2 s"
+
+    with_vehicle(pv, body)
+
+
+def test_a_value_with_an_index_past_the_count_is_not_part_of_the_list() -> None:
+    params = {f"R{i}": (float(i), REAL32) for i in range(3)}
+    pv = PeerVehicle(39, params=params, drop_first_list={2})
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        original = peer._param_value
+
+        def index_equal_to_count_first(v: PeerVehicle, name: str) -> None:
+            if name == "R2":  # first as index 3 of 3 (out of the list), then properly
+                value, ptype = v.params[name]
+                peer.send(v, v.mav.param_value_encode(name.encode(), value, ptype, 3, 3))
+            original(v, name)
+
+        peer._param_value = index_equal_to_count_first  # type: ignore[method-assign]
+        got = await veh.param_list(policy=FAST)
+        assert [(p.name, p.index) for p in got.values()] == [("R0", 0), ("R1", 1), ("R2", 2)]
+
+    with_vehicle(pv, body)
+
+
+@pytest.mark.parametrize(
+    ("capability", "encoding"),
+    [
+        (_mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE, "bytewise"),
+        (_mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST, "c_cast"),
+        (0, "c_cast"),
+    ],
+)
+def test_the_encoding_follows_the_vehicles_capabilities(capability: int, encoding: str) -> None:
+    state = VehicleState("alpha", 1)
+    state.version = AutopilotVersion(capability, 0, 0, 0, 0, 0, 0.0)
+    assert param_encoding(state) == encoding
