@@ -14,9 +14,17 @@ from pymavlink import mavutil
 from sitl.fleet import Fleet
 from sitl.personality_ardupilot import COPTER_MODE_GUIDED
 from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_AUTO as PX4_AUTO
+from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_OFFBOARD as PX4_OFFBOARD
 from sitl.personality_px4 import PX4_CUSTOM_SUB_MODE_AUTO_LAND as PX4_SUB_LAND
 from sitl.testing import as_received, run_for
-from tests.test_sitl_vehicle import CUSTOM, command, failsafe_events, lockstep, take_off
+from tests.test_sitl_vehicle import (
+    CUSTOM,
+    NAN,
+    command,
+    failsafe_events,
+    lockstep,
+    take_off,
+)
 
 M = mavutil.mavlink
 ARM = M.MAV_CMD_COMPONENT_ARM_DISARM
@@ -239,3 +247,52 @@ def test_a_regained_gcs_can_be_lost_again() -> None:
     assert len(fs) == 2
     assert fs[0].text == "Failsafe: data link lost: hold"
     assert fs[0].severity == M.MAV_SEVERITY_CRITICAL
+
+
+def test_a_terminate_failsafe_disarms_and_says_why() -> None:
+    f = lockstep("px4", params={"NAV_DLL_ACT": 5, "COM_DL_LOSS_T": 2.0})  # 5 = Terminate
+    take_off(f)
+    gcs_heartbeat(f)
+    run_for(f, 2.5)
+    assert not f["v"].state().armed
+    assert events_of(f, "disarmed")[-1].text == "Disarmed (failsafe terminate)"
+
+
+def position_target(fleet: Fleet, n: float, e: float, d: float) -> None:
+    msg = M.MAVLink_set_position_target_local_ned_message(
+        0, 1, 1, M.MAV_FRAME_LOCAL_NED, 0x0DF8, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0
+    )  # position only: velocity, acceleration and yaw ignored
+    fleet.deliver("v", as_received(msg))
+
+
+def test_px4_loses_offboard_on_a_position_stream_and_ardupilot_keeps_a_position_target() -> None:
+    # PX4's COM_OF_LOSS_T watches every setpoint; ArduPilot's GUID_TIMEOUT only velocity and
+    # acceleration targets: a position target is held for good
+    px4 = lockstep("px4", params={"COM_OBL_RC_ACT": 4, "COM_OF_LOSS_T": 0.5})
+    take_off(px4)
+    position_target(px4, 0.0, 0.0, -2.0)
+    assert command(px4, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == 0
+    run_for(px4, 1.0)  # the stream stops
+    assert px4["v"].state().mode == "AUTO_LAND"
+    apm = lockstep("ardupilot")
+    take_off(apm)
+    position_target(apm, 1.0, 0.0, -2.0)
+    run_for(apm, 5.0)  # past GUID_TIMEOUT
+    assert not failsafe_events(apm)
+    assert apm["v"].state().position[0] == pytest.approx(1.0, abs=0.15)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="simulator bug: a PX4 vehicle disarmed in AUTO_TAKEOFF before leaving the ground "
+    "keeps the mode without a takeoff target, and re-arming trips the assert in _control",
+)
+def test_rearming_after_a_disarm_in_auto_takeoff_keeps_the_simulator_running() -> None:
+    f = lockstep("px4")
+    assert command(f, ARM, 1) == 0
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, 490.0) == 0
+    assert command(f, ARM, 0) == 0  # still on the ground: accepted
+    assert command(f, ARM, 1) == 0
+    run_for(f, 2.0)
+    assert f["v"].state().armed
