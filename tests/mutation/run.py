@@ -127,7 +127,7 @@ TARGETS: tuple[Target, ...] = (
     Target(
         "swarm",
         ("gcs/swarm/boids.py", "gcs/swarm/leader.py"),
-        ("tests/test_swarm_boids.py", "tests/test_swarm_leader.py"),
+        ("tests/test_swarm_laws.py", "tests/test_swarm_boids.py", "tests/test_swarm_leader.py"),
     ),
     Target(
         "qlearning",
