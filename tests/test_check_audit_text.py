@@ -248,3 +248,21 @@ def test_a_malformed_rule_is_refused_by_name(kw: dict, message: str) -> None:
 
 def test_a_one_bit_mask_is_a_rule() -> None:
     assert rule("bits_set", mask=1).mask == 1
+
+
+def test_the_float32_tolerance_is_a_millionth_below_one() -> None:
+    r = rule("range", lo=0.3, hi=0.7)
+    assert holds(r, 0.3 - 0.9e-6, {}) and not holds(r, 0.3 - 1.5e-6, {})
+    assert holds(r, 0.7 + 0.9e-6, {}) and not holds(r, 0.7 + 1.5e-6, {})
+
+
+def test_combined_statements_resolve_mission_values() -> None:
+    one_of = rule("one_of", values=(Ref("lo_m"), Ref("hi_m"), 9))
+    none_of = rule("none_of", values=(Ref("hi_m"),), fix=1)
+    assert combined_needed([one_of, none_of], REFS) == "one of 2, 9"
+    assert combined_needed([none_of], REFS) == "not 6"
+
+
+def test_an_ok_row_states_what_all_its_rules_need() -> None:
+    rows = {v.parameter: v for v in evaluate(RULES, {"NAV_DLL_ACT": 3.0}, info(), ctx())}
+    assert rows["NAV_DLL_ACT"].needed == "not 0 (Disabled), 2 (Return), 5 (Terminate), 6 (Disarm)"
