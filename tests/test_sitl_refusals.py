@@ -296,3 +296,43 @@ def test_rearming_after_a_disarm_in_auto_takeoff_keeps_the_simulator_running() -
     assert command(f, ARM, 1) == 0
     run_for(f, 2.0)
     assert f["v"].state().armed
+
+
+# -- landing and the disarm that follows ----------------------------------------------------------
+def land_and_time_the_disarm(f: Fleet) -> tuple[float, float]:
+    """Land from 2 m; return (time landing was detected, time the vehicle disarmed)."""
+    take_off(f)
+    assert command(f, M.MAV_CMD_NAV_LAND) == M.MAV_RESULT_ACCEPTED
+    for _ in range(1500):
+        run_for(f, 0.01)
+        if not f["v"].state().armed:
+            break
+    landed = events_of(f, "landed")
+    disarmed = events_of(f, "disarmed")
+    assert landed and landed[-1].text == "Landing detected"
+    assert disarmed and disarmed[-1].text == "Disarmed (auto disarm on land)"
+    return landed[-1].time, disarmed[-1].time
+
+
+def test_px4_disarms_com_disarm_land_after_touchdown() -> None:
+    landed, disarmed = land_and_time_the_disarm(lockstep("px4", params={"COM_DISARM_LAND": 1.5}))
+    assert disarmed - landed == pytest.approx(1.5, abs=0.05)
+
+
+def test_ardupilot_land_mode_disarms_on_touchdown() -> None:
+    landed, disarmed = land_and_time_the_disarm(lockstep("ardupilot"))
+    assert disarmed - landed == pytest.approx(0.0, abs=0.05)
+
+
+def test_an_armed_vehicle_that_never_takes_off_disarms_after_the_idle_delay() -> None:
+    f = lockstep("px4", params={"COM_DISARM_PRFLT": 3.0})
+    assert command(f, ARM, 1) == 0
+    armed_at = f.clock.now()
+    run_for(f, 2.9)
+    assert f["v"].state().armed
+    run_for(f, 0.2)
+    assert not f["v"].state().armed
+    (e,) = events_of(f, "disarmed")
+    assert e.text == "Disarmed (auto disarm: no takeoff)"
+    assert e.time - armed_at == pytest.approx(3.0, abs=0.05)
+    assert not events_of(f, "landed")  # it never flew: no landing to detect
