@@ -390,3 +390,26 @@ def test_the_encoding_follows_the_vehicles_capabilities(capability: int, encodin
     state = VehicleState("alpha", 1)
     state.version = AutopilotVersion(capability, 0, 0, 0, 0, 0, 0.0)
     assert param_encoding(state) == encoding
+
+
+def test_a_write_waits_for_its_own_name_even_when_another_arrives_alone() -> None:
+    pv = PeerVehicle(40, params=params_px4())
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        await veh.param_read("NAV_DLL_ACT", policy=FAST)  # type cached: the set goes out at once
+        original = peer._answer
+        sets = {"n": 0}
+
+        def stray_then_answer(v: PeerVehicle, m: object) -> None:
+            if getattr(m, "get_type", lambda: "")() == "PARAM_SET":
+                sets["n"] += 1
+                if sets["n"] == 1:
+                    peer._param_value(v, "MAV_SYS_ID")  # only an unrelated value this time
+                    return
+            original(v, m)
+
+        peer._answer = stray_then_answer  # type: ignore[method-assign]
+        got = await veh.param_set("NAV_DLL_ACT", 3, policy=QUICK)
+        assert got.name == "NAV_DLL_ACT" and got.value == 3 and sets["n"] == 2
+
+    with_vehicle(pv, body)
