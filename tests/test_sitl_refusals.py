@@ -11,7 +11,9 @@ from __future__ import annotations
 import pytest
 from pymavlink import mavutil
 
-from sitl.fleet import Fleet
+from gcs.clock import ManualClock
+from sitl.config import VehicleSim
+from sitl.fleet import Fleet, VehicleSpec
 from sitl.personality_ardupilot import COPTER_MODE_GUIDED
 from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_AUTO as PX4_AUTO
 from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_OFFBOARD as PX4_OFFBOARD
@@ -24,6 +26,7 @@ from tests.test_sitl_vehicle import (
     failsafe_events,
     lockstep,
     take_off,
+    velocity,
 )
 
 M = mavutil.mavlink
@@ -336,3 +339,40 @@ def test_an_armed_vehicle_that_never_takes_off_disarms_after_the_idle_delay() ->
     assert e.text == "Disarmed (auto disarm: no takeoff)"
     assert e.time - armed_at == pytest.approx(3.0, abs=0.05)
     assert not events_of(f, "landed")  # it never flew: no landing to detect
+
+
+# -- the geofence measured from home, wherever home is ---------------------------------------------
+def lockstep_at(start_ne: tuple[float, float], **sim: object) -> Fleet:
+    spec = VehicleSpec(
+        "v", "px4", 1, "udpin:127.0.0.1:1", start_ne=start_ne, sim=VehicleSim.model_validate(sim)
+    )
+    return Fleet([spec], clock=ManualClock(), network=False)
+
+
+def fly_offboard_at(f: Fleet, seconds: float, vn: float, ve: float, vd: float) -> None:
+    for _ in range(round(seconds / 0.05)):
+        velocity(f, vn, ve, vd)
+        run_for(f, 0.05)
+
+
+def test_the_horizontal_fence_is_measured_from_a_home_away_from_the_origin() -> None:
+    f = lockstep_at((5.0, -3.0), params={"GF_MAX_HOR_DIST": 3.0, "GF_ACTION": 5})
+    take_off(f)
+    velocity(f, 0.0, 1.0, 0.0)
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == 0
+    fly_offboard_at(f, 2.0, 0.0, 1.0, 0.0)  # 2 m east of home: inside
+    assert not failsafe_events(f) and f["v"].state().mode == "OFFBOARD"
+    fly_offboard_at(f, 2.0, 0.0, 1.0, 0.0)  # 4 m: outside
+    assert f["v"].state().mode == "AUTO_LAND"
+    assert any("geofence" in e.text for e in failsafe_events(f))
+
+
+def test_the_vertical_fence_is_measured_up_from_home() -> None:
+    f = lockstep_at((5.0, -3.0), params={"GF_MAX_VER_DIST": 3.0, "GF_ACTION": 5})
+    take_off(f)  # 2 m up: inside
+    velocity(f, 0.0, 0.0, 0.0)
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == 0
+    fly_offboard_at(f, 0.5, 0.0, 0.0, 0.0)
+    assert not failsafe_events(f)
+    fly_offboard_at(f, 2.0, 0.0, 0.0, -1.0)  # climbing past 3 m
+    assert f["v"].state().mode == "AUTO_LAND"
