@@ -189,13 +189,15 @@ def test_a_list_ignores_values_answering_reads_by_name() -> None:
     with_vehicle(pv, body)
 
 
-@pytest.mark.parametrize("nan", [math.nan])
-def test_a_nan_float_written_and_read_back_as_nan_is_taken(nan: float) -> None:
+def test_a_nan_float_echoed_back_is_not_a_confirmation() -> None:
+    # a non-finite real PARAM_VALUE is taken for a corrupted packet and dropped, so a write of NaN
+    # is never confirmed, even by a vehicle that stores it
     pv = PeerVehicle(30, params={"F": (0.0, REAL32)})
 
     async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
-        got = await veh.param_set("F", nan, policy=FAST)
-        assert math.isnan(got.value)
+        with pytest.raises(ParamError, match="no PARAM_VALUE after 2 writes"):
+            await veh.param_set("F", math.nan, policy=QUICK)
+        assert len(pv.received_of("PARAM_SET")) == 2
 
     with_vehicle(pv, body)
 

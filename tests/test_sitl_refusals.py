@@ -285,13 +285,8 @@ def test_px4_loses_offboard_on_a_position_stream_and_ardupilot_keeps_a_position_
     assert apm["v"].state().position[0] == pytest.approx(1.0, abs=0.15)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="simulator bug: a PX4 vehicle disarmed in AUTO_TAKEOFF before leaving the ground "
-    "keeps the mode without a takeoff target, and re-arming trips the assert in _control",
-)
 def test_rearming_after_a_disarm_in_auto_takeoff_keeps_the_simulator_running() -> None:
+    # a takeoff cancelled on the ground leaves PX4 in AUTO_TAKEOFF; arming again must not crash
     f = lockstep("px4")
     assert command(f, ARM, 1) == 0
     assert command(f, M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, 490.0) == 0
