@@ -252,6 +252,13 @@ class _Udp:
     def __init__(self, port: int, sysid: int, key: bytes | None = None) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
+        while self.sock.getsockname()[1] == port:
+            # The OS may hand out the very port just found free for the link, which opens
+            # later: take another one.
+            spare = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            spare.bind(("127.0.0.1", 0))
+            self.sock.close()
+            self.sock = spare
         self.sock.settimeout(0.05)
         self.addr = self.sock.getsockname()[:2]
         self.to = ("127.0.0.1", port)

@@ -56,7 +56,13 @@ def flight_time_s(mission: MissionConfig, vehicle: VehicleConfig) -> float:
     """Planned time in the air: climb, reach the path, fly it, land (s)."""
     alt = mission.flight.altitude
     wps = [tuple(map(float, w)) for w in mission.world.path.waypoints]
-    name = next(n for n, v in mission.vehicles.items() if v is vehicle)
+    # The vehicle's name in this mission (equal, not only the same object: callers compare a
+    # vehicle's plan across variants of one mission).
+    name = next((n for n, v in mission.vehicles.items() if v is vehicle), None)
+    if name is None:
+        name = next((n for n, v in mission.vehicles.items() if v == vehicle), None)
+    if name is None:
+        raise ValueError(f"vehicle {vehicle.sysid} is not in mission {mission.name!r}")
     start = mission.start_ne(name)  # in the mission frame (a start may be on the map)
     legs = [start, *wps]
     length = sum(math.dist(a, b) for a, b in itertools.pairwise(legs))
