@@ -16,28 +16,10 @@ import pytest
 from gcs.check.audit import combined_needed, evaluate, fix_value, fixes, holds, needed_text
 from gcs.check.model import MissionContext, VehicleInfo, VehiclePlan
 from gcs.check.rules import RULES, Autopilot, Ref, Rule, parameter_names, rules_for
+from tests.test_check_rule_bounds import REFS as RULE_REFS
 
 REFS = {"lo_m": 2.0, "hi_m": 6.0, "sysid": 3.0}
-TABLE_REFS = {
-    "sysid": 3.0,
-    "fence_radius_m": 8.5,
-    "fence_radius_max_m": 17.0,
-    "fence_alt_m": 3.5,
-    "fence_alt_max_m": 7.0,
-    "ceiling_m": 3.0,
-    # refs of the battery rules that main added after this spec was written
-    "bat_end_frac": 0.1,
-    "bat_end_mah": 500.0,
-    "bat_gcs_land_frac": 0.2,
-    "bat_reserve_frac": 0.15,
-    "bat_reserve_mah": 700.0,
-    "batt_crt_volt": 13.2,
-    "batt_low_volt": 14.0,
-    "batt_volt_max": 16.8,
-    "batt_volt_min": 12.8,
-    "pack_capacity_mah": 5000.0,
-    "pack_cells": 4.0,
-}
+TABLE_REFS = {"sysid": 3.0, **RULE_REFS}
 
 
 def rule(kind: str, **kw: Any) -> Rule:

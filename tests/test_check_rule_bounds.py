@@ -25,7 +25,7 @@ REFS = {
     "fence_alt_m": 3.5,
     "fence_alt_max_m": 7.0,
     "ceiling_m": 3.0,
-    # refs of the battery rules that main added after this spec was written
+    # the battery rules' references
     "bat_end_frac": 0.1,
     "bat_end_mah": 500.0,
     "bat_gcs_land_frac": 0.2,
