@@ -40,7 +40,10 @@ def test_every_config_loads(path: Path) -> None:
         for name, v in raw["vehicles"].items():
             got = loaded.vehicles[name]
             assert (got.autopilot, got.sysid, got.link) == (v["autopilot"], v["sysid"], v["link"])
-            assert tuple(got.start) == tuple(v["start"])
+            if isinstance(v["start"], dict):  # a start on the map (outdoor sites)
+                assert got.start.model_dump() == v["start"]
+            else:
+                assert tuple(got.start) == tuple(v["start"])
     if kind in ("missions", "scenarios"):
         arena = raw["world"]["arena"]
         assert loaded.world.arena.ceiling == arena["ceiling"]
