@@ -12,7 +12,7 @@ from rich.console import Console
 from gcs.link.vehicle_state import Heartbeat, VehicleState
 from gcs.mission.activity import activity
 from gcs.mission.failsafe import Status
-from gcs.mission.runner import FlightReport
+from gcs.mission.runner import NEVER_HEARD, FlightReport
 from gcs.mission.summary import print_summary
 
 _M = mavutil.mavlink
@@ -79,16 +79,7 @@ def test_the_summary_fits_80_columns_one_line_per_vehicle() -> None:
 
 
 def test_a_vehicle_never_heard_claims_nothing() -> None:
-    never = {
-        "state": "never heard",
-        "status": "-",
-        "mode": None,
-        "armed": None,
-        "landed": None,
-        "battery_pct": None,
-        "position": None,
-        "link_loss_pct": None,
-    }
+    never = dict(NEVER_HEARD)  # what the runner reports for a vehicle it never heard
     lines = render(report_with({"alpha": never}))
     row = next(line for line in lines if line.startswith("alpha"))
     assert "never heard" in row

@@ -111,6 +111,20 @@ class MissionFailed(RuntimeError):
     """The mission could not be flown as planned (the vehicles were landed)."""
 
 
+# A vehicle's summary entry when it was never heard: nothing is known of it, so it claims
+# nothing (not "ok", not "0% loss").
+NEVER_HEARD: dict[str, Any] = {
+    "state": "never heard",
+    "status": "-",
+    "mode": None,
+    "armed": None,
+    "landed": None,
+    "battery_pct": None,
+    "position": None,
+    "link_loss_pct": None,
+}
+
+
 def describe_error(exc: BaseException) -> str:
     """An error for the operator: its message (which names the vehicle), not its class."""
     text = str(exc).strip()
@@ -829,17 +843,7 @@ class MissionRunner:
             veh = self.manager.vehicle(name)
             st = veh.state
             if not veh.connected:
-                # Never heard: nothing is known of it, so claim nothing (not "ok", not "0% loss").
-                self.report.vehicles[name] = {
-                    "state": "never heard",
-                    "status": "-",
-                    "mode": None,
-                    "armed": None,
-                    "landed": None,
-                    "battery_pct": None,
-                    "position": None,
-                    "link_loss_pct": None,
-                }
+                self.report.vehicles[name] = dict(NEVER_HEARD)
                 continue
             pos = self.frames.position(name, st)
             fs = self.monitor.status[name]
