@@ -17,8 +17,8 @@ $(STAMP): $(BIN)/python pyproject.toml
 install: $(STAMP)
 
 lint: install
-	$(BIN)/ruff check gcs sitl tests bench
-	$(BIN)/ruff format --check gcs sitl tests bench
+	$(BIN)/ruff check spacetime gcs sitl tests bench
+	$(BIN)/ruff format --check spacetime gcs sitl tests bench
 
 types: install
 	$(BIN)/mypy

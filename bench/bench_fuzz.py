@@ -35,13 +35,13 @@ os.environ.setdefault("MAVLINK20", "1")
 
 import numpy as np
 
-from gcs.clock import ScaledClock
 from gcs.link.connection import Link
 from gcs.link.vehicle import Vehicle
 from sitl.config import VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.fuzz import HostileFrames
 from sitl.testing import free_udp_ports
+from spacetime.clock import ScaledClock
 
 SEED = 20231103
 POOL_RECORDS = 5_000

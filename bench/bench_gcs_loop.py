@@ -47,12 +47,12 @@ import numpy as np
 import yaml
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
 from gcs.mission.loop_stats import LoopFigures, LoopStats
 from gcs.mission.runner import TELEMETRY_RATES_HZ, MissionRunner, RunOptions
 from sitl.fleet import Fleet
 from sitl.testing import free_udp_ports
+from spacetime.clock import ScaledClock
 
 M = mavutil.mavlink
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"

@@ -20,12 +20,12 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.clock import RealClock
 from gcs.mocap.config import MocapConfig
 from gcs.mocap.forward import PoseForwarder
 from gcs.mocap.source import MocapPoseSource
 from gcs.pose.source import PoseSample
 from sitl.mocap_server import QtmServer
+from spacetime.clock import RealClock
 
 BODIES = {"alpha": "cf1", "bravo": "cf2", "charlie": "cf3"}
 MOCAP_HZ = 100.0

@@ -23,10 +23,10 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
 
-from gcs.clock import ManualClock, ScaledClock
 from sitl.config import SimSection, TelemetryRates, VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.testing import free_udp_ports
+from spacetime.clock import ManualClock, ScaledClock
 
 M = mavutil.mavlink
 RATE_HZ = 50.0

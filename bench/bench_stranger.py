@@ -37,12 +37,12 @@ os.environ.setdefault("MAVLINK20", "1")
 import yaml
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
 from gcs.link import Link
 from gcs.mission.runner import MissionRunner, RunOptions
 from sitl.fleet import Fleet
 from sitl.testing import Stranger, free_udp_ports
+from spacetime.clock import ScaledClock
 
 M = mavutil.mavlink
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"

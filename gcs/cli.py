@@ -4,8 +4,9 @@ Each module in ``gcs.commands`` exposes ``register(subparsers)`` which adds its 
 ``func`` to a plain function taking the parsed namespace and returning an exit status. The CLI
 stays a thin shell: the functions it calls are the ones the tests call.
 
-It is also the one error path: an error the operator can act on (``UserError``: a bad file,
-YAML key, option value or a port in use; a link that cannot open) is printed as
+It is also the one error path: an error the operator can act on (``spacetime.errors.InputError``,
+the base of ``gcs.errors.UserError`` and of the loader's ``ConfigError``: a bad file, YAML key,
+option value or a port in use; a link that cannot open) is printed as
 ``gcs COMMAND: what is wrong and where`` with exit status 2; anything else is reported as an
 internal error in one line with exit status 1. ``--debug`` shows the traceback instead.
 """
@@ -21,7 +22,7 @@ from collections.abc import Sequence
 import gcs
 import gcs.commands
 from gcs.commands._args import OneLineParser
-from gcs.errors import UserError
+from spacetime.errors import InputError
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 1
@@ -74,7 +75,7 @@ def _user_facing(exc: BaseException) -> bool:
     # state, not this program's bug; import here so the CLI's start-up stays light.
     from gcs.link.errors import LinkError
 
-    return isinstance(exc, UserError | LinkError | OSError)
+    return isinstance(exc, InputError | LinkError | OSError)
 
 
 def one_line(text: str, limit: int = 2) -> str:

@@ -15,8 +15,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, field_validator
 
-from gcs.config.loader import FrozenModel
 from sitl.rc import RcSim
+from spacetime.loader import FrozenModel
 
 Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 Percent = Annotated[float, Field(ge=0.0, le=100.0)]

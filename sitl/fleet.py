@@ -26,8 +26,6 @@ import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
-from gcs.clock import Clock, ManualClock, ScaledClock
-from gcs.config.world import World
 from sitl.bodies import Bodies
 from sitl.config import Origin, SimSection, VehicleSim, resolve_signing_key
 from sitl.faults import LinkFaults
@@ -38,6 +36,8 @@ from sitl.signing import SignatureChecker, Verdict
 from sitl.transport import Endpoint, Link, endpoint_for
 from sitl.vehicle import Vehicle, VehicleState
 from sitl.world import contacts
+from spacetime.clock import Clock, ManualClock, ScaledClock
+from spacetime.world import World
 
 _M = mavutil.mavlink
 _UNSIGNED_OK = frozenset({"HEARTBEAT", "RADIO_STATUS"})

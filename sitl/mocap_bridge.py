@@ -20,9 +20,9 @@ from collections.abc import Callable, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs.clock import Clock
 from gcs.mocap.config import MocapConfig
 from sitl.mocap_server import PoseFeed, PoseTriple, QtmServer
+from spacetime.clock import Clock
 
 WALL_RATE_HZ = 100.0
 MIN_SIM_RATE_HZ = 30.0

@@ -29,8 +29,8 @@ from xml.sax.saxutils import escape
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs.clock import Clock, RealClock
-from gcs.mocap.frames import FrameConverter, qtm_rotation9
+from spacetime.clock import Clock, RealClock
+from spacetime.frames import FrameConverter, qtm_rotation9
 
 PoseTriple = tuple[NDArray[np.float64], NDArray[np.float64] | None, float]
 PoseFeed = Callable[[], Mapping[str, PoseTriple]]

@@ -19,7 +19,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from gcs.config.loader import FrozenModel
+from spacetime.loader import FrozenModel
 
 RcAction = Literal["mode_switch", "sticks", "kill", "loss"]
 ACTIONS: tuple[RcAction, ...] = ("mode_switch", "sticks", "kill", "loss")

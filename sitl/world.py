@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.config.world import World
+from spacetime.world import World
 
 
 @dataclass(frozen=True)

@@ -62,8 +62,8 @@ def dry_run_on_a_busy_machine(
     """``gcs.mission.dry_run.dry_run`` at ``paced_speed(speed)`` on an ``ElasticClock``: the
     flight tests are about the runner's logic, so neither a busy machine nor a moment in which
     the suite's process gets no CPU may turn into a simulated link outage or a stale pose."""
-    from gcs.clock import ElasticClock
     from gcs.mission.dry_run import dry_run
+    from spacetime.clock import ElasticClock
 
     paced = paced_speed(speed)
     return dry_run(mission, paced, options, clock=ElasticClock(paced, max_gap_s=0.02), **kwargs)

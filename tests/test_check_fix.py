@@ -21,9 +21,9 @@ from gcs.check.fix import FixOutcome, FixResult, apply_fix, diff_table, planned_
 from gcs.check.model import MissionContext, VehicleInfo, Verdict
 from gcs.check.report import CheckReport, VehicleReport
 from gcs.check.run import CheckPolicy
-from gcs.clock import ManualClock
 from gcs.link import LinkError, ParamError, VehicleState
 from gcs.link.vehicle_state import Heartbeat, ParamValue
+from spacetime.clock import ManualClock
 
 _mav = mavutil.mavlink
 ARMED = _mav.MAV_MODE_FLAG_SAFETY_ARMED

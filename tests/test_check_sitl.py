@@ -23,11 +23,11 @@ from gcs.check.fix import apply_fix
 from gcs.check.model import Verdict
 from gcs.check.report import CheckReport, audit_passes, exit_status, failure_rows
 from gcs.check.run import CheckPolicy, CheckSession, run_check
-from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.link import LinkManager, ParamPolicy, SigningKey
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.testing import free_udp_ports
+from spacetime.clock import ScaledClock
 
 pytestmark = pytest.mark.slow
 

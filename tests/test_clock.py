@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-import gcs.clock as clock_mod
-from gcs.clock import ElasticClock
+import spacetime.clock as clock_mod
+from spacetime.clock import ElasticClock
 
 
 class FakeMonotonic:

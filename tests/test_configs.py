@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs.config import ConfigError
 from gcs.config.mission import load_mission
+from spacetime.loader import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 

@@ -20,7 +20,6 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ManualClock, ScaledClock
 from gcs.link.commands import CommandPolicy, send_command
 from gcs.link.connection import Link
 from gcs.link.vehicle_state import VehicleState
@@ -29,6 +28,7 @@ from sitl.fuzz import KINDS, HostileFrames, recompute_crc
 from sitl.personality_ardupilot import COPTER_MODE_GUIDED
 from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_OFFBOARD
 from sitl.testing import free_udp_ports
+from spacetime.clock import ManualClock, ScaledClock
 
 M = mavutil.mavlink
 FRAMES = 100_000

@@ -14,7 +14,6 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.link import (
     STRATEGIES,
     ArduPilotStrategy,
@@ -31,6 +30,7 @@ from gcs.link.autopilot import (
     VELOCITY_TYPE_MASK,
     velocity_setpoint,
 )
+from spacetime.clock import ScaledClock
 from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, running_peer
 
 _mav = mavutil.mavlink

@@ -9,8 +9,8 @@ from typing import Any
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.link import CommandDenied, CommandPolicy, CommandTimeout, LinkManager, Vehicle
+from spacetime.clock import ScaledClock
 from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, running_peer
 
 _mav = mavutil.mavlink

@@ -8,10 +8,10 @@ from typing import Any
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.link import GCS_COMPID, GCS_SYSID, Link, LinkManager, VehicleNotFound
 from gcs.link.connection import normalize_url
 from gcs.link.errors import LinkOpenError
+from spacetime.clock import ScaledClock
 from tests.test_link_peer import PeerVehicle, free_udp_port, peer_port, running_peer
 
 _mav = mavutil.mavlink
@@ -199,7 +199,7 @@ def test_tcp_link_reads_and_notices_the_peer_closing() -> None:
 
 
 def test_heartbeat_under_a_manual_clock_is_paced_not_spinning() -> None:
-    from gcs.clock import ManualClock
+    from spacetime.clock import ManualClock
 
     async def main() -> int:
         port = free_udp_port()

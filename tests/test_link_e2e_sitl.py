@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.link import LinkManager, Vehicle
 from sitl.config import VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
+from spacetime.clock import ScaledClock
 from tests.test_link_peer import free_udp_port
 
 _mav = mavutil.mavlink

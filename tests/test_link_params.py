@@ -11,9 +11,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.link import LinkManager, ParamError, ParamPolicy, Vehicle
 from gcs.link.params import decode_param, encode_param
+from spacetime.clock import ScaledClock
 from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, running_peer
 
 _mav = mavutil.mavlink

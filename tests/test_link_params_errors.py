@@ -11,7 +11,6 @@ import struct
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.link import LinkManager, ParamError, ParamPolicy, Vehicle, VehicleState
 from gcs.link.params import (
     decode_param,
@@ -21,6 +20,7 @@ from gcs.link.params import (
     param_set,
 )
 from gcs.link.vehicle_state import AutopilotVersion
+from spacetime.clock import ScaledClock
 from tests.test_link_params import FAST, INT32, REAL32, params_px4, with_vehicle
 from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, running_peer
 

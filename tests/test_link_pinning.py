@@ -16,9 +16,6 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
-from gcs.config import ConfigError
-from gcs.config.loader import load_yaml_model
 from gcs.config.mission import MissionConfig
 from gcs.link import Link, SigningConfig, SigningKey
 from gcs.link.peers import (
@@ -32,6 +29,8 @@ from gcs.link.peers import (
 )
 from gcs.link.signing import SignatureVerifier, Verdict, signing_timestamp
 from sitl.testing import free_udp_ports
+from spacetime.clock import ScaledClock
+from spacetime.loader import ConfigError, load_yaml_model
 
 _M = mavutil.mavlink
 A = ("127.0.0.1", 40001)

@@ -15,9 +15,9 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.link import LinkManager, SigningConfig, SigningKey, SigningKeyError
 from gcs.link.signing import is_signed, signing_timestamp, verify_signature
+from spacetime.clock import ScaledClock
 from tests.test_link_peer import PeerVehicle, free_udp_port, running_peer
 
 _mav = mavutil.mavlink

@@ -11,10 +11,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from gcs.check.run import ROW_TIMESYNC, CheckSession
-from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
 from gcs.link import LinkManager
 from gcs.link.timesync import TimesyncSample, estimate, measure
+from spacetime.clock import ScaledClock
 from tests.test_check_sitl import POLICY, _fleet, _mission
 
 ms = 1_000_000

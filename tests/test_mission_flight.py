@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 from rich.console import Console
 
-from gcs.config import ConfigError
 from gcs.mission.runner import RunOptions
 from gcs.mission.status_view import status_table
 from gcs.pose.mavlink_source import MavlinkPoseSource
@@ -22,6 +21,7 @@ from gcs.record.controller_log import read_controller_log
 from gcs.record.replay import analyse, load_flight, metrics_dict, resolve_params
 from gcs.record.rerun import rerun
 from gcs.record.tlog import read_tlog
+from spacetime.loader import ConfigError
 from tests.flight_helpers import ROOT as MISSIONS
 from tests.flight_helpers import dry_run_on_a_busy_machine as dry_run
 from tests.flight_helpers import mission_variant
@@ -174,9 +174,9 @@ def test_a_missing_vehicle_fails_before_anything_is_armed(tmp_path: Path) -> Non
     def watch(fleet: Any) -> None:
         armed.extend(n for n in fleet if fleet[n].state().armed)
 
-    from gcs.clock import ScaledClock
     from gcs.mission.runner import MissionRunner
     from sitl.fleet import Fleet
+    from spacetime.clock import ScaledClock
 
     clock = ScaledClock(SPEED)
     with Fleet.from_mission(sim_mission, clock=clock) as fleet:

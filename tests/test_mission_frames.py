@@ -16,7 +16,6 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 from pymavlink import mavutil
 
-from gcs.config import ConfigError
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.geo import Geodetic, VehicleFrame, geodetic_to_ned, ned_to_geodetic
 from gcs.link.autopilot import ArduPilotStrategy, Px4Strategy
@@ -25,6 +24,7 @@ from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
 from gcs.mission.preflight import check_separation, check_vehicle
 from gcs.mission.safety_params import SafetyParams
 from gcs.pose.mission_frames import MissionFrames, home_origin
+from spacetime.loader import ConfigError
 
 M = mavutil.mavlink
 MISSIONS = Path(__file__).resolve().parents[1] / "mission_configs" / "missions"

@@ -15,7 +15,7 @@ from gcs.mocap.backends.libmotioncapture import LibMotionCaptureBackend, frame_f
 from gcs.mocap.backends.natnet import NatNetBackend
 from gcs.mocap.backends.qualisys import QualisysBackend
 from gcs.mocap.config import MocapConfig
-from gcs.mocap.frames import quat_to_matrix
+from spacetime.frames import quat_to_matrix
 
 
 def closed_port() -> int:

@@ -7,10 +7,10 @@ import math
 
 import numpy as np
 
-from gcs.clock import ScaledClock
 from gcs.mocap.config import MocapConfig
 from gcs.mocap.source import make_pose_source
 from sitl.mocap_bridge import serve_mission_mocap
+from spacetime.clock import ScaledClock
 
 
 def test_dry_run_path_with_sim_clock_and_dropout() -> None:

@@ -12,11 +12,11 @@ import pytest
 import yaml
 
 from gcs.cli import main
-from gcs.clock import ManualClock
 from gcs.commands.mocap import EXIT_ERROR, EXIT_OK, status_rows
 from gcs.mocap.config import MocapConfig
 from gcs.pose.mock import MockPoseSource, ScriptPose
 from sitl.testing import free_udp_ports
+from spacetime.clock import ManualClock
 
 MISSION = (
     Path(__file__).resolve().parent.parent / "mission_configs" / "missions" / "indoor-px4.yaml"
@@ -143,9 +143,9 @@ def test_status_rows_tell_fresh_stale_frozen_and_missing() -> None:
 def test_forward_feeds_the_simulated_indoor_vehicles(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from gcs.clock import ScaledClock
     from gcs.config.mission import load_mission
     from sitl.fleet import Fleet
+    from spacetime.clock import ScaledClock
 
     mocap = {"system": "qualisys", "bodies": BODIES3}
     path = mission_copy(tmp_path, mocap, ports=free_udp_ports(3), indoor=True)

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs.clock import ScaledClock
-from gcs.config.loader import ConfigError
 from gcs.mocap.config import MocapConfig, load_mocap_file
 from gcs.mocap.source import MocapPoseSource, make_pose_source
 from gcs.pose.mock import MockPoseSource
+from spacetime.clock import ScaledClock
+from spacetime.loader import ConfigError
 
 
 def write(tmp_path: Path, body: str) -> Path:

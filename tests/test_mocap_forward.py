@@ -13,13 +13,13 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.clock import ManualClock, RealClock
 from gcs.mocap.config import MocapConfig, Origin
 from gcs.mocap.forward import PoseForwarder, covariance_21
-from gcs.mocap.frames import quat_to_euler_rpy
 from gcs.mocap.source import MocapPoseSource
 from gcs.pose.mock import MockPoseSource, ScriptPose
 from sitl.mocap_server import QtmServer
+from spacetime.clock import ManualClock, RealClock
+from spacetime.frames import quat_to_euler_rpy
 
 HOST = "127.0.0.1"
 VEHICLES = ["alpha", "bravo", "charlie"]

@@ -11,7 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from gcs.mocap.frames import (
+from spacetime.frames import (
     FrameConverter,
     matrix_to_quat,
     ned_from_mocap,

@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gcs.clock import ManualClock, ScaledClock
 from gcs.pose import PoseBuffer, PoseSample, PoseSource
 from gcs.pose.mock import MockPoseSource, ScriptPose, static_script
+from spacetime.clock import ManualClock, ScaledClock
 
 
 def sample(

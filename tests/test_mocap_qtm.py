@@ -11,13 +11,13 @@ from collections.abc import Awaitable, Callable
 import numpy as np
 import pytest
 
-from gcs.clock import RealClock
 from gcs.mocap.backends import MocapConnectError
 from gcs.mocap.backends.base import run_blocking
 from gcs.mocap.backends.qualisys import QualisysBackend, body_names_from_xml
 from gcs.mocap.config import MocapConfig
 from gcs.mocap.source import MocapPoseSource
 from sitl.mocap_server import QtmServer
+from spacetime.clock import RealClock
 
 HOST = "127.0.0.1"
 

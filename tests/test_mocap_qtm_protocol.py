@@ -86,7 +86,7 @@ def test_bad_arguments_are_named() -> None:
 def test_random_poses_survive_the_wire_in_every_convention(up: str, forward: str) -> None:
     """NED -> server (mocap axes, mm, float32, column-wise matrix) -> qtm-rt -> NED."""
     from gcs.mocap.backends.qualisys import QualisysBackend
-    from gcs.mocap.frames import FrameConverter
+    from spacetime.frames import FrameConverter
 
     rng = np.random.default_rng(6)
     current: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}

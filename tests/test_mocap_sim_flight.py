@@ -11,13 +11,13 @@ import asyncio
 import time
 from pathlib import Path
 
-from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
 from gcs.link.manager import LinkManager
 from gcs.mocap.mission_source import ForwardingPoseSource, mocap_pose_source
 from sitl.fleet import Fleet
 from sitl.mocap_bridge import serve_mission_mocap
 from sitl.testing import free_udp_ports
+from spacetime.clock import ScaledClock
 from tests.test_mocap_command import mission_copy
 
 

@@ -19,7 +19,6 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import RealClock
 from gcs.config.mission import MissionConfig
 from gcs.geo import Geodetic, geodetic_to_ned
 from gcs.link import LinkManager
@@ -28,6 +27,7 @@ from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.pose.mission_frames import MissionFrames
 from gcs.record.replay import ReplayParams, analyse, load_flight, mission_frame_site, placed_poses
 from sitl.testing import free_udp_ports
+from spacetime.clock import RealClock
 
 GOLDEN = Path(__file__).resolve().parents[1].parent / "shared" / "golden"
 TOLERANCE_M = 0.3

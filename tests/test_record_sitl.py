@@ -14,7 +14,6 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.link import GCS_SYSID, LinkManager, SigningConfig
 from gcs.record.flight_folder import FlightFolder
 from gcs.record.mavframe import parse_header
@@ -22,6 +21,7 @@ from gcs.record.tlog import read_tlog_raw
 from sitl.config import VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.testing import free_udp_ports
+from spacetime.clock import ScaledClock
 
 pytestmark = pytest.mark.slow
 ML = mavutil.mavlink

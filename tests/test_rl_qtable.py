@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs.config import ConfigError
 from gcs.rl.actions import gains
 from gcs.rl.qtable import Provenance, build_table_file, load_qtable, save_qtable
 from gcs.rl.states import StateParams
+from spacetime.loader import ConfigError
 
 QTABLES = Path(__file__).resolve().parents[1] / "mission_configs" / "qtables"
 TABLE_A1 = [

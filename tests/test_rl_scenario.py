@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs.config import ConfigError
 from gcs.config.mission import load_mission
 from gcs.config.scenario import hex_lattice, load_scenario
 from gcs.rl.qtable import load_qtable
+from spacetime.loader import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 

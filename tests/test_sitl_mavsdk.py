@@ -8,10 +8,10 @@ from typing import Any
 
 import pytest
 
-from gcs.clock import ScaledClock
 from sitl.config import VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.testing import free_udp_ports, wait_until
+from spacetime.clock import ScaledClock
 
 mavsdk = pytest.importorskip("mavsdk")
 from mavsdk import Autopilot, ComponentType, Configuration, Mavsdk  # noqa: E402

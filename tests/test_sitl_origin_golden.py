@@ -18,11 +18,11 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ManualClock
 from sitl.config import Origin, SimSection
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.geo import geodetic_to_ned
 from sitl.testing import as_received, run_for
+from spacetime.clock import ManualClock
 
 M = mavutil.mavlink
 GOLDEN = Path(__file__).resolve().parents[1].parent / "shared" / "golden"

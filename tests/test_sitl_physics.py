@@ -10,13 +10,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gcs.clock import ManualClock
-from gcs.config.world import World
 from sitl import physics
 from sitl.config import LimitsConfig, VehicleSim, resolve_signing_key
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.params import INT32, decode_bytewise, encode_bytewise
 from sitl.world import contacts
+from spacetime.clock import ManualClock
+from spacetime.world import World
 
 LIM = LimitsConfig()
 
@@ -219,8 +219,8 @@ def test_true_poses_report_every_vehicle() -> None:
 
 
 def test_mission_yaml_sim_sections_reach_the_fleet(tmp_path: Path) -> None:
-    from gcs.config.loader import ConfigError
     from gcs.config.mission import load_mission
+    from spacetime.loader import ConfigError
 
     text = """
 fileversion: 1

@@ -8,12 +8,12 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig
 from sitl.fleet import Fleet
 from sitl.personality_ardupilot import COPTER_MODE_GUIDED
 from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_OFFBOARD, px4_custom_mode
 from sitl.testing import Gcs, VelocityStream, free_tcp_port, free_udp_ports, wait_until
+from spacetime.clock import ScaledClock
 
 M = mavutil.mavlink
 CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED

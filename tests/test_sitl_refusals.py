@@ -11,7 +11,6 @@ from __future__ import annotations
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ManualClock
 from sitl.config import VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.personality_ardupilot import COPTER_MODE_GUIDED
@@ -19,6 +18,7 @@ from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_AUTO as PX4_AUTO
 from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_OFFBOARD as PX4_OFFBOARD
 from sitl.personality_px4 import PX4_CUSTOM_SUB_MODE_AUTO_LAND as PX4_SUB_LAND
 from sitl.testing import as_received, run_for
+from spacetime.clock import ManualClock
 from tests.test_sitl_vehicle import (
     CUSTOM,
     NAN,

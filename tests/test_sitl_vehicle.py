@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ManualClock
 from sitl.config import VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.params import decode_bytewise
@@ -20,6 +19,7 @@ from sitl.personality_px4 import (
     px4_custom_mode,
 )
 from sitl.testing import as_received, run_for
+from spacetime.clock import ManualClock
 
 M = mavutil.mavlink
 CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -282,7 +282,7 @@ def test_set_message_interval_changes_stream_rate() -> None:
 
 
 def test_collision_with_obstacle_is_reported_once() -> None:
-    from gcs.config.world import World
+    from spacetime.world import World
 
     world = World.model_validate(
         {

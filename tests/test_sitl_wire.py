@@ -9,11 +9,11 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from sitl.config import FaultConfig, VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.testing import Gcs, free_tcp_port, free_udp_ports, wait_until
 from sitl.transport import Endpoint, Link, PeerPolicy, endpoint_for
+from spacetime.clock import ScaledClock
 
 M = mavutil.mavlink
 KEY_HEX = "11" * 32

@@ -20,13 +20,13 @@ from typing import Any
 
 import pytest
 
-from gcs.clock import ElasticClock
 from gcs.config.mission import load_mission
 from gcs.mission.dry_run import dry_run
 from gcs.mission.runner import RunOptions
 from gcs.record import replay as rp
 from gcs.web.address import WebAddress
 from gcs.web.hook import LiveWeb, start_replay_web
+from spacetime.clock import ElasticClock
 from tests.cdp import Browser, chromium_path, screenshot_dir
 from tests.flight_helpers import mission_variant
 

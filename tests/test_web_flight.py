@@ -16,13 +16,13 @@ from typing import Any
 import aiohttp
 import pytest
 
-from gcs.clock import ElasticClock
 from gcs.config.mission import load_mission
 from gcs.mission.dry_run import DryRunResult, dry_run
 from gcs.mission.runner import RunOptions
 from gcs.record import replay as rp
 from gcs.web.address import WebAddress
 from gcs.web.hook import LiveWeb, start_replay_web
+from spacetime.clock import ElasticClock
 from tests.flight_helpers import mission_variant
 
 pytestmark = pytest.mark.slow

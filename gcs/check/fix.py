@@ -18,8 +18,8 @@ from rich.table import Table
 from gcs.check.model import Verdict
 from gcs.check.report import CheckReport
 from gcs.check.run import CheckPolicy, CheckSession
-from gcs.clock import Clock
 from gcs.link import LinkError, ParamError, VehicleState, param_read, param_set
+from spacetime.clock import Clock
 
 FixStatus = Literal["written", "refused", "failed", "skipped"]
 

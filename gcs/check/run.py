@@ -26,7 +26,6 @@ from gcs.check.identity import AUTOPILOT_IDS, ROW_PARAMS, identity_checks, swarm
 from gcs.check.model import MissionContext, VehicleInfo, Verdict
 from gcs.check.report import CheckReport, VehicleReport
 from gcs.check.rules import RULES, Rule, rules_for
-from gcs.clock import Clock
 from gcs.config.mission import MissionConfig
 from gcs.link import (
     CommandDenied,
@@ -43,6 +42,7 @@ from gcs.link import (
 from gcs.link.connection import Link
 from gcs.link.timesync import TimesyncResult, measure
 from gcs.link.waiting import wait_until
+from spacetime.clock import Clock
 
 _mav = mavutil.mavlink
 

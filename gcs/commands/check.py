@@ -25,12 +25,12 @@ from gcs.check.context import mission_context
 from gcs.check.fix import apply_fix, planned_fixes
 from gcs.check.report import EXIT_ERROR, CheckReport, exit_status
 from gcs.check.run import CheckPolicy, CheckSession, param_progress
-from gcs.clock import RealClock
 from gcs.commands._args import positive_float
-from gcs.config import ConfigError
 from gcs.config.mission import load_mission
 from gcs.link import LinkError
 from gcs.mission.controller import load_mission_qtable
+from spacetime.clock import RealClock
+from spacetime.loader import ConfigError
 
 _STYLE = {"ok": "green", "warn": "yellow", "fail": "bold red"}
 

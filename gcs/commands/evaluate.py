@@ -13,11 +13,11 @@ from pathlib import Path
 from rich.console import Console
 
 from gcs.commands._args import nonneg_int, positive_int, writable_folder
-from gcs.config import ConfigError
 from gcs.config.scenario import load_scenario
 from gcs.rl.dqn import load_dqn
 from gcs.rl.evaluation import Report, evaluate, results_markdown
 from gcs.rl.qtable import load_qtable
+from spacetime.loader import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = ROOT / "mission_configs"

@@ -11,13 +11,13 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from gcs.clock import RealClock
-from gcs.config import ConfigError
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.mission.runner import MissionRunner, RunOptions
 from gcs.mission.summary import print_summary
 from gcs.record.errors import RecordingError
 from gcs.web.cli import add_web_argument, open_live_web
+from spacetime.clock import RealClock
+from spacetime.loader import ConfigError
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -24,15 +24,15 @@ from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
-from gcs.clock import Clock, RealClock
 from gcs.commands._args import positive_float
-from gcs.config.loader import ConfigError, read_yaml
 from gcs.mocap.backends import MocapConnectError
 from gcs.mocap.config import MocapConfig, load_mocap_file
 from gcs.mocap.forward import PoseForwarder, check_forwarding_links
-from gcs.mocap.frames import quat_to_euler_rpy
 from gcs.mocap.source import make_pose_source
 from gcs.pose.source import BufferedPoseSource
+from spacetime.clock import Clock, RealClock
+from spacetime.frames import quat_to_euler_rpy
+from spacetime.loader import ConfigError, read_yaml
 
 EXIT_OK, EXIT_ERROR, EXIT_STALE = 0, 2, 3
 REFRESH_HZ = 4.0

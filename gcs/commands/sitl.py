@@ -12,10 +12,10 @@ import argparse
 import sys
 import time
 
-from gcs.clock import ScaledClock
 from gcs.commands._args import port_number, positive_float, positive_int
-from gcs.config.loader import ConfigError
 from gcs.config.mission import load_mission
+from spacetime.clock import ScaledClock
+from spacetime.loader import ConfigError
 
 _PX4_GCS_PORT = 14540
 _ARDUPILOT_TCP_PORT = 5760

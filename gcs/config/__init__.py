@@ -1,9 +1,6 @@
-"""Validated, frozen configuration models and the one YAML loader.
+"""Validated, frozen configuration models of the GCS's files (mission, scenario, site, ...).
 
 Every file under ``mission_configs/`` carries ``fileversion:``; every model forbids unknown keys;
-every error names the YAML path of the offending key (``vehicles.alpha.link``).
+every error names the YAML path of the offending key (``vehicles.alpha.link``). The one YAML
+loader and ``ConfigError`` live in ``spacetime.loader``, shared with the simulator.
 """
-
-from gcs.config.loader import ConfigError, load_yaml_model
-
-__all__ = ["ConfigError", "load_yaml_model"]

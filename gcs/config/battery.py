@@ -11,7 +11,7 @@ from typing import Annotated
 
 from pydantic import Field
 
-from gcs.config.loader import FrozenModel
+from spacetime.loader import FrozenModel
 
 
 class BatteryPack(FrozenModel):

@@ -17,11 +17,9 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from gcs.config.battery import BatteryPack
-from gcs.config.loader import FrozenModel, load_yaml_model, relative_to_file
 from gcs.config.overrides import controller_params, validate_swarm_overrides
 from gcs.config.rc import RcConfig
 from gcs.config.site import GeodeticStart, SiteConfig
-from gcs.config.world import NE, World
 from gcs.geo import Geodetic, geodetic_to_ned
 from gcs.link.peers import LinkGuardConfig
 from gcs.link.signing import SigningConfig
@@ -29,6 +27,8 @@ from gcs.mission.safety_params import SafetyParams
 from gcs.mocap.config import MocapConfig
 from gcs.swarm.params import ControllerParams
 from sitl.config import SimSection, VehicleSim
+from spacetime.loader import FrozenModel, load_yaml_model, relative_to_file
+from spacetime.world import NE, World
 
 _LINK_RE = re.compile(
     r"^(udpin|udpout|udp|tcp|tcpin):[^:\s]+:\d{1,5}$|^(serial:)?/dev/[\w./-]+(:\d+)?$|^COM\d+(:\d+)?$"

@@ -12,7 +12,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field
 
-from gcs.config.loader import FrozenModel
+from spacetime.loader import FrozenModel
 
 
 class RcConfig(FrozenModel):

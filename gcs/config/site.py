@@ -19,8 +19,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from gcs.config.loader import FrozenModel
 from gcs.geo import Geodetic
+from spacetime.loader import FrozenModel
 
 SiteKind = Literal["indoor", "outdoor"]
 

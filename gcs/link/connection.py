@@ -31,13 +31,13 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink import mavutil
 
-from gcs.clock import Clock
 from gcs.link.errors import LinkOpenError, VehicleNotFound
 from gcs.link.peers import DEFAULT_GUARD, Addr, LinkGuardConfig, Offer, PeerTable, RateAlarm
 from gcs.link.peers import OTHERS as _OTHERS
 from gcs.link.peers import heartbeat_sysids as _heartbeat_sysids
 from gcs.link.signing import SignatureVerifier, Verdict, unsigned_allowance
 from gcs.link.vehicle_state import VehicleState
+from spacetime.clock import Clock
 
 if TYPE_CHECKING:
     from gcs.link.signing import SigningKey

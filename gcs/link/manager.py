@@ -10,12 +10,12 @@ import asyncio
 from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
 
-from gcs.clock import Clock
 from gcs.link.connection import HEARTBEAT_HZ, EventListener, Link, Tap, normalize_url
 from gcs.link.errors import VehicleNotFound, VehiclesNotFound
 from gcs.link.peers import DEFAULT_GUARD, LinkGuardConfig
 from gcs.link.timesync import answer_requests
 from gcs.link.vehicle import Vehicle
+from spacetime.clock import Clock
 
 if TYPE_CHECKING:
     from pathlib import Path

@@ -29,7 +29,7 @@ from typing import Annotated
 
 from pydantic import Field
 
-from gcs.config.loader import FrozenModel
+from spacetime.loader import FrozenModel
 
 Addr = tuple[str, int]
 

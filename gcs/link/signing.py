@@ -19,8 +19,8 @@ from pathlib import Path
 from pydantic import Field, SecretStr, ValidationInfo, field_validator, model_validator
 from pymavlink import mavutil
 
-from gcs.config.loader import FrozenModel, relative_to_file
 from gcs.link.errors import SigningKeyError
+from spacetime.loader import FrozenModel, relative_to_file
 
 KEY_LEN = 32
 SIGNATURE_LEN = 13

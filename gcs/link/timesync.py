@@ -22,9 +22,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from gcs.clock import Clock
 from gcs.link.connection import Link
 from gcs.link.vehicle_state import VehicleState
+from spacetime.clock import Clock
 
 
 @dataclass(frozen=True)

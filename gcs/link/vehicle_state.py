@@ -2,7 +2,7 @@
 
 ``VehicleState`` is plain data plus one explicit ``{message type: handler}`` table
 (``HANDLERS``); the link routes each packet from the vehicle's system id here. Times are clock
-seconds (``gcs.clock``) at arrival, so staleness checks scale with a sped-up clock.
+seconds (``spacetime.clock``) at arrival, so staleness checks scale with a sped-up clock.
 """
 
 from __future__ import annotations

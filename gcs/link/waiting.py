@@ -11,7 +11,7 @@ from collections import deque
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, TypeVar
 
-from gcs.clock import Clock
+from spacetime.clock import Clock
 
 if TYPE_CHECKING:
     from gcs.link.connection import Link

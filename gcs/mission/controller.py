@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.config import ConfigError
 from gcs.config.mission import MissionConfig
 from gcs.mission.safety import safety_filter
 from gcs.record.records import TickRecord
@@ -39,6 +38,7 @@ from gcs.swarm import (
     leader_step,
     velocity_command,
 )
+from spacetime.loader import ConfigError
 
 
 def load_mission_qtable(mission: MissionConfig, mission_path: str | Path) -> QTable | None:

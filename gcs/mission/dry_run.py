@@ -12,13 +12,13 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gcs.clock import ScaledClock
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.errors import UserError
 from gcs.mission.runner import FlightReport, MissionRunner, RunOptions
 from gcs.mocap.mission_source import mocap_pose_source
 from sitl.fleet import Event, Fleet
 from sitl.mocap_bridge import serve_mission_mocap
+from spacetime.clock import ScaledClock
 
 
 class SimulatorSetupError(UserError):

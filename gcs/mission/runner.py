@@ -41,7 +41,6 @@ from pymavlink import mavutil
 
 from gcs.check.report import failure_rows, verdict_lines
 from gcs.check.run import run_check
-from gcs.clock import Clock
 from gcs.config.mission import MissionConfig
 from gcs.link import LinkManager
 from gcs.link.errors import (
@@ -71,6 +70,7 @@ from gcs.pose.source import PoseSource
 from gcs.record.controller_log import ControllerLogWriter
 from gcs.record.flight_folder import FlightFolder
 from gcs.rl.qtable import QTable
+from spacetime.clock import Clock
 
 _M = mavutil.mavlink
 

@@ -14,7 +14,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from gcs.config.loader import ConfigError, FrozenModel, load_yaml_model
+from spacetime.loader import ConfigError, FrozenModel, load_yaml_model
 
 System = Literal["qualisys", "optitrack", "vicon", "vrpn", "mock"]
 ForwardKind = Literal["vision_position_estimate", "odometry"]

@@ -29,10 +29,10 @@ from dataclasses import dataclass
 # Importing anything under gcs runs gcs/__init__, which sets MAVLINK20=1 before pymavlink.
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.clock import Clock
 from gcs.mocap.config import ForwardKind, MocapConfig, Origin
-from gcs.mocap.frames import quat_to_euler_rpy
 from gcs.pose.source import PoseSample, PoseSource
+from spacetime.clock import Clock
+from spacetime.frames import quat_to_euler_rpy
 
 LOG = logging.getLogger(__name__)
 

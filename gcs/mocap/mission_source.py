@@ -12,11 +12,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from gcs.clock import Clock
 from gcs.mocap.config import MocapConfig
 from gcs.mocap.forward import PoseForwarder, check_forwarding_links
 from gcs.mocap.source import make_pose_source
 from gcs.pose.source import BufferedPoseSource, PoseSource
+from spacetime.clock import Clock
 
 if TYPE_CHECKING:
     from gcs.link.manager import LinkManager

@@ -23,12 +23,12 @@ import math
 
 import numpy as np
 
-from gcs.clock import Clock
 from gcs.mocap.backends import MocapBackend, MocapConnectError, MocapFrame, make_backend
 from gcs.mocap.config import MocapConfig
-from gcs.mocap.frames import FrameConverter
 from gcs.pose.mock import MockPoseSource, ScriptPose, static_script
 from gcs.pose.source import BufferedPoseSource, PoseBuffer, PoseSample, PoseSource
+from spacetime.clock import Clock
+from spacetime.frames import FrameConverter
 
 LOG = logging.getLogger(__name__)
 WATCHDOG_PERIOD_S = 0.25  # how often the connection is checked (wall seconds)

@@ -21,11 +21,11 @@ from typing import Any
 
 import numpy as np
 
-from gcs.clock import Clock
 from gcs.link import LinkManager
 from gcs.link.vehicle_state import VehicleState
 from gcs.pose.mission_frames import MissionFrames
 from gcs.pose.source import BufferedPoseSource, PoseBuffer, PoseSample
+from spacetime.clock import Clock
 
 
 class MavlinkPoseSource(BufferedPoseSource):

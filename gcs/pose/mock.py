@@ -17,8 +17,8 @@ from collections.abc import Callable, Iterable, Mapping
 import numpy as np
 from numpy.typing import ArrayLike
 
-from gcs.clock import Clock
 from gcs.pose.source import BufferedPoseSource, FloatArray, PoseBuffer, PoseSample
+from spacetime.clock import Clock
 
 ScriptPose = tuple[FloatArray, FloatArray | None]
 Script = Callable[[float], Mapping[str, ScriptPose]]

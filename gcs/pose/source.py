@@ -6,7 +6,7 @@ Conventions (the same for every source):
 - attitude: unit quaternion, Hamilton convention, **scalar first** ``(w, x, y, z)``, rotating
   body FRD vectors into NED (``v_ned = q * v_frd * q^-1``); ``None`` when the source has no
   attitude (position-only telemetry).
-- times: seconds of the injected ``gcs.clock`` clock. ``t_capture`` is when the pose was
+- times: seconds of the injected ``spacetime.clock`` clock. ``t_capture`` is when the pose was
   measured (mapped to our clock by the source), ``t_received`` when the GCS got it;
   ``t_received - t_capture`` is the latency.
 

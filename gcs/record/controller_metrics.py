@@ -19,10 +19,10 @@ from itertools import combinations
 
 import numpy as np
 
-from gcs.config.world import World
 from gcs.record.records import TickRecord
 from gcs.rl.geometry import Geometry
 from gcs.rl.metrics import CoverageGrid
+from spacetime.world import World
 
 
 @dataclass(frozen=True)

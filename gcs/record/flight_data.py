@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gcs.config.world import World
+from spacetime.world import World
 
 
 @dataclass

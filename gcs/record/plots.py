@@ -22,9 +22,9 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.ticker import MaxNLocator
 
-from gcs.config.world import World
 from gcs.record.event_kinds import STYLE
 from gcs.record.flight_data import FlightData
+from spacetime.world import World
 
 DPI = 110
 MAX_PAIR_LINES = 10  # more pairs than this are summarised (closest pair, percentiles)

@@ -17,9 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from gcs.config.loader import ConfigError, read_yaml, validate_model
 from gcs.config.mission import MissionConfig
-from gcs.config.world import World
 from gcs.geo import Geodetic, VehicleFrame
 from gcs.record import flight_folder as ff
 from gcs.record import timebase as tb_mod
@@ -43,6 +41,8 @@ from gcs.record.tlog_metrics import (
     analyse_tlog,
     pair_distances,
 )
+from spacetime.loader import ConfigError, read_yaml, validate_model
+from spacetime.world import World
 
 
 @dataclass

@@ -1,6 +1,6 @@
 """The one time base replay prints and draws, and how a flight folder's three clocks meet on it.
 
-A flight has one clock (``gcs.clock``): the controller log's ticks carry its seconds
+A flight has one clock (``spacetime.clock``): the controller log's ticks carry its seconds
 (``clock.now()``, 0 when the flight started), the tlog and ``events.log`` its UNIX time
 (``clock.wall()``, the same clock plus a constant; under ``dry-run --speed`` both run fast).
 Replay shows every time as seconds on that flight clock. The constant is taken from

@@ -3,7 +3,7 @@
 The state classifier and the metrics look at the swarm from above, as the paper's figures do. A
 cylinder taller than the flight altitude is a disc of its radius; a sphere cut by the flight plane is
 a disc of the cut's radius; anything the plane misses is left out. Coordinates are ``[north, east]``
-metres, the horizontal part of the local NED frame of ``gcs.config.world``.
+metres, the horizontal part of the local NED frame of ``spacetime.world``.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.config.world import World
+from spacetime.world import World
 
 
 def _points(arr: np.ndarray, name: str) -> np.ndarray:

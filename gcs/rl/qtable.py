@@ -22,9 +22,9 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field, field_validator
 
-from gcs.config.loader import FrozenModel, load_yaml_model
 from gcs.rl.actions import ACTION_LABELS, N_ACTIONS, ORDER_3A, ColumnOrder, action_table
 from gcs.rl.states import N_STATES, STATE_DEFINITIONS, STATE_LABELS, STATE_NAMES, StateParams
+from spacetime.loader import FrozenModel, load_yaml_model
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Gain = Annotated[float, Field(gt=0, allow_inf_nan=False)]

@@ -34,7 +34,7 @@ from gcs.swarm._arrays import FloatArray, points, vector
 from gcs.swarm.params import ObstacleParams
 
 if TYPE_CHECKING:
-    from gcs.config.world import World
+    from spacetime.world import World
 
 _TINY = 1e-12
 

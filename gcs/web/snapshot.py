@@ -16,9 +16,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gcs.config.world import Cylinder, World
 from gcs.rl.actions import ACTION_LABELS
 from gcs.rl.states import STATE_LABELS, STATE_NAMES
+from spacetime.world import Cylinder, World
 
 if TYPE_CHECKING:
     from gcs.config.mission import MissionConfig

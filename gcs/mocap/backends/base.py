@@ -18,7 +18,7 @@ from typing import Protocol, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gcs.mocap.frames import quat_to_matrix
+from spacetime.frames import quat_to_matrix
 
 T = TypeVar("T")
 

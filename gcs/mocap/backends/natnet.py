@@ -23,7 +23,7 @@ from gcs.mocap.backends.base import (
     rotation_from_wxyz,
     run_blocking,
 )
-from gcs.mocap.frames import quat_from_xyzw
+from spacetime.frames import quat_from_xyzw
 
 
 def local_address_towards(host: str, port: int) -> str:

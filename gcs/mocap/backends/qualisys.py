@@ -19,7 +19,7 @@ import numpy as np
 import qtm_rt
 
 from gcs.mocap.backends.base import BodyFrame, FrameHandler, MocapConnectError, MocapFrame
-from gcs.mocap.frames import qtm_matrix
+from spacetime.frames import qtm_matrix
 
 PROTOCOL_VERSION = "1.25"
 

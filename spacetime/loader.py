@@ -8,14 +8,14 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo
 
-from gcs.errors import UserError
+from spacetime.errors import InputError
 
 SUPPORTED_FILEVERSION = 1
 
 M = TypeVar("M", bound=BaseModel)
 
 
-class ConfigError(UserError, ValueError):
+class ConfigError(InputError, ValueError):
     """A configuration file is unreadable or invalid; the message names the file and key."""
 
 

@@ -13,7 +13,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from gcs.config.loader import FrozenModel
+from spacetime.loader import FrozenModel
 
 Metres = Annotated[float, Field(allow_inf_nan=False)]
 PositiveMetres = Annotated[float, Field(gt=0, allow_inf_nan=False)]

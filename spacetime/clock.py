@@ -1,4 +1,4 @@
-"""Injected clocks: the one notion of time every loop, timeout and log in the GCS uses.
+"""Injected clocks: the one notion of time every loop, timeout and log uses (GCS and simulator).
 
 ``RealClock`` is wall time. ``ScaledClock`` runs ``speed`` times faster than wall time (dry runs
 with ``--speed``). ``ElasticClock`` is a ``ScaledClock`` that stands still while the whole process
