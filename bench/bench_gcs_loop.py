@@ -48,9 +48,9 @@ import yaml
 from pymavlink import mavutil
 
 from gcs.config.mission import load_mission
+from gcs.mission.dry_run_fleet import mission_fleet
 from gcs.mission.loop_stats import LoopFigures, LoopStats
 from gcs.mission.runner import TELEMETRY_RATES_HZ, MissionRunner, RunOptions
-from sitl.fleet import Fleet
 from sitl.testing import free_udp_ports
 from spacetime.clock import ScaledClock
 
@@ -139,7 +139,7 @@ FLEET_MAX_S = 300.0  # a fleet process never outlives this, whatever happens to 
 
 
 def _serve_fleet(path: str, ready: Any, stop: Any) -> None:
-    with Fleet.from_mission(load_mission(path), clock=ScaledClock(1.0)):
+    with mission_fleet(load_mission(path), clock=ScaledClock(1.0)):
         ready.set()
         stop.wait(FLEET_MAX_S)
 
@@ -149,7 +149,7 @@ def fleet_for(path: Path, in_process: bool, clock: ScaledClock) -> Iterator[None
     """The mission's simulated vehicles: in a process of their own (as real vehicles are, no
     shared interpreter lock) or, as ``gcs dry-run`` runs them, in a thread of this one."""
     if in_process:
-        with Fleet.from_mission(load_mission(path), clock=clock):
+        with mission_fleet(load_mission(path), clock=clock):
             yield
         return
     ctx = mp.get_context("spawn")

@@ -39,8 +39,8 @@ from pymavlink import mavutil
 
 from gcs.config.mission import load_mission
 from gcs.link import Link
+from gcs.mission.dry_run_fleet import mission_fleet
 from gcs.mission.runner import MissionRunner, RunOptions
-from sitl.fleet import Fleet
 from sitl.testing import Stranger, free_udp_ports
 from spacetime.clock import ScaledClock
 
@@ -245,7 +245,7 @@ def in_flight(frames: int, rate: float, elsewhere: bool = False) -> dict[str, An
             window["t0"] = clock.now()
             go.set()
 
-        fleet = Fleet.from_mission(mission, clock=clock)
+        fleet = mission_fleet(mission, clock=clock)
         with fleet:
             threading.Thread(target=start_when_flying, daemon=True).start()
             report = asyncio.run(runner.run())

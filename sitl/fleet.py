@@ -1,13 +1,15 @@
 """The embeddable simulator: N vehicles, their sockets, physics and world, in one thread.
 
-    with Fleet.from_mission(mission, clock=ScaledClock(10)) as fleet:
+    with Fleet(specs, world, clock=ScaledClock(10), sim=sim) as fleet:
         ...  # a GCS in this thread talks to the vehicles over 127.0.0.1
         fleet["alpha"].cut_link()
         fleet.true_poses()
 
 With a ``ManualClock`` (or ``network=False``) nothing runs in the background: ``step(dt)``
 advances the world in lock-step, ``deliver`` feeds decoded messages to a vehicle and
-``take_sent`` returns what it sent, so vehicle logic is tested without sockets.
+``take_sent`` returns what it sent, so vehicle logic is tested without sockets. The fleet of a
+mission file is built on the GCS side (``gcs.mission.dry_run_fleet``): the simulator reads no
+mission.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
 from sitl.bodies import Bodies
-from sitl.config import Origin, SimSection, VehicleSim, resolve_signing_key
+from sitl.config import SimSection, VehicleSim, resolve_signing_key
 from sitl.faults import LinkFaults
 from sitl.personality import Personality
 from sitl.personality_ardupilot import ArduPilotPersonality
@@ -161,31 +163,6 @@ class Fleet:
         except BaseException:
             self._close_links()
             raise
-
-    @classmethod
-    def from_mission(cls, mission: Any, clock: Clock | None = None, network: bool = True) -> Fleet:
-        """A fleet for every vehicle of a ``MissionConfig`` (its links, starts, world, sim).
-
-        A mission whose site has a geodetic origin puts the simulated world there (its starts
-        are in that frame); otherwise ``sim.origin`` places it.
-        """
-        specs = [
-            VehicleSpec(
-                name=name,
-                autopilot=v.autopilot,
-                sysid=v.sysid,
-                link=v.link,
-                start_ne=mission.start_ne(name),
-                sim=v.sim,
-            )
-            for name, v in mission.vehicles.items()
-        ]
-        sim = mission.sim
-        site = getattr(mission, "site", None)
-        if site is not None and getattr(site, "lat_deg", None) is not None:
-            origin = Origin(lat_deg=site.lat_deg, lon_deg=site.lon_deg, alt_m=site.alt_amsl_m)
-            sim = sim.model_copy(update={"origin": origin})
-        return cls(specs, mission.world, clock, sim, network)
 
     def _add(self, index: int, spec: VehicleSpec, now: float) -> None:
         if spec.autopilot not in PERSONALITIES:

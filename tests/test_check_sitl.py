@@ -25,6 +25,7 @@ from gcs.check.report import CheckReport, audit_passes, exit_status, failure_row
 from gcs.check.run import CheckPolicy, CheckSession, run_check
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.link import LinkManager, ParamPolicy, SigningKey
+from gcs.mission.dry_run_fleet import mission_fleet, sim_section, vehicle_sim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.testing import free_udp_ports
 from spacetime.clock import ScaledClock
@@ -62,9 +63,9 @@ def _fleet(
     mission: MissionConfig, clock: ScaledClock, specs: list[VehicleSpec] | None = None
 ) -> Iterator[Fleet]:
     fleet = (
-        Fleet(specs, mission.world, clock, mission.sim)
+        Fleet(specs, mission.world, clock, sim_section(mission))
         if specs is not None
-        else Fleet.from_mission(mission, clock)
+        else mission_fleet(mission, clock)
     )
     with fleet:
         yield fleet
@@ -144,8 +145,8 @@ def test_duplicate_system_id_and_unreachable_vehicle_are_named(tmp_path: Path) -
     clock = ScaledClock(SPEED)
     alpha, bravo = mission.vehicles["alpha"], mission.vehicles["bravo"]
     specs = [  # bravo was set up with alpha's system id; charlie is not switched on
-        VehicleSpec("alpha", "px4", 1, alpha.link, alpha.start, alpha.sim),
-        VehicleSpec("bravo", "px4", 1, bravo.link, bravo.start, bravo.sim),
+        VehicleSpec("alpha", "px4", 1, alpha.link, alpha.start, vehicle_sim(alpha.sim)),
+        VehicleSpec("bravo", "px4", 1, bravo.link, bravo.start, vehicle_sim(bravo.sim)),
     ]
     with _fleet(mission, clock, specs):
         report = asyncio.run(run_check(mission, clock, context=ctx, policy=POLICY))
@@ -211,7 +212,9 @@ def test_a_vehicle_running_other_firmware_is_named_and_not_audited(tmp_path: Pat
     ctx = mission_context(mission, pose_source="mocap", site="indoor")
     clock = ScaledClock(SPEED)
     specs = [
-        VehicleSpec(n, "ardupilot" if n == "bravo" else "px4", v.sysid, v.link, v.start, v.sim)
+        VehicleSpec(
+            n, "ardupilot" if n == "bravo" else "px4", v.sysid, v.link, v.start, vehicle_sim(v.sim)
+        )
         for n, v in mission.vehicles.items()
     ]
     with _fleet(mission, clock, specs):

@@ -174,12 +174,12 @@ def test_a_missing_vehicle_fails_before_anything_is_armed(tmp_path: Path) -> Non
     def watch(fleet: Any) -> None:
         armed.extend(n for n in fleet if fleet[n].state().armed)
 
+    from gcs.mission.dry_run_fleet import mission_fleet
     from gcs.mission.runner import MissionRunner
-    from sitl.fleet import Fleet
     from spacetime.clock import ScaledClock
 
     clock = ScaledClock(SPEED)
-    with Fleet.from_mission(sim_mission, clock=clock) as fleet:
+    with mission_fleet(sim_mission, clock=clock) as fleet:
         import asyncio
 
         report = asyncio.run(MissionRunner(mission, path, clock, quiet(tmp_path)).run())

@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
+from gcs.mission.dry_run_mocap import serve_mission_mocap
 from gcs.mocap.config import MocapConfig
 from gcs.mocap.source import make_pose_source
-from sitl.mocap_bridge import serve_mission_mocap
 from spacetime.clock import ScaledClock
 
 

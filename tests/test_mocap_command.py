@@ -144,12 +144,12 @@ def test_forward_feeds_the_simulated_indoor_vehicles(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     from gcs.config.mission import load_mission
-    from sitl.fleet import Fleet
+    from gcs.mission.dry_run_fleet import mission_fleet
     from spacetime.clock import ScaledClock
 
     mocap = {"system": "qualisys", "bodies": BODIES3}
     path = mission_copy(tmp_path, mocap, ports=free_udp_ports(3), indoor=True)
-    with Fleet.from_mission(load_mission(path), clock=ScaledClock(1.0)) as fleet:
+    with mission_fleet(load_mission(path), clock=ScaledClock(1.0)) as fleet:
         for name in ("alpha", "bravo", "charlie"):
             fleet[name].set_param("EKF2_EV_CTRL", 11)
         status = main(["mocap", str(path), "--simulate", "--forward", "--duration", "0.6"])

@@ -13,9 +13,9 @@ from pathlib import Path
 
 from gcs.config.mission import load_mission
 from gcs.link.manager import LinkManager
+from gcs.mission.dry_run_fleet import mission_fleet
+from gcs.mission.dry_run_mocap import serve_mission_mocap
 from gcs.mocap.mission_source import ForwardingPoseSource, mocap_pose_source
-from sitl.fleet import Fleet
-from sitl.mocap_bridge import serve_mission_mocap
 from sitl.testing import free_udp_ports
 from spacetime.clock import ScaledClock
 from tests.test_mocap_command import mission_copy
@@ -31,7 +31,7 @@ def test_each_indoor_vehicle_gets_its_position_from_mocap(tmp_path: Path) -> Non
     clock = ScaledClock(2.0)
     names = list(mission.vehicles)
 
-    with Fleet.from_mission(mission, clock=clock) as fleet:
+    with mission_fleet(mission, clock=clock) as fleet:
         for n in names:
             fleet[n].set_param("EKF2_EV_CTRL", 11)
 

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from gcs.mission.dry_run_fleet import mission_fleet
 from sitl import physics
 from sitl.config import LimitsConfig, VehicleSim, resolve_signing_key
 from sitl.fleet import Fleet, VehicleSpec
@@ -246,7 +247,7 @@ vehicles:
 """
     path = tmp_path / "m.yaml"
     path.write_text(text)
-    fleet = Fleet.from_mission(load_mission(path), clock=ManualClock(), network=False)
+    fleet = mission_fleet(load_mission(path), clock=ManualClock(), network=False)
     h = fleet["alpha"]
     assert h.param("GUID_TIMEOUT") == 1.5 and h.param("SYSID_THISMAV") == 3
     assert h.link_stats.loss_pct == 10

@@ -9,7 +9,7 @@ import pytest
 from pymavlink import mavutil
 
 from gcs.config.mission import MissionConfig
-from sitl.fleet import Fleet
+from gcs.mission.dry_run_fleet import mission_fleet
 from sitl.personality_ardupilot import COPTER_MODE_GUIDED
 from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_OFFBOARD, px4_custom_mode
 from sitl.testing import Gcs, VelocityStream, free_tcp_port, free_udp_ports, wait_until
@@ -49,7 +49,7 @@ def test_px4_arm_takeoff_offboard_failsafe_land() -> None:
     )
     speed = 10.0
     with (
-        Fleet.from_mission(m, clock=ScaledClock(speed)) as fleet,
+        mission_fleet(m, clock=ScaledClock(speed)) as fleet,
         Gcs(f"udpin:127.0.0.1:{gcs_port}") as gcs,
     ):
         hb = gcs.heartbeat_from(1)
@@ -113,7 +113,7 @@ def test_ardupilot_guided_takeoff_velocity_land_over_tcp() -> None:
             }
         }
     )
-    with Fleet.from_mission(m, clock=ScaledClock(10)) as fleet, Gcs(f"tcp:127.0.0.1:{port}") as gcs:
+    with mission_fleet(m, clock=ScaledClock(10)) as fleet, Gcs(f"tcp:127.0.0.1:{port}") as gcs:
         hb = gcs.heartbeat_from(7)
         assert hb is not None and hb.autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA
         # Takeoff outside GUIDED / disarmed: ArduPilot answers FAILED.

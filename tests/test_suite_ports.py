@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from gcs.config.mission import load_mission
-from sitl.fleet import Fleet
+from gcs.mission.dry_run_fleet import mission_fleet
 from sitl.transport import endpoint_for
 from tests.flight_helpers import mission_variant
 from tests.sitl_ports import TCP_PORTS, UDP_PORTS, enabled, port_is_taken
@@ -33,5 +33,5 @@ def test_a_test_mission_binds_no_sitl_port(tmp_path: Path, base: str) -> None:
         ep = endpoint_for(v.link, i, v.sim.local_port)
         ports = {ep.local[1]} | ({ep.remote[1]} if ep.remote else set())
         assert not ports & {*UDP_PORTS, *TCP_PORTS}, (v.link, ep)
-    with Fleet.from_mission(mission):
+    with mission_fleet(mission):
         pass  # opens every simulated vehicle's socket: it would fail on a held port

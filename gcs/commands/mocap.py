@@ -161,6 +161,7 @@ async def monitor(
     clock = clock or RealClock()
     server = None
     if simulate:
+        # CLI glue: with gcs.mission.dry_run*, the only GCS code allowed to import sitl.
         from sitl.mocap_server import QtmServer
 
         poses = _start_poses(config, mission)

@@ -51,6 +51,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def run(args: argparse.Namespace) -> int:
+    # CLI glue: with gcs.mission.dry_run*, the only GCS code allowed to import sitl.
+    from gcs.mission.dry_run_fleet import mission_fleet
     from sitl.config import VehicleSim
     from sitl.fleet import Fleet, VehicleSpec
 
@@ -63,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
             if args.vehicles is not None:
                 print("gcs sitl: give a mission or --vehicles, not both", file=sys.stderr)
                 return 2
-            fleet = Fleet.from_mission(load_mission(args.mission), clock=clock)
+            fleet = mission_fleet(load_mission(args.mission), clock=clock)
         else:
             n = 1 if args.vehicles is None else args.vehicles
             if not 1 <= n <= 254:

@@ -2,7 +2,8 @@
 
 Vehicles are keyed by name (``alpha``, ``bravo``...); names appear in every message, log and
 error. Defaults live here and nowhere else. Sections owned by other parts of the system are
-composed in: ``sim`` (the simulator, ``sitl.config``), ``site`` (``gcs.config.site``).
+composed in: ``sim`` (the simulator's settings, ``gcs.config.sim``), ``site``
+(``gcs.config.site``).
 
 A vehicle's ``start`` is ``[north, east]`` in the mission frame, or, on an outdoor site,
 ``{lat_deg, lon_deg}`` on the map; ``start_ne`` gives every start in the mission frame.
@@ -19,6 +20,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 from gcs.config.battery import BatteryPack
 from gcs.config.overrides import controller_params, validate_swarm_overrides
 from gcs.config.rc import RcConfig
+from gcs.config.sim import SimConfig, VehicleSimConfig
 from gcs.config.site import GeodeticStart, SiteConfig
 from gcs.geo import Geodetic, geodetic_to_ned
 from gcs.link.peers import LinkGuardConfig
@@ -26,7 +28,6 @@ from gcs.link.signing import SigningConfig
 from gcs.mission.safety_params import SafetyParams
 from gcs.mocap.config import MocapConfig
 from gcs.swarm.params import ControllerParams
-from sitl.config import SimSection, VehicleSim
 from spacetime.loader import FrozenModel, load_yaml_model, relative_to_file
 from spacetime.world import NE, World
 
@@ -50,7 +51,7 @@ class VehicleConfig(FrozenModel):
         description="where the vehicle stands before takeoff: [north, east] in the mission "
         "frame, m, or (outdoor sites) {lat_deg, lon_deg}"
     )
-    sim: VehicleSim = VehicleSim()
+    sim: VehicleSimConfig = VehicleSimConfig()
 
     @field_validator("link")
     @classmethod
@@ -124,7 +125,7 @@ class MissionConfig(FrozenModel):
         default=None, description="MAVLink 2 signing of every link (key or key_file)"
     )
     link_guard: LinkGuardConfig = LinkGuardConfig()
-    sim: SimSection = SimSection()
+    sim: SimConfig = SimConfig()
     mocap: MocapConfig | None = None
     rc: RcConfig | None = Field(
         default=None,

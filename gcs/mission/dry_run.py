@@ -1,7 +1,7 @@
 """A dry run: the mission's vehicles simulated in this process, flown by the real runner.
 
-The simulator (``sitl.Fleet``) is built from the same mission file: the same autopilot
-personalities, ports, start points and world. The GCS side is exactly ``gcs fly``'s code path;
+The simulator (``sitl.Fleet``) is built from the same mission file (``dry_run_fleet``): the
+same autopilot personalities, ports, start points and world. The GCS side is exactly ``gcs fly``'s code path;
 only the far ends of its sockets are simulated. Both share one sped-up clock.
 """
 
@@ -14,10 +14,11 @@ from pathlib import Path
 
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.errors import UserError
+from gcs.mission.dry_run_fleet import mission_fleet
+from gcs.mission.dry_run_mocap import serve_mission_mocap
 from gcs.mission.runner import FlightReport, MissionRunner, RunOptions
 from gcs.mocap.mission_source import mocap_pose_source
 from sitl.fleet import Event, Fleet
-from sitl.mocap_bridge import serve_mission_mocap
 from spacetime.clock import ScaledClock
 
 
@@ -53,7 +54,7 @@ def dry_run(
     options = options or RunOptions()
     clock = clock or ScaledClock(speed)
     try:
-        fleet = Fleet.from_mission(mission, clock=clock)
+        fleet = mission_fleet(mission, clock=clock)
     except ValueError as exc:  # the simulator's one error type for a spec it cannot serve
         hint = ""
         if "in use" in str(exc):

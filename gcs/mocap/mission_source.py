@@ -4,7 +4,7 @@
 (``Callable[[LinkManager, Clock], PoseSource]``). The source it builds connects to the mocap
 server on ``start`` and, when forwarding, sends each vehicle its own pose over the runner's
 links (after checking that no two tracked vehicles share a link); ``stop`` undoes both. For
-a dry run, pass the config returned by ``sitl.mocap_bridge.serve_mission_mocap``.
+a dry run, pass the config returned by ``gcs.mission.dry_run_mocap.serve_mission_mocap``.
 """
 
 from __future__ import annotations

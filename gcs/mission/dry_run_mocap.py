@@ -1,5 +1,8 @@
 """Feed the simulated QTM server from the simulator, for dry runs with a mocap mission.
 
+The GCS side of the glue: it reads the mission's ``MocapConfig`` and drives the
+simulator's ``sitl.mocap_server.QtmServer`` (sitl knows nothing of the mission).
+
 ``serve_mission_mocap(config, fleet.true_poses, clock, visible=fleet.mocap_visible)``
 starts a ``QtmServer`` on 127.0.0.1 (OS-assigned port) publishing each vehicle's true pose
 under its rigid-body name from ``config.bodies``, in the configured mocap axes, and returns
