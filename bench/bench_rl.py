@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.config.scenario import load_scenario
 from gcs.rl.policies import TablePolicy, run_episode
 from gcs.rl.qlearning import QLearningParams
 from gcs.rl.qtable import load_qtable
+from gcs.rl.scenario import load_scenario
 from gcs.rl.training import train_scenario
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"

@@ -21,11 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.config.scenario import load_scenario
 from gcs.rl.actions import ORDER_3A, ORDER_3B, ColumnOrder
 from gcs.rl.appendix_a import TABLE_A1, compare, probe
 from gcs.rl.env import SwarmEnv
 from gcs.rl.qlearning import QLearningParams
+from gcs.rl.scenario import load_scenario
 from gcs.rl.training import train_scenario
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs" / "scenarios"

@@ -7,8 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from gcs.config.mission import load_mission
-from gcs.config.scenario import load_scenario
 from gcs.rl.qtable import load_qtable
+from gcs.rl.scenario import load_scenario
 
 LOADERS: dict[str, Callable[[Path], Any]] = {
     "missions": load_mission,

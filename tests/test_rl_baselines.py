@@ -11,7 +11,6 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.baselines import (
     ant_colony,
     candidate_ratios,
@@ -23,6 +22,7 @@ from gcs.rl.dqn import DQNParams
 from gcs.rl.evaluation import Report, Row, evaluate, results_markdown
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.qtable import load_qtable
+from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.training import train_dqn_scenario
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.dqn import MLP, N_FEATURES, DQNParams, DQNPolicy, load_dqn, observation, train_dqn
 from gcs.rl.policies import run_episode
+from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.states import StateFeatures, StateParams
 from gcs.rl.training import train_dqn_scenario
 

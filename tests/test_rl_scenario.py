@@ -10,8 +10,8 @@ import pytest
 import yaml
 
 from gcs.config.mission import load_mission
-from gcs.config.scenario import hex_lattice, load_scenario
 from gcs.rl.qtable import load_qtable
+from gcs.rl.scenario import hex_lattice, load_scenario
 from spacetime.loader import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"

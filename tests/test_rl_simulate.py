@@ -9,13 +9,13 @@ import pytest
 import yaml
 
 from gcs.cli import main
-from gcs.config.scenario import ScenarioConfig, load_scenario
 from gcs.rl.env import SwarmEnv
 from gcs.rl.geometry import Geometry
 from gcs.rl.metrics import CollisionCounter, CoverageGrid, contacts
 from gcs.rl.plotting import animate
 from gcs.rl.policies import FixedGains, TablePolicy, run_episode
 from gcs.rl.qtable import load_qtable
+from gcs.rl.scenario import ScenarioConfig, load_scenario
 from gcs.rl.simulation import DEFAULT_TABLE, simulate
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"

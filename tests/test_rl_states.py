@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from gcs.config.scenario import load_scenario
 from gcs.rl.env import SwarmEnv
 from gcs.rl.geometry import Geometry
 from gcs.rl.policies import FixedGains, run_episode
+from gcs.rl.scenario import load_scenario
 from gcs.rl.states import StateParams, classify_state, features
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "mission_configs" / "scenarios"

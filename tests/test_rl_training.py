@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.policies import ArrayPolicy, RandomPolicy, run_episode
 from gcs.rl.qlearning import QLearningParams
 from gcs.rl.qtable import dump_qtable, load_qtable, save_qtable
+from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.training import train_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "mission_configs" / "scenarios"

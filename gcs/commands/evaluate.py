@@ -13,10 +13,10 @@ from pathlib import Path
 from rich.console import Console
 
 from gcs.commands._args import nonneg_int, positive_int, writable_folder
-from gcs.config.scenario import load_scenario
 from gcs.rl.dqn import load_dqn
 from gcs.rl.evaluation import Report, evaluate, results_markdown
 from gcs.rl.qtable import load_qtable
+from gcs.rl.scenario import load_scenario
 from spacetime.loader import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]

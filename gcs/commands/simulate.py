@@ -10,9 +10,9 @@ from rich.console import Console
 from rich.table import Table
 
 from gcs.commands._args import nonneg_int, writable_folder
-from gcs.config.scenario import load_scenario
 from gcs.rl.policies import TablePolicy
 from gcs.rl.qtable import load_qtable
+from gcs.rl.scenario import load_scenario
 from gcs.rl.simulation import DEFAULT_TABLE, SimulationResult, simulate, span_label, spans
 from spacetime.loader import ConfigError
 

@@ -12,11 +12,11 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from gcs.commands._args import nonneg_int, positive_int, unit_interval, writable_folder
-from gcs.config.scenario import load_scenario
 from gcs.rl.actions import COLUMN_ORDERS, ORDER_3A, ColumnOrder
 from gcs.rl.dqn import DQNParams
 from gcs.rl.qlearning import QLearningParams, epsilon
 from gcs.rl.qtable import QTable, save_qtable
+from gcs.rl.scenario import load_scenario
 from gcs.rl.states import STATE_LABELS, STATE_NAMES
 from gcs.rl.training import Trained, TrainedDQN, train_dqn_scenario, train_scenario
 from spacetime.loader import ConfigError

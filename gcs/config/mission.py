@@ -18,7 +18,6 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from gcs.config.battery import BatteryPack
-from gcs.config.overrides import controller_params, validate_swarm_overrides
 from gcs.config.rc import RcConfig
 from gcs.config.sim import SimConfig, VehicleSimConfig
 from gcs.config.site import GeodeticStart, SiteConfig
@@ -27,6 +26,7 @@ from gcs.link.peers import LinkGuardConfig
 from gcs.link.signing import SigningConfig
 from gcs.mission.safety_params import SafetyParams
 from gcs.mocap.config import MocapConfig
+from gcs.swarm.overrides import controller_params, validate_swarm_overrides
 from gcs.swarm.params import ControllerParams
 from spacetime.loader import FrozenModel, load_yaml_model, relative_to_file
 from spacetime.world import NE, World

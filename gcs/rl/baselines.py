@@ -23,10 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.actions import ACTION_TABLE
 from gcs.rl.env import SwarmEnv
 from gcs.rl.policies import FixedGains, run_episode
+from gcs.rl.scenario import ScenarioConfig
 
 Fitness = Callable[[np.ndarray], float]
 

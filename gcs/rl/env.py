@@ -19,11 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.actions import N_ACTIONS, ORDER_3A, ColumnOrder
 from gcs.rl.actions import gains as action_gains
 from gcs.rl.metrics import CollisionCounter, CoverageGrid, RunMetrics, contacts
 from gcs.rl.rewards import FAILURE, reward
+from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.states import N_STATES, StateFeatures, features, state_from_features
 from gcs.swarm import (
     LeaderState,

@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.appendix_a import Comparison, compare, comparison_markdown
 from gcs.rl.baselines import best_fixed_ratio, tune_aco, tune_ga, tune_pso
 from gcs.rl.dqn import DQNFile, DQNPolicy
@@ -27,6 +26,7 @@ from gcs.rl.env import SwarmEnv
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.policies import Policy, TablePolicy, run_episode
 from gcs.rl.qtable import QTable
+from gcs.rl.scenario import ScenarioConfig
 
 
 @dataclass

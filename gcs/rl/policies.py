@@ -14,13 +14,13 @@ from typing import Protocol
 
 import numpy as np
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.actions import N_ACTIONS
 from gcs.rl.actions import gains as action_gains
 from gcs.rl.dqn import DQNPolicy, ObservingEnv
 from gcs.rl.env import SwarmEnv
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.qtable import QTable
+from gcs.rl.scenario import ScenarioConfig
 
 
 class Policy(Protocol):

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.env import Decision, SwarmEnv
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.plotting import animate, top_view
 from gcs.rl.policies import Episode, Policy, run_episode
+from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.states import STATE_LABELS, STATE_NAMES
 
 DEFAULT_TABLE = (

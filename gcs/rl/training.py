@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.actions import ORDER_3A, ColumnOrder
 from gcs.rl.dqn import DQNFile, DQNParams, DQNResult, train_dqn
 from gcs.rl.env import SwarmEnv
 from gcs.rl.qlearning import QLearningParams, TrainingResult, train
 from gcs.rl.qtable import Provenance, QTableFile, build_table_file
+from gcs.rl.scenario import ScenarioConfig
 
 
 @dataclass

@@ -19,10 +19,10 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from gcs.config.overrides import build, controller_params, validate_swarm_overrides
 from gcs.rl.geometry import Geometry
 from gcs.rl.rewards import RewardParams
 from gcs.rl.states import StateParams
+from gcs.swarm.overrides import build, controller_params, validate_swarm_overrides
 from gcs.swarm.params import ControllerParams
 from spacetime.loader import FrozenModel, load_yaml_model
 from spacetime.world import NE, PositiveMetres, World
