@@ -20,7 +20,7 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.mocap.config import MocapConfig
+from gcs.config.mocap import MocapConfig
 from gcs.mocap.forward import PoseForwarder
 from gcs.mocap.source import MocapPoseSource
 from gcs.pose.source import PoseSample

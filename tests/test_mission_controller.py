@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from gcs.config.mission import load_mission
+from gcs.config.safety import SafetyParams
 from gcs.mission.controller import Controller, fixed_gains
 from gcs.mission.safety import safety_filter
-from gcs.mission.safety_params import SafetyParams
 from gcs.swarm import ObstacleSet, clearance
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"

@@ -5,8 +5,8 @@ from __future__ import annotations
 from hypothesis import given
 from hypothesis import strategies as st
 
+from gcs.config.safety import SafetyParams
 from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
-from gcs.mission.safety_params import SafetyParams
 
 P = SafetyParams()
 

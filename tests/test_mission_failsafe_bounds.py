@@ -10,9 +10,9 @@ import signal
 
 import pytest
 
+from gcs.config.safety import SafetyParams
 from gcs.mission.abort import Abort, AbortLevel
 from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
-from gcs.mission.safety_params import SafetyParams
 
 P = SafetyParams()
 

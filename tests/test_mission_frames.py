@@ -17,12 +17,12 @@ from hypothesis import strategies as st
 from pymavlink import mavutil
 
 from gcs.config.mission import MissionConfig, load_mission
+from gcs.config.safety import SafetyParams
 from gcs.geo import Geodetic, VehicleFrame, geodetic_to_ned, ned_to_geodetic
 from gcs.link.autopilot import ArduPilotStrategy, Px4Strategy
 from gcs.link.vehicle_state import VehicleState
 from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
 from gcs.mission.preflight import check_separation, check_vehicle
-from gcs.mission.safety_params import SafetyParams
 from gcs.pose.mission_frames import MissionFrames, home_origin
 from spacetime.loader import ConfigError
 

@@ -10,11 +10,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from gcs.config.mocap import MocapConfig
 from gcs.mocap.backends import MocapConnectError, make_backend
 from gcs.mocap.backends.libmotioncapture import LibMotionCaptureBackend, frame_from_bodies
 from gcs.mocap.backends.natnet import NatNetBackend
 from gcs.mocap.backends.qualisys import QualisysBackend
-from gcs.mocap.config import MocapConfig
 from spacetime.frames import quat_to_matrix
 
 

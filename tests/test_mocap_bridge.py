@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
+from gcs.config.mocap import MocapConfig
 from gcs.mission.dry_run_mocap import serve_mission_mocap
-from gcs.mocap.config import MocapConfig
 from gcs.mocap.source import make_pose_source
 from spacetime.clock import ScaledClock
 

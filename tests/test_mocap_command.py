@@ -13,7 +13,7 @@ import yaml
 
 from gcs.cli import main
 from gcs.commands.mocap import EXIT_ERROR, EXIT_OK, status_rows
-from gcs.mocap.config import MocapConfig
+from gcs.config.mocap import MocapConfig
 from gcs.pose.mock import MockPoseSource, ScriptPose
 from sitl.testing import free_udp_ports
 from spacetime.clock import ManualClock

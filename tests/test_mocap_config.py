@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs.mocap.config import MocapConfig, load_mocap_file
+from gcs.config.mocap import MocapConfig, load_mocap_file
 from gcs.mocap.source import MocapPoseSource, make_pose_source
 from gcs.pose.mock import MockPoseSource
 from spacetime.clock import ScaledClock

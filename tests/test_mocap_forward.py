@@ -13,7 +13,7 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.mocap.config import MocapConfig, Origin
+from gcs.config.mocap import MocapConfig, Origin
 from gcs.mocap.forward import PoseForwarder, covariance_21
 from gcs.mocap.source import MocapPoseSource
 from gcs.pose.mock import MockPoseSource, ScriptPose

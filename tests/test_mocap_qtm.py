@@ -11,10 +11,10 @@ from collections.abc import Awaitable, Callable
 import numpy as np
 import pytest
 
+from gcs.config.mocap import MocapConfig
 from gcs.mocap.backends import MocapConnectError
 from gcs.mocap.backends.base import run_blocking
 from gcs.mocap.backends.qualisys import QualisysBackend, body_names_from_xml
-from gcs.mocap.config import MocapConfig
 from gcs.mocap.source import MocapPoseSource
 from sitl.mocap_server import QtmServer
 from spacetime.clock import RealClock

@@ -427,7 +427,7 @@ def test_replay_measures_against_what_the_flight_enforced(tmp_path: Path) -> Non
     """A mission that leaves the thresholds out flew with the mission's defaults; replay
     measures against those, not against replay's own defaults for a bare log."""
     from gcs.config.mission import load_mission
-    from gcs.mission.safety_params import SafetyParams
+    from gcs.config.safety import SafetyParams
     from gcs.record.replay import Flight, resolve_params
     from tests.flight_helpers import mission_variant
 

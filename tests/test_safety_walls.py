@@ -14,8 +14,8 @@ from hypothesis import assume, example, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from gcs.config.safety import SafetyParams
 from gcs.mission.safety import safety_filter
-from gcs.mission.safety_params import SafetyParams
 from gcs.swarm import ObstacleSet, clearance
 
 LO = np.array([-3.0, -2.0, -2.5])  # south, west, ceiling (NED down is negative up there)

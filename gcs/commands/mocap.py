@@ -25,8 +25,8 @@ from rich.live import Live
 from rich.table import Table
 
 from gcs.commands._args import positive_float
+from gcs.config.mocap import MocapConfig, load_mocap_file
 from gcs.mocap.backends import MocapConnectError
-from gcs.mocap.config import MocapConfig, load_mocap_file
 from gcs.mocap.forward import PoseForwarder, check_forwarding_links
 from gcs.mocap.source import make_pose_source
 from gcs.pose.source import BufferedPoseSource

@@ -23,7 +23,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs.mocap.config import MocapConfig
+from gcs.config.mocap import MocapConfig
 from sitl.mocap_server import PoseFeed, PoseTriple, QtmServer
 from spacetime.clock import Clock
 

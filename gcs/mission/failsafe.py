@@ -19,7 +19,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-from gcs.mission.safety_params import SafetyParams
+from gcs.config.safety import SafetyParams
 
 
 class Status(enum.Enum):

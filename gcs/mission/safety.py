@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.mission.safety_params import SafetyParams
+from gcs.config.safety import SafetyParams
 from gcs.swarm import ObstacleSet, clearance
 
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 # Importing anything under gcs runs gcs/__init__, which sets MAVLINK20=1 before pymavlink.
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.mocap.config import ForwardKind, MocapConfig, Origin
+from gcs.config.mocap import ForwardKind, MocapConfig, Origin
 from gcs.pose.source import PoseSample, PoseSource
 from spacetime.clock import Clock
 from spacetime.frames import quat_to_euler_rpy

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from gcs.mocap.config import MocapConfig
+from gcs.config.mocap import MocapConfig
 from gcs.mocap.forward import PoseForwarder, check_forwarding_links
 from gcs.mocap.source import make_pose_source
 from gcs.pose.source import BufferedPoseSource, PoseSource

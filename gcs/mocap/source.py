@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
+from gcs.config.mocap import MocapConfig
 from gcs.mocap.backends import MocapBackend, MocapConnectError, MocapFrame, make_backend
-from gcs.mocap.config import MocapConfig
 from gcs.pose.mock import MockPoseSource, ScriptPose, static_script
 from gcs.pose.source import BufferedPoseSource, PoseBuffer, PoseSample, PoseSource
 from spacetime.clock import Clock

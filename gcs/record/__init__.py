@@ -1,9 +1,10 @@
 """Flight recording and replay: the flight folder, the MAVLink tlog, the controller log.
 
-``flight_folder`` owns the folder layout and preflight disk checks; ``tlog`` the standard
-telemetry log of all MAVLink traffic; ``controller_log`` the per-tick record of the control
-loop (``records.TickRecord``); ``replay``, ``rerun``, ``plots`` and the ``*_metrics`` modules turn
-those files back into numbers, figures and what-if comparisons.
+``folder_layout`` names the files of a flight folder; ``flight_folder`` writes one and owns the
+preflight disk checks; ``tlog`` the standard telemetry log of all MAVLink traffic;
+``controller_log`` the per-tick record of the control loop (``records.TickRecord``); ``replay``,
+``rerun``, ``plots`` and the ``*_metrics`` modules turn those files back into numbers, figures
+and what-if comparisons.
 """
 
 from gcs.record.controller_log import ControllerLogWriter, load_controller_log, read_controller_log

@@ -23,6 +23,16 @@ from pymavlink import mavutil
 
 from gcs.record.controller_log import ControllerLogWriter
 from gcs.record.errors import RecordingError
+from gcs.record.folder_layout import (
+    CONTROLLER_LOG_NAME,
+    EVENTS_NAME,
+    MISSION_NAME,
+    QTABLE_NAME,
+    SUMMARY_JSON,
+    SUMMARY_TXT,
+    TLOG_NAME,
+    format_summary,
+)
 from gcs.record.mavframe import FrameHeader, severity_name
 from gcs.record.redact import redact_signing
 from gcs.record.tlog import TlogWriter
@@ -41,15 +51,6 @@ _TICK_BYTES_PER_VEHICLE = 97  # active flag + 4 x 3 float64
 # setpoint record is at most 86 bytes (stamp, header, payload, CRC, signature).
 _TLOG_TELEMETRY_BYTES_S = 3000
 _TLOG_SETPOINT_BYTES = 86
-
-
-TLOG_NAME = "mavlink.tlog"
-CONTROLLER_LOG_NAME = "controller.log"
-MISSION_NAME = "mission.yaml"
-QTABLE_NAME = "qtable.yaml"
-EVENTS_NAME = "events.log"
-SUMMARY_JSON = "summary.json"
-SUMMARY_TXT = "summary.txt"
 
 
 def _mib(n: float) -> str:
@@ -328,23 +329,6 @@ def _sysid_names(mission_text: str) -> dict[int, str]:
         for name, v in vehicles.items()
         if isinstance(v, dict) and isinstance(v.get("sysid"), int)
     }
-
-
-def format_summary(summary: Mapping[str, Any], indent: int = 0) -> str:
-    """Indented ``key: value`` lines for a (nested) summary mapping."""
-    lines: list[str] = []
-    pad = "  " * indent
-    for k, v in summary.items():
-        if isinstance(v, Mapping):
-            lines.append(f"{pad}{k}:")
-            lines.append(format_summary(v, indent + 1).rstrip("\n"))
-        elif isinstance(v, list | tuple) and v and isinstance(v[0], Mapping):
-            lines.append(f"{pad}{k}:")
-            for item in v:
-                lines.append(f"{pad}  - " + ", ".join(f"{ik}={iv}" for ik, iv in item.items()))
-        else:
-            lines.append(f"{pad}{k}: {v}")
-    return "\n".join(lines) + "\n"
 
 
 def _write_text(dst: Path, text: str) -> None:

@@ -19,7 +19,7 @@ import numpy as np
 
 from gcs.config.mission import MissionConfig
 from gcs.geo import Geodetic, VehicleFrame
-from gcs.record import flight_folder as ff
+from gcs.record import folder_layout as layout
 from gcs.record import timebase as tb_mod
 from gcs.record.controller_log import ControllerLog, load_controller_log
 from gcs.record.controller_metrics import (
@@ -77,11 +77,11 @@ def load_flight(path: str | Path) -> Flight:
     if not p.is_dir():
         raise RecordingError(f"{p}: no such flight folder or tlog file")
     fl = Flight(source=p, folder=p)
-    tlog = p / ff.TLOG_NAME
+    tlog = p / layout.TLOG_NAME
     fl.tlog = tlog if tlog.is_file() else None
     if fl.tlog is None:
-        fl.notes.append(f"no {ff.TLOG_NAME} in the folder")
-    ctl = p / ff.CONTROLLER_LOG_NAME
+        fl.notes.append(f"no {layout.TLOG_NAME} in the folder")
+    ctl = p / layout.CONTROLLER_LOG_NAME
     if ctl.is_file():
         try:
             fl.controller = load_controller_log(ctl)
@@ -91,18 +91,18 @@ def load_flight(path: str | Path) -> Flight:
                 )
         except RecordingError as exc:
             if fl.tlog is None:  # nothing else to replay: this is the error
-                raise RecordingError(f"{exc}; and no {ff.TLOG_NAME} in the folder") from None
+                raise RecordingError(f"{exc}; and no {layout.TLOG_NAME} in the folder") from None
             fl.notes.append(str(exc))
     if fl.tlog is None and fl.controller is None:
         raise RecordingError(
-            f"{p}: neither {ff.TLOG_NAME} nor {ff.CONTROLLER_LOG_NAME} in this folder"
+            f"{p}: neither {layout.TLOG_NAME} nor {layout.CONTROLLER_LOG_NAME} in this folder"
         )
-    _load_mission(fl, p / ff.MISSION_NAME)
-    events = p / ff.EVENTS_NAME
+    _load_mission(fl, p / layout.MISSION_NAME)
+    events = p / layout.EVENTS_NAME
     if events.is_file():
         fl.events = events.read_text(encoding="utf-8", errors="replace").splitlines()
         fl.event_lines = tb_mod.parse_events_log(fl.events)
-    summary = p / ff.SUMMARY_JSON
+    summary = p / layout.SUMMARY_JSON
     if summary.is_file():
         try:
             fl.summary = json.loads(summary.read_text(encoding="utf-8"))
@@ -123,7 +123,7 @@ def _load_mission(fl: Flight, path: Path) -> None:
     fl.mission_raw = data
     # The Q-table named in the mission lives beside the original mission file; the flight
     # folder holds its copy.
-    qt = path.parent / ff.QTABLE_NAME
+    qt = path.parent / layout.QTABLE_NAME
     data = {**data, "qtable": str(qt.resolve()) if qt.is_file() else None}
     # The copy's signing secrets are redacted, and replay has no use for signing anyway.
     data.pop("signing", None)
@@ -260,10 +260,10 @@ def _nothing_recorded(fl: Flight, scan: TlogScan | None, analysis: TlogAnalysis 
         return
     tlog = fl.tlog
     if tlog is None or scan is None or analysis is None:
-        ctl = fl.source / ff.CONTROLLER_LOG_NAME
-        raise RecordingError(f"{ctl}: no control tick recorded, and no {ff.TLOG_NAME}")
+        ctl = fl.source / layout.CONTROLLER_LOG_NAME
+        raise RecordingError(f"{ctl}: no control tick recorded, and no {layout.TLOG_NAME}")
     size = tlog.stat().st_size
-    where = f"; {ff.CONTROLLER_LOG_NAME} has no tick either" if fl.folder is not None else ""
+    where = f"; {layout.CONTROLLER_LOG_NAME} has no tick either" if fl.folder is not None else ""
     if size == 0:
         raise RecordingError(f"{tlog}: empty file, no MAVLink message recorded{where}")
     if analysis.records == 0:
@@ -550,7 +550,7 @@ def render_text(rp: Replay, metrics: dict[str, Any]) -> str:
     lines = [f"flight: {metrics['mission']}  ({metrics['source']})"]
     if rp.flight.summary:
         lines.append("recorded summary:")
-        shown = ff.format_summary(_shorten(rp.flight.summary))
+        shown = layout.format_summary(_shorten(rp.flight.summary))
         lines += ["  " + ln for ln in shown.rstrip("\n").splitlines()]
     th = metrics["thresholds"]
     lines.append(f"thresholds: d0 {th['d0_m']:g} m, hard minimum {th['hard_min_m']:g} m")

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+from gcs.config.mocap import MocapConfig
 from gcs.mocap.backends.base import (
     BodyFrame,
     FrameHandler,
@@ -13,7 +14,6 @@ from gcs.mocap.backends.base import (
     MocapConnectError,
     MocapFrame,
 )
-from gcs.mocap.config import MocapConfig
 
 
 def make_backend(config: MocapConfig) -> MocapBackend:
