@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test check lint types pytest dry-run bench mutation clean
+.PHONY: install test check lint types imports pytest dry-run bench mutation clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -23,7 +23,11 @@ lint: install
 types: install
 	$(BIN)/mypy
 
-check: lint types
+# The layer contracts of pyproject.toml ([tool.importlinter]; docs/architecture.md).
+imports: install
+	$(BIN)/lint-imports
+
+check: lint types imports
 
 pytest: install
 	MAVLINK20=1 $(BIN)/python -m pytest
