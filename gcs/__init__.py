@@ -2,7 +2,9 @@
 
 The package is split by responsibility: ``gcs.swarm`` (pure flocking algorithms), ``gcs.rl``
 (states, actions, Q-learning), ``gcs.config`` (validated YAML models), ``gcs.link`` (MAVLink),
-``gcs.mission`` (the control loop), ``gcs.commands`` (the CLI's subcommands).
+``gcs.mission`` (the control loop), ``gcs.commands`` (the CLI's subcommands). What it shares
+with the simulator (clock, loader, world, mocap frames) is the package ``spacetime``; see
+docs/architecture.md for the layers.
 """
 
 import os

@@ -2,7 +2,8 @@
 
 ``SimSection`` is fleet-wide (geodetic origin, telemetry rates, wind, physics rate, seed);
 ``VehicleSim`` is per vehicle (indoor mode, battery, limits, noise, faults, signing key,
-parameter overrides). Every simulator default lives in this file and nowhere else.
+parameter overrides). Every simulator default lives in this file; the ground station reads the
+same sections of a mission file with its own models, held equal to these by its tests.
 """
 
 from __future__ import annotations
