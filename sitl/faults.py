@@ -15,7 +15,7 @@ from sitl.config import FaultConfig
 
 
 @dataclass
-class LinkStats:
+class SimLinkStats:
     """What the fault layer did, per direction."""
 
     passed: int = 0
@@ -33,8 +33,8 @@ class LinkFaults:
     duplicate_pct: float = 0.0
     cut: bool = False
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
-    sent: LinkStats = field(default_factory=LinkStats)
-    received: LinkStats = field(default_factory=LinkStats)
+    sent: SimLinkStats = field(default_factory=SimLinkStats)
+    received: SimLinkStats = field(default_factory=SimLinkStats)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
     @classmethod

@@ -34,9 +34,9 @@ from sitl.faults import LinkFaults
 from sitl.personality import Personality
 from sitl.personality_ardupilot import ArduPilotPersonality
 from sitl.personality_px4 import PX4Personality
-from sitl.signing import SignatureChecker, Verdict
-from sitl.transport import Endpoint, Link, endpoint_for
-from sitl.vehicle import Vehicle, VehicleState
+from sitl.signing import SignatureChecker, SignatureVerdict
+from sitl.transport import Endpoint, SimLink, endpoint_for
+from sitl.vehicle import SimVehicle, SimVehicleState
 from sitl.world import contacts
 from spacetime.clock import Clock, ManualClock, ScaledClock
 from spacetime.world import World
@@ -81,7 +81,9 @@ class Event:
 class _Member:
     """A vehicle with its wire-side state: link, encoder, faults, signing, schedule."""
 
-    def __init__(self, vehicle: Vehicle, spec: VehicleSpec, link: Link | None, rng: Any) -> None:
+    def __init__(
+        self, vehicle: SimVehicle, spec: VehicleSpec, link: SimLink | None, rng: Any
+    ) -> None:
         self.vehicle = vehicle
         self.spec = spec
         self.link = link
@@ -141,12 +143,12 @@ class Fleet:
         now = self.clock.now()
         self._t0 = now
         self._t_phys = now
-        self._links: dict[str, Link] = {}
+        self._links: dict[str, SimLink] = {}
         self._endpoints: dict[str, Endpoint] = {}
         self._members: dict[str, _Member] = {}
         self._by_link: dict[str, dict[int, _Member]] = {}
         self._parsers: dict[tuple[str, tuple[str, int]], Any] = {}
-        self._sock_link: dict[Any, tuple[str, Link]] = {}
+        self._sock_link: dict[Any, tuple[str, SimLink]] = {}
         self._delayed: list[tuple[float, int, str, str, Any]] = []
         self._seq = itertools.count()
         self._contacts: set[tuple[int, str, str]] = set()
@@ -170,7 +172,7 @@ class Fleet:
                 f"vehicle {spec.name!r}: autopilot {spec.autopilot!r} is not simulated "
                 f"(choose from {sorted(PERSONALITIES)})"
             )
-        link: Link | None = None
+        link: SimLink | None = None
         if self.network:
             try:
                 ep = endpoint_for(spec.link, index, spec.sim.local_port)
@@ -182,7 +184,7 @@ class Fleet:
                 rules = PERSONALITIES[spec.autopilot]
                 policy = rules.udp_listen_peer if ep.kind == "udp_listen" else rules.udp_send_peer
                 try:
-                    link = Link(ep, policy)
+                    link = SimLink(ep, policy)
                 except OSError as exc:
                     raise ValueError(
                         f"vehicle {spec.name!r}: cannot open {ep.describe()} ({exc.strerror})"
@@ -196,7 +198,7 @@ class Fleet:
             raise ValueError(
                 f"vehicle {spec.name!r}: sysid {spec.sysid} already used on link {spec.link!r}"
             )
-        vehicle = Vehicle(
+        vehicle = SimVehicle(
             spec.name,
             spec.sysid,
             PERSONALITIES[spec.autopilot](),
@@ -415,8 +417,8 @@ class Fleet:
             serial0 = m.vehicle.personality.unsigned_ok_on_serial0 and (
                 m.link is not None and m.link.endpoint.kind == "tcp_serve"
             )
-            if verdict is not Verdict.OK and not (
-                (verdict is Verdict.UNSIGNED and msg.get_type() in _UNSIGNED_OK) or serial0
+            if verdict is not SignatureVerdict.OK and not (
+                (verdict is SignatureVerdict.UNSIGNED and msg.get_type() in _UNSIGNED_OK) or serial0
             ):
                 m.vehicle.signing_rejected += 1
                 if now - m.last_reject_report >= 1.0:
@@ -585,12 +587,12 @@ class VehicleHandle:
         self.name = name
         self._m = fleet._members[name]
 
-    def state(self) -> VehicleState:
+    def state(self) -> SimVehicleState:
         with self._fleet._lock:
             return self._m.vehicle.state()
 
     @property
-    def vehicle(self) -> Vehicle:
+    def vehicle(self) -> SimVehicle:
         """The logic object itself (hold ``fleet.lock`` when the fleet thread runs)."""
         return self._m.vehicle
 

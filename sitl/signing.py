@@ -14,7 +14,7 @@ _SIGNED_FLAG = 0x01
 _SIG_LEN = 13
 
 
-class Verdict(enum.Enum):
+class SignatureVerdict(enum.Enum):
     OK = "ok"
     UNSIGNED = "unsigned"
     BAD_SIGNATURE = "bad signature"
@@ -33,23 +33,23 @@ class SignatureChecker:
             raise ValueError(f"signing key must be 32 bytes, got {len(key)}")
         self.key = key
         self._last: dict[tuple[int, int, int], int] = {}
-        self.counts = {v: 0 for v in Verdict}
+        self.counts = {v: 0 for v in SignatureVerdict}
 
-    def check(self, raw: bytes) -> Verdict:
+    def check(self, raw: bytes) -> SignatureVerdict:
         verdict = self._check(bytes(raw))
         self.counts[verdict] += 1
         return verdict
 
-    def _check(self, raw: bytes) -> Verdict:
+    def _check(self, raw: bytes) -> SignatureVerdict:
         if not is_signed(raw) or len(raw) < 12 + _SIG_LEN:
-            return Verdict.UNSIGNED
+            return SignatureVerdict.UNSIGNED
         body, sig = raw[:-6], raw[-6:]
         if hashlib.sha256(self.key + body).digest()[:6] != sig:
-            return Verdict.BAD_SIGNATURE
+            return SignatureVerdict.BAD_SIGNATURE
         link_id = raw[-13]
         stamp = int.from_bytes(raw[-12:-6], "little")
         stream = (raw[5], raw[6], link_id)
         if stamp <= self._last.get(stream, -1):
-            return Verdict.REPLAY
+            return SignatureVerdict.REPLAY
         self._last[stream] = stamp
-        return Verdict.OK
+        return SignatureVerdict.OK

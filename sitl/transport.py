@@ -86,7 +86,7 @@ def endpoint_for(link_url: str, index: int, local_port: int | None = None) -> En
     raise ValueError(f"link {link_url!r}: tcpin (vehicle dials the GCS) is not simulated")
 
 
-class Link:
+class SimLink:
     """One socket (or TCP server) shared by the vehicles behind one link URL."""
 
     def __init__(self, endpoint: Endpoint, policy: PeerPolicy = PeerPolicy.PIN_FIRST) -> None:

@@ -6,7 +6,7 @@ at its EKF origin: where it booted (``local_frame: boot``, the default), or the 
 for a vehicle fed the room's motion capture (``indoor``, or ``local_frame: room``). Its
 GPS_GLOBAL_ORIGIN, HOME_POSITION and GLOBAL_POSITION_INT carry the difference.
 
-A ``Vehicle`` is pure logic over a ``Body`` (its row of the fleet's physics arrays): feed it
+A ``SimVehicle`` is pure logic over a ``Body`` (its row of the fleet's physics arrays): feed it
 decoded MAVLink messages with ``handle(msg, now)``, advance it with ``update(now)``, and collect
 what it would send with ``take_outbox()``. No sockets here, so it is tested by feeding messages
 directly. Which firmware it imitates is its ``Personality``.
@@ -25,9 +25,9 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
 from sitl import telemetry
-from sitl.battery import Battery
+from sitl.battery import SimBattery
 from sitl.bodies import Body
-from sitl.config import Origin, TelemetryRates, VehicleSim
+from sitl.config import SimOrigin, TelemetryRates, VehicleSim
 from sitl.geo import geodetic_to_ned, ned_to_geodetic
 from sitl.params import ParamStore
 from sitl.personality import Behaviour, Failsafe, Mode, Personality
@@ -105,7 +105,7 @@ class Setpoint:
 
 
 @dataclass(frozen=True)
-class VehicleState:
+class SimVehicleState:
     """A consistent snapshot of one vehicle, for tests and the GCS's dry runs."""
 
     name: str
@@ -123,7 +123,7 @@ class VehicleState:
     time: float
 
 
-class Vehicle:
+class SimVehicle:
     """A simulated PX4 or ArduPilot autopilot."""
 
     def __init__(
@@ -134,7 +134,7 @@ class Vehicle:
         body: Body,
         sim: VehicleSim,
         rates: TelemetryRates,
-        origin: Origin,
+        origin: SimOrigin,
         now: float,
         rng: np.random.Generator,
         events: EventSink | None = None,
@@ -159,7 +159,7 @@ class Vehicle:
                     "parameter in the simulator's table"
                 )
             self.params.set(pname, value)
-        self.battery = Battery(sim.battery)
+        self.battery = SimBattery(sim.battery)
         self.rc = RcModel(sim.rc) if sim.rc is not None else None
         self.timesync_answers = 0  # answers to our own TIMESYNC requests
         self._timesync_asked: set[int] = set()
@@ -360,9 +360,9 @@ class Vehicle:
             flags |= _M.MAV_MODE_FLAG_AUTO_ENABLED | _M.MAV_MODE_FLAG_GUIDED_ENABLED
         return flags
 
-    def state(self) -> VehicleState:
+    def state(self) -> SimVehicleState:
         pos, vel = self.body.pos, self.body.vel
-        return VehicleState(
+        return SimVehicleState(
             name=self.name,
             sysid=self.sysid,
             autopilot=self.personality.name,

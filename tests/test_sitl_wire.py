@@ -12,7 +12,7 @@ from pymavlink import mavutil
 from sitl.config import FaultConfig, VehicleSim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.testing import Gcs, free_tcp_port, free_udp_ports, wait_until
-from sitl.transport import Endpoint, Link, PeerPolicy, endpoint_for
+from sitl.transport import Endpoint, PeerPolicy, SimLink, endpoint_for
 from spacetime.clock import ScaledClock
 
 M = mavutil.mavlink
@@ -215,7 +215,7 @@ def _heard(s: socket.socket) -> bool:
         return False
 
 
-def _read(link: Link, now: float) -> list[tuple[tuple[str, int], bytes]]:
+def _read(link: SimLink, now: float) -> list[tuple[tuple[str, int], bytes]]:
     assert link.udp is not None
     out: list[tuple[tuple[str, int], bytes]] = []
     wait_until(lambda: bool(out.extend(link.read(link.udp, now)) or out), 1.0)  # type: ignore[arg-type]
@@ -227,7 +227,7 @@ def test_px4_pins_its_first_sender_for_good_and_reads_anyone(stranger_first: boo
     gcs, gcs_addr = _sock()
     stranger, stranger_addr = _sock()
     (local,) = free_udp_ports(1)
-    link = Link(Endpoint("udp_send", ("127.0.0.1", local), gcs_addr), PeerPolicy.PIN_FIRST)
+    link = SimLink(Endpoint("udp_send", ("127.0.0.1", local), gcs_addr), PeerPolicy.PIN_FIRST)
     try:
         link.send(b"before anyone spoke")
         assert _heard(gcs)  # PX4 streams to its configured partner port from the start
@@ -250,7 +250,7 @@ def test_ardupilot_udpclient_is_a_connected_socket_that_never_reads_strangers() 
     gcs, gcs_addr = _sock()
     stranger, _ = _sock()
     (local,) = free_udp_ports(1)
-    link = Link(Endpoint("udp_send", ("127.0.0.1", local), gcs_addr), PeerPolicy.CONNECTED)
+    link = SimLink(Endpoint("udp_send", ("127.0.0.1", local), gcs_addr), PeerPolicy.CONNECTED)
     try:
         stranger.sendto(b"junk", link.local_address)
         gcs.sendto(b"gcs", link.local_address)
@@ -269,7 +269,7 @@ def test_ardupilot_udp_server_moves_to_a_new_sender_after_three_silent_seconds()
     a, a_addr = _sock()
     b, b_addr = _sock()
     (local,) = free_udp_ports(1)
-    link = Link(Endpoint("udp_listen", ("127.0.0.1", local)), PeerPolicy.FOLLOW_AFTER_SILENCE)
+    link = SimLink(Endpoint("udp_listen", ("127.0.0.1", local)), PeerPolicy.FOLLOW_AFTER_SILENCE)
     try:
         link.send(b"nobody yet")  # a server has no partner before the first datagram
         a.sendto(b"a", link.local_address)
@@ -291,7 +291,7 @@ def test_ardupilot_udp_server_moves_to_a_new_sender_after_three_silent_seconds()
 def test_a_moved_socket_keeps_its_partner_and_sends_from_the_new_port() -> None:
     gcs, gcs_addr = _sock()
     (local,) = free_udp_ports(1)
-    link = Link(Endpoint("udp_send", ("127.0.0.1", local), gcs_addr), PeerPolicy.PIN_FIRST)
+    link = SimLink(Endpoint("udp_send", ("127.0.0.1", local), gcs_addr), PeerPolicy.PIN_FIRST)
     try:
         link.rebind(0)
         assert link.local_address[1] != local
