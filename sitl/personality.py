@@ -160,24 +160,110 @@ class Personality(ABC):
             return self.rtl_mode()
         return None
 
-    # PX4 can leave the ground on an offboard setpoint; ArduPilot needs NAV_TAKEOFF first.
-    external_can_takeoff: bool = True
-    # The commands (COMMAND_LONG/INT) addressed to target system 0 it carries out; None = all
-    # (ArduPilot's routing takes broadcasts as its own). PX4's evaluate_target_ok takes only
-    # its own system id, but for two requests.
-    broadcast_commands: frozenset[int] | None = None
-    # The recordings (../shared/golden): PX4 sends a requested message before its COMMAND_ACK,
-    # ArduPilot after it.
-    answer_before_ack: bool = True
-    # ArduPilot sends GPS_GLOBAL_ORIGIN and HOME_POSITION unasked when a GCS first appears.
-    origin_on_connect: bool = False
-    # HOME_POSITION.q: PX4 fills in the heading at home, ArduPilot sends NaN.
-    home_has_attitude: bool = True
-    # SET_GPS_GLOBAL_ORIGIN: PX4's EKF2 moves its origin on request (even in flight); ArduPilot's
-    # EKF3 refuses while it has a GPS origin of its own.
-    accepts_origin_change: bool = True
-    # GPS_RAW_INT.fix_type (PX4 SIH: 3D fix; ArduPilot SITL: RTK fixed).
-    gps_fix_type: int = 3
+    # ---- capabilities: what differs, named (each firmware's class overrides the ones it changes)
+    @property
+    def external_can_takeoff(self) -> bool:
+        """Whether a setpoint in the external mode lifts a landed vehicle off the ground.
+
+        PX4 flies an OFFBOARD setpoint from the ground; ArduCopter's GUIDED keeps a landed
+        vehicle on the ground until MAV_CMD_NAV_TAKEOFF."""
+        return True
+
+    @property
+    def broadcast_commands(self) -> frozenset[int] | None:
+        """The commands (COMMAND_LONG/INT) addressed to target system 0 it carries out; None = all.
+
+        ArduPilot's routing takes broadcasts as its own; PX4's evaluate_target_ok takes only
+        its own system id, but for two requests."""
+        return None
+
+    @property
+    def answer_before_ack(self) -> bool:
+        """Whether a requested message (REQUEST_MESSAGE) leaves before its COMMAND_ACK.
+
+        The recordings (../shared/golden): PX4 sends the message first, ArduPilot the ACK."""
+        return True
+
+    @property
+    def origin_on_connect(self) -> bool:
+        """Whether GPS_GLOBAL_ORIGIN and HOME_POSITION go out unasked when a GCS first appears.
+
+        ArduPilot sends them on the first GCS heartbeat; PX4 only streams or answers."""
+        return False
+
+    @property
+    def home_has_attitude(self) -> bool:
+        """Whether HOME_POSITION.q carries the heading at home (PX4) or NaN (ArduPilot)."""
+        return True
+
+    @property
+    def accepts_origin_change(self) -> bool:
+        """Whether SET_GPS_GLOBAL_ORIGIN moves the EKF origin of a vehicle flying on GPS.
+
+        PX4's EKF2 moves its origin on request (even in flight); ArduPilot's EKF3 refuses
+        while it has a GPS origin of its own."""
+        return True
+
+    @property
+    def gps_fix_type(self) -> int:
+        """GPS_RAW_INT.fix_type with a fix (PX4 SIH: 3D fix; ArduPilot SITL: RTK fixed)."""
+        return 3
+
+    @property
+    def external_needs_stream(self) -> bool:
+        """Whether switching to the external mode needs a live setpoint stream first.
+
+        PX4 refuses OFFBOARD ("Switching to Offboard is currently not available") unless
+        setpoints arrive at 2 Hz or more; ArduCopter enters GUIDED without any."""
+        return False
+
+    @property
+    def external_entry_clears_setpoint(self) -> bool:
+        """Whether entering the external mode forgets the previous target and holds in place.
+
+        ArduCopter's ModeGuided::init starts at the current position (old targets do not
+        carry over); PX4 keeps tracking the offboard stream it was already receiving."""
+        return True
+
+    @property
+    def setpoints_in_any_mode(self) -> bool:
+        """Whether a position target is recorded outside the external mode.
+
+        PX4's mavlink receiver takes SET_POSITION_TARGET_* in any mode (that is how a stream
+        exists before the OFFBOARD switch); ArduCopter ignores them unless in GUIDED."""
+        return False
+
+    @property
+    def home_on_arm(self) -> bool:
+        """Whether arming moves home to where the vehicle stands.
+
+        PX4's commander sets home on arming. ArduCopter 4.x does too (AP_Arming_Copter::arm,
+        unless home is locked), but the simulator keeps its ArduPilot home at the GPS fix,
+        so this is False for it."""
+        return False
+
+    @property
+    def timesync_request_period_s(self) -> float | None:
+        """How often it asks its partner for TIMESYNC (None: never, only answers).
+
+        PX4 asks about ten times a second (as recorded); ArduPilot only answers."""
+        return None
+
+    @property
+    def setpoint_timeout_needs_motion(self) -> bool:
+        """Whether only velocity/acceleration targets expire after ``setpoint_timeout``.
+
+        ArduCopter's GUID_TIMEOUT stops velocity and acceleration targets but holds a position
+        target for ever; PX4's COM_OF_LOSS_T applies to any offboard setpoint."""
+        return False
+
+    @property
+    def takeoff_ends_in_hold(self) -> bool:
+        """Whether a completed takeoff switches to the hold mode.
+
+        PX4's AUTO_TAKEOFF hands over to AUTO_LOITER; ArduCopter stays in GUIDED, holding
+        the takeoff point (any earlier target dropped)."""
+        return False
 
     def ev_loss_action(self, params: dict[str, float]) -> Failsafe:
         """What happens when the external-vision position goes stale in flight."""

@@ -131,12 +131,33 @@ class ArduPilotPersonality(Personality):
     def ev_in_use(self, params: dict[str, float]) -> bool:
         return int(params["VISO_TYPE"]) > 0 and int(params["EK3_SRC1_POSXY"]) == 6
 
-    external_can_takeoff = False
-    answer_before_ack = False
-    origin_on_connect = True
-    home_has_attitude = False
-    accepts_origin_change = False
-    gps_fix_type = 6
+    @property
+    def external_can_takeoff(self) -> bool:
+        return False
+
+    @property
+    def answer_before_ack(self) -> bool:
+        return False
+
+    @property
+    def origin_on_connect(self) -> bool:
+        return True
+
+    @property
+    def home_has_attitude(self) -> bool:
+        return False
+
+    @property
+    def accepts_origin_change(self) -> bool:
+        return False
+
+    @property
+    def gps_fix_type(self) -> int:
+        return _M.GPS_FIX_TYPE_RTK_FIXED
+
+    @property
+    def setpoint_timeout_needs_motion(self) -> bool:
+        return True
 
     def disarm_after_land_s(self, params: dict[str, float], landing_mode: bool) -> float:
         # LAND mode disarms on touchdown; elsewhere the DISARM_DELAY idle timer applies.

@@ -70,6 +70,10 @@ MODES = (
 )
 _BY_CUSTOM = {m.custom_mode: m for m in MODES}
 _BY_NAME = {m.name: m for m in MODES}
+# The two requests PX4 answers when broadcast (evaluate_target_ok).
+_BROADCAST_COMMANDS = frozenset(
+    {_M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, _M.MAV_CMD_REQUEST_PROTOCOL_VERSION}
+)
 
 
 class PX4Personality(Personality):
@@ -86,9 +90,6 @@ class PX4Personality(Personality):
     udp_send_peer = PeerPolicy.PIN_FIRST
     udp_listen_peer = PeerPolicy.PIN_FIRST
     version = (1, 14, 3)
-    broadcast_commands = frozenset(
-        {_M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, _M.MAV_CMD_REQUEST_PROTOCOL_VERSION}
-    )
     capabilities = (
         _M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
         | _M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
@@ -99,6 +100,34 @@ class PX4Personality(Personality):
         | _M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
         | _M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
     )
+
+    @property
+    def broadcast_commands(self) -> frozenset[int] | None:
+        return _BROADCAST_COMMANDS
+
+    @property
+    def external_needs_stream(self) -> bool:
+        return True
+
+    @property
+    def external_entry_clears_setpoint(self) -> bool:
+        return False
+
+    @property
+    def setpoints_in_any_mode(self) -> bool:
+        return True
+
+    @property
+    def home_on_arm(self) -> bool:
+        return True
+
+    @property
+    def timesync_request_period_s(self) -> float | None:
+        return 0.1
+
+    @property
+    def takeoff_ends_in_hold(self) -> bool:
+        return True
 
     def modes(self) -> tuple[Mode, ...]:
         return MODES

@@ -34,7 +34,6 @@ from sitl.personality import Behaviour, Failsafe, Mode, Personality
 from sitl.rc import RcModel
 
 _M = mavutil.mavlink
-TIMESYNC_PERIOD_S = 0.1
 EventSink = Callable[[str, str, str, int], None]  # (vehicle, kind, text, severity)
 
 _POS_BITS = (
@@ -404,7 +403,7 @@ class SimVehicle:
             return False
         if (
             mode.behaviour is Behaviour.EXTERNAL
-            and self.personality.name == "px4"
+            and self.personality.external_needs_stream
             and not self._offboard_stream_ok(now)
         ):
             self.event("mode_refused", "Switching to Offboard is currently not available", 4)
@@ -424,8 +423,7 @@ class SimVehicle:
             # Switched to as a mode (SET_MODE, DO_SET_MODE) rather than by NAV_TAKEOFF, which
             # sets its own target next.
             self.takeoff_target = self._default_takeoff_target()
-        if mode.behaviour is Behaviour.EXTERNAL and self.personality.name != "px4":
-            # ArduPilot enters GUIDED holding where it is; old targets do not carry over.
+        if mode.behaviour is Behaviour.EXTERNAL and self.personality.external_entry_clears_setpoint:
             self.setpoint = None
         if changed:
             self.event("mode", f"mode {mode.name}" + (f" ({reason})" if reason else ""))
@@ -478,7 +476,7 @@ class SimVehicle:
         self.flown = False
         self.landed_since = now
         self.hold_point = self.body.pos
-        if self.personality.name == "px4":
+        if self.personality.home_on_arm:
             self.home = self.body.pos
         self.event("armed", "Armed")
         return True
@@ -770,8 +768,10 @@ class SimVehicle:
             # would turn the vehicle's state into NaN. The whole setpoint is dropped (and
             # does not count as a live stream).
             return
-        # ArduPilot ignores targets outside GUIDED; PX4 records the stream in any mode.
-        if self.personality.name != "px4" and self.mode.behaviour is not Behaviour.EXTERNAL:
+        if (
+            not self.personality.setpoints_in_any_mode
+            and self.mode.behaviour is not Behaviour.EXTERNAL
+        ):
             return
         self.setpoint = Setpoint(pos, vel, acc, yaw_v, rate_v, now)
         self._setpoint_times.append(now)
@@ -824,8 +824,9 @@ class SimVehicle:
             self.timesync_answers += 1
 
     def _ask_timesync(self, now: float) -> None:
-        """PX4 asks its partner for TIMESYNC about 10 times a second (as recorded)."""
-        if self.personality.name != "px4" or now - self._timesync_last < TIMESYNC_PERIOD_S:
+        """Ask the partner for TIMESYNC, as often as the firmware does (PX4: 10 Hz)."""
+        period = self.personality.timesync_request_period_s
+        if period is None or now - self._timesync_last < period:
             return
         self._timesync_last = now
         ts1 = int((now - self._start_time) * 1e9) + 1
@@ -919,7 +920,7 @@ class SimVehicle:
         if self._setpoint_lost:
             return
         timeout = self.personality.setpoint_timeout(pd)
-        if self.personality.name != "px4" and not self.setpoint.has_motion:
+        if self.personality.setpoint_timeout_needs_motion and not self.setpoint.has_motion:
             return
         if now - self.setpoint.time > timeout:
             self._setpoint_lost = True
@@ -994,7 +995,7 @@ class SimVehicle:
             if abs(body.pos[2] - self.takeoff_target) < _TAKEOFF_TOLERANCE:
                 self.takeoff_target = None
                 self.flown = True
-                if self.personality.name == "px4":
+                if self.personality.takeoff_ends_in_hold:
                     self._enter(self.personality.hold_mode(), now, "takeoff complete")
                 else:
                     self.setpoint = None
