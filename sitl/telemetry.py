@@ -17,7 +17,7 @@ from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 from sitl.config import TelemetryRates
 
 if TYPE_CHECKING:
-    from sitl.vehicle import SimVehicle
+    from sitl.vehicle_wire import SimVehicle
 
 _M = mavutil.mavlink
 
