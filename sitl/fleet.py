@@ -36,7 +36,7 @@ from sitl.personality_ardupilot import ArduPilotPersonality
 from sitl.personality_px4 import PX4Personality
 from sitl.signing import SignatureChecker, SignatureVerdict
 from sitl.transport import Endpoint, SimLink, endpoint_for
-from sitl.vehicle_wire import SimVehicle, SimVehicleState
+from sitl.vehicle import SimVehicle, SimVehicleState
 from sitl.world import contacts
 from spacetime.clock import Clock, ManualClock, ScaledClock
 from spacetime.world import World

@@ -2,7 +2,8 @@
 
 ``StreamSchedule`` keeps one period and next-due time per message id (sim time);
 ``SET_MESSAGE_INTERVAL`` edits it. ``BUILDERS`` maps a message id to a function that builds that
-message from a ``SimVehicle``; REQUEST_MESSAGE uses the same table.
+message from a vehicle's state (``sitl.vehicle_core.VehicleCore``); REQUEST_MESSAGE uses the
+same table.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 from sitl.config import TelemetryRates
 
 if TYPE_CHECKING:
-    from sitl.vehicle_wire import SimVehicle
+    from sitl.vehicle_core import VehicleCore
 
 _M = mavutil.mavlink
 
@@ -82,7 +83,7 @@ class StreamSchedule:
         return min(times) if times else math.inf
 
 
-def heartbeat(v: SimVehicle) -> Message:
+def heartbeat(v: VehicleCore) -> Message:
     base = _M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | v.extra_base_mode()
     if v.armed:
         base |= _M.MAV_MODE_FLAG_SAFETY_ARMED
@@ -113,7 +114,7 @@ _SENSORS = (
 )
 
 
-def sys_status(v: SimVehicle) -> Message:
+def sys_status(v: VehicleCore) -> Message:
     present = _SENSORS
     present |= (
         _M.MAV_SYS_STATUS_SENSOR_VISION_POSITION if v.sim.indoor else _M.MAV_SYS_STATUS_SENSOR_GPS
@@ -143,7 +144,7 @@ def sys_status(v: SimVehicle) -> Message:
     )
 
 
-def battery_status(v: SimVehicle) -> Message:
+def battery_status(v: VehicleCore) -> Message:
     b = v.battery
     cell_mv = min(65534, round(b.voltage / b.cells * 1000))
     cells = [cell_mv] * min(b.cells, 10) + [65535] * (10 - min(b.cells, 10))
@@ -165,7 +166,7 @@ def battery_status(v: SimVehicle) -> Message:
     )
 
 
-def local_position_ned(v: SimVehicle) -> Message | None:
+def local_position_ned(v: VehicleCore) -> Message | None:
     if not v.position_valid():
         return None
     p, vel = v.estimate()
@@ -175,14 +176,14 @@ def local_position_ned(v: SimVehicle) -> Message | None:
     )
 
 
-def attitude(v: SimVehicle) -> Message:
+def attitude(v: VehicleCore) -> Message:
     roll, pitch, _ = v.body.attitude()
     return _M.MAVLink_attitude_message(
         v.time_boot_ms(), roll, pitch, v.body.yaw, 0.0, 0.0, v.body.yaw_rate
     )
 
 
-def attitude_quaternion(v: SimVehicle) -> Message:
+def attitude_quaternion(v: VehicleCore) -> Message:
     _, _, q = v.body.attitude()
     return _M.MAVLink_attitude_quaternion_message(
         v.time_boot_ms(),
@@ -197,7 +198,7 @@ def attitude_quaternion(v: SimVehicle) -> Message:
     )
 
 
-def global_position_int(v: SimVehicle) -> Message | None:
+def global_position_int(v: VehicleCore) -> Message | None:
     if not v.position_valid():
         return None
     p, vel = v.estimate()
@@ -216,7 +217,7 @@ def global_position_int(v: SimVehicle) -> Message | None:
     )
 
 
-def gps_raw_int(v: SimVehicle) -> Message | None:
+def gps_raw_int(v: VehicleCore) -> Message | None:
     if v.sim.indoor:
         return None
     p, _ = v.estimate()
@@ -238,11 +239,11 @@ def gps_raw_int(v: SimVehicle) -> Message | None:
     )
 
 
-def extended_sys_state(v: SimVehicle) -> Message:
+def extended_sys_state(v: VehicleCore) -> Message:
     return _M.MAVLink_extended_sys_state_message(_M.MAV_VTOL_STATE_UNDEFINED, v.landed_state())
 
 
-def home_position(v: SimVehicle) -> Message | None:
+def home_position(v: VehicleCore) -> Message | None:
     if v.home is None:
         return None
     h = v.home
@@ -265,7 +266,7 @@ def home_position(v: SimVehicle) -> Message | None:
     )
 
 
-def gps_global_origin(v: SimVehicle) -> Message | None:
+def gps_global_origin(v: VehicleCore) -> Message | None:
     """The EKF origin (none for a vehicle on external vision only: it has no geodetic frame)."""
     if not v.gps or not v.gps_fixed:
         return None
@@ -278,7 +279,7 @@ def gps_global_origin(v: SimVehicle) -> Message | None:
     )
 
 
-def autopilot_version(v: SimVehicle) -> Message:
+def autopilot_version(v: VehicleCore) -> Message:
     major, minor, patch = v.personality.version
     sw = (major << 24) | (minor << 16) | (patch << 8) | _M.FIRMWARE_VERSION_TYPE_OFFICIAL
     uid = 0x5349544C0000 + v.sysid
@@ -298,7 +299,7 @@ def autopilot_version(v: SimVehicle) -> Message:
     )
 
 
-BUILDERS: dict[int, Callable[[SimVehicle], Message | None]] = {
+BUILDERS: dict[int, Callable[[VehicleCore], Message | None]] = {
     _M.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
     _M.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
     _M.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
