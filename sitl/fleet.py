@@ -9,32 +9,30 @@ With a ``ManualClock`` (or ``network=False``) nothing runs in the background: ``
 advances the world in lock-step, ``deliver`` feeds decoded messages to a vehicle and
 ``take_sent`` returns what it sent, so vehicle logic is tested without sockets. The fleet of a
 mission file is built on the GCS side (``gcs.mission.dry_run_fleet``): the simulator reads no
-mission.
+mission. The bytes between the sockets and the vehicles (parsing, routing, signing, link
+faults, delays) are ``sitl.radio``'s.
 """
 
 from __future__ import annotations
 
-import heapq
-import itertools
-import select
 import threading
 import time
 from collections import Counter
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
 from sitl.bodies import Bodies
-from sitl.config import SimSection, VehicleSim, resolve_signing_key
+from sitl.config import SimSection
 from sitl.faults import LinkFaults
 from sitl.personality import Personality
 from sitl.personality_ardupilot import ArduPilotPersonality
 from sitl.personality_px4 import PX4Personality
-from sitl.signing import SignatureChecker, SignatureVerdict
+from sitl.radio import Member, Radio
+from sitl.spec import VehicleSpec
 from sitl.transport import Endpoint, SimLink, endpoint_for
 from sitl.vehicle import SimVehicle, SimVehicleState
 from sitl.world import contacts
@@ -42,12 +40,9 @@ from spacetime.clock import Clock, ManualClock, ScaledClock
 from spacetime.world import World
 
 _M = mavutil.mavlink
-_UNSIGNED_OK = frozenset({"HEARTBEAT", "RADIO_STATUS"})
 _MAX_SUBSTEPS = 200
-_SIGNING_EPOCH = 1_420_070_400
 # Collision checks at 20 Hz of sim time: 5 cm of travel at 1 m/s between checks.
 _CONTACT_PERIOD = 0.05 - 1e-9
-_DATAGRAM_MAX = 1200
 
 PERSONALITIES: dict[str, type[Personality]] = {
     "px4": PX4Personality,
@@ -55,16 +50,7 @@ PERSONALITIES: dict[str, type[Personality]] = {
 }
 
 
-@dataclass(frozen=True)
-class VehicleSpec:
-    """What the fleet needs to build one vehicle."""
-
-    name: str
-    autopilot: str
-    sysid: int
-    link: str
-    start_ne: tuple[float, float] = (0.0, 0.0)
-    sim: VehicleSim = field(default_factory=VehicleSim)
+__all__ = ["PERSONALITIES", "Event", "Fleet", "VehicleHandle", "VehicleSpec"]
 
 
 @dataclass(frozen=True)
@@ -76,36 +62,6 @@ class Event:
     kind: str
     text: str
     severity: int
-
-
-class _Member:
-    """A vehicle with its wire-side state: link, encoder, faults, signing, schedule."""
-
-    def __init__(
-        self, vehicle: SimVehicle, spec: VehicleSpec, link: SimLink | None, rng: Any
-    ) -> None:
-        self.vehicle = vehicle
-        self.spec = spec
-        self.link = link
-        self.faults = LinkFaults.from_config(spec.sim.faults, rng)
-        self.encoder = _M.MAVLink(None, srcSystem=spec.sysid, srcComponent=1)
-        self.checker: SignatureChecker | None = None
-        if spec.sim.signing_key is not None:
-            try:
-                key = resolve_signing_key(spec.sim.signing_key)
-            except ValueError as exc:
-                raise ValueError(f"vehicle {spec.name!r}: {exc}") from None
-            self.checker = SignatureChecker(key)
-            signing = self.encoder.signing
-            signing.secret_key = key
-            signing.sign_outgoing = True
-            signing.link_id = 0
-            # MAVLink signing timestamps count 10 us units since 2015-01-01.
-            signing.timestamp = int((time.time() - _SIGNING_EPOCH) * 100_000)
-        self.sent: list[Message] = []
-        self.fired: set[str] = set()
-        self.last_reject_report = -1e9
-        self.last_error_report = -1e9
 
 
 class Fleet:
@@ -143,22 +99,14 @@ class Fleet:
         now = self.clock.now()
         self._t0 = now
         self._t_phys = now
-        self._links: dict[str, SimLink] = {}
         self._endpoints: dict[str, Endpoint] = {}
-        self._members: dict[str, _Member] = {}
-        self._by_link: dict[str, dict[int, _Member]] = {}
-        self._parsers: dict[tuple[str, tuple[str, int]], Any] = {}
-        self._sock_link: dict[Any, tuple[str, SimLink]] = {}
-        self._delayed: list[tuple[float, int, str, str, Any]] = []
-        self._seq = itertools.count()
+        self._members: dict[str, Member] = {}
+        self._radio = Radio(self.clock.now, self._lock, self._record)
         self._contacts: set[tuple[int, str, str]] = set()
         self._last_contact_check = -1e9
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self.ticks = 0
-        self.wire_counts: Counter[str] = Counter()
-        """What came off the wire: reads, bad (CRC, length, prefix), not_ours (addressed to a
-        system not on that link), routed (handed to one or more vehicles)."""
         try:
             for i, spec in enumerate(specs):
                 self._add(i, spec, now)
@@ -178,7 +126,7 @@ class Fleet:
                 ep = endpoint_for(spec.link, index, spec.sim.local_port)
             except ValueError as exc:
                 raise ValueError(f"vehicle {spec.name!r}: {exc}") from None
-            link = self._links.get(spec.link)
+            link = self._radio.links.get(spec.link)
             if link is None:
                 # vehicles behind one port share its socket: the first one's firmware rules it
                 rules = PERSONALITIES[spec.autopilot]
@@ -189,11 +137,9 @@ class Fleet:
                     raise ValueError(
                         f"vehicle {spec.name!r}: cannot open {ep.describe()} ({exc.strerror})"
                     ) from None
-                self._links[spec.link] = link
-                for sock in link.sockets():
-                    self._sock_link[sock] = (spec.link, link)
+                self._radio.add_link(spec.link, link)
             self._endpoints[spec.name] = link.endpoint
-        peers = self._by_link.setdefault(spec.link, {})
+        peers = self._radio.by_link.get(spec.link, {})
         if spec.sysid in peers:
             raise ValueError(
                 f"vehicle {spec.name!r}: sysid {spec.sysid} already used on link {spec.link!r}"
@@ -211,9 +157,9 @@ class Fleet:
             self._record,
             self.sim.boot_s,
         )
-        member = _Member(vehicle, spec, link, np.random.default_rng([self.sim.seed, index, 1]))
+        member = Member(vehicle, spec, link, np.random.default_rng([self.sim.seed, index, 1]))
         self._members[spec.name] = member
-        peers[spec.sysid] = member
+        self._radio.add_member(member)
 
     # ------------------------------------------------------------- public API
     def __getitem__(self, name: str) -> VehicleHandle:
@@ -239,6 +185,12 @@ class Fleet:
         if link is None:
             raise ValueError("fleet has no network")
         return link.local_address
+
+    @property
+    def wire_counts(self) -> Counter[str]:
+        """What came off the wire: reads, bad (CRC, length, prefix), not_ours (addressed to a
+        system not on that link), routed (handed to one or more vehicles)."""
+        return self._radio.wire_counts
 
     @property
     def events(self) -> list[Event]:
@@ -290,14 +242,14 @@ class Fleet:
             self.clock.advance(dt)
         with self._lock:
             if self.network:
-                self._poll(0.0)
+                self._radio.poll(0.0)
             self._tick(self.clock.now())
 
     def deliver(self, name: str, msg: Message) -> None:
         """Hand a decoded message straight to a vehicle (no socket, no faults, no signing)."""
         with self._lock:
             self._members[name].vehicle.handle(msg, self.clock.now())
-            self._flush(self._members[name], self.clock.now())
+            self._radio.flush(self._members[name], self.clock.now())
 
     def receive_bytes(
         self, name: str, data: bytes, peer: tuple[str, int] = ("127.0.0.1", 0)
@@ -309,9 +261,9 @@ class Fleet:
         """
         with self._lock:
             spec = self._members[name].spec
-            self._ingest(spec.link, peer, data, self.clock.now())
+            self._radio.ingest(spec.link, peer, data, self.clock.now())
             for m in self._members.values():
-                self._flush(m, self.clock.now())
+                self._radio.flush(m, self.clock.now())
 
     def take_sent(self, name: str) -> list[Message]:
         """Messages a vehicle sent since the last call (kept only when ``network=False``)."""
@@ -341,100 +293,11 @@ class Fleet:
                 horizon = now + phys_dt
                 for m in self._members.values():
                     horizon = min(horizon, m.vehicle.streams.next_time())
-                if self._delayed:
-                    horizon = min(horizon, self._delayed[0][0])
+                horizon = min(horizon, self._radio.next_release())
             wait = (horizon - self.clock.now()) / speed
             elapsed = time.monotonic() - start
             wait = min(max(wait, min_wait - elapsed, 0.0), 0.05)
-            self._poll(wait)
-
-    def _poll(self, wait: float) -> None:
-        socks = list(self._sock_link)
-        if not socks:
-            if wait > 0:
-                time.sleep(wait)
-            return
-        try:
-            readable, _, _ = select.select(socks, [], [], wait)
-        except (OSError, ValueError):
-            return
-        if not readable:
-            return
-        with self._lock:
-            now = self.clock.now()
-            for sock in readable:
-                url, link = self._sock_link.get(sock, ("", None))
-                if link is None:
-                    continue
-                for peer, data in link.read(sock, now):
-                    self._ingest(url, peer, data, now)
-                # An accepted TCP client is a new socket to watch.
-                for s in link.sockets():
-                    self._sock_link.setdefault(s, (url, link))
-            for s in [s for s in self._sock_link if s.fileno() < 0]:
-                del self._sock_link[s]
-
-    def _ingest(self, url: str, peer: tuple[str, int], data: bytes, now: float) -> None:
-        key = (url, peer)
-        parser = self._parsers.get(key)
-        if parser is None:
-            parser = _M.MAVLink(None, srcSystem=0, srcComponent=0)
-            parser.robust_parsing = True
-            self._parsers[key] = parser
-        counts = self.wire_counts
-        counts["reads"] += 1
-        try:
-            msgs = parser.parse_buffer(data) or []
-        except _M.MAVError:
-            counts["bad"] += 1
-            return
-        members = self._by_link.get(url, {})
-        for msg in msgs:
-            if msg.get_type() == "BAD_DATA":
-                counts["bad"] += 1
-                continue
-            target = getattr(msg, "target_system", 0) if "target_system" in msg.fieldnames else 0
-            if target:
-                dest = [members[target]] if target in members else []
-            else:
-                dest = list(members.values())
-            counts["routed" if dest else "not_ours"] += 1
-            for m in dest:
-                self._receive(m, msg, now)
-
-    def _handle(self, m: _Member, msg: Message, now: float) -> None:
-        # A malformed message must not take the whole simulator down.
-        try:
-            m.vehicle.handle(msg, now)
-        except Exception as exc:
-            self._record(m.spec.name, "error", f"{msg.get_type()}: {exc!r}", _M.MAV_SEVERITY_ERROR)
-
-    def _receive(self, m: _Member, msg: Message, now: float) -> None:
-        if m.checker is not None:
-            verdict = m.checker.check(msg.get_msgbuf())
-            # ArduPilot's callback accepts anything at all on channel 0, which is what the
-            # simulated TCP server stands for (SITL's SERIAL0, 5760 + 10i)
-            serial0 = m.vehicle.personality.unsigned_ok_on_serial0 and (
-                m.link is not None and m.link.endpoint.kind == "tcp_serve"
-            )
-            if verdict is not SignatureVerdict.OK and not (
-                (verdict is SignatureVerdict.UNSIGNED and msg.get_type() in _UNSIGNED_OK) or serial0
-            ):
-                m.vehicle.signing_rejected += 1
-                if now - m.last_reject_report >= 1.0:
-                    m.last_reject_report = now
-                    m.vehicle.event(
-                        "signing",
-                        f"Rejected {msg.get_type()}: {verdict.value}",
-                        _M.MAV_SEVERITY_WARNING,
-                    )
-                return
-        times = m.faults.pass_through(now, outgoing=False)
-        for t in times:
-            if t <= now:
-                self._handle(m, msg, now)
-            else:
-                heapq.heappush(self._delayed, (t, next(self._seq), m.spec.name, "in", msg))
+            self._radio.poll(wait)
 
     def _tick(self, now: float) -> None:
         """Bring the world up to ``now`` in physics steps; vehicles run at every step so
@@ -454,7 +317,7 @@ class Fleet:
         self.ticks += 1
 
     def _run_vehicles(self, t: float) -> None:
-        self._release_delayed(t)
+        self._radio.release_delayed(t)
         for m in self._members.values():
             self._scheduled_faults(m, t)
             try:
@@ -468,9 +331,9 @@ class Fleet:
             self._last_contact_check = t
             self._check_contacts()
         for m in self._members.values():
-            self._flush(m, t)
+            self._radio.flush(m, t)
 
-    def _scheduled_faults(self, m: _Member, now: float) -> None:
+    def _scheduled_faults(self, m: Member, now: float) -> None:
         f = m.spec.sim.faults
         t = now - self._t0
         v = m.vehicle
@@ -517,66 +380,16 @@ class Fleet:
             m.vehicle.event("collision", f"Collision: {detail}", _M.MAV_SEVERITY_CRITICAL)
         self._contacts = keys
 
-    def _flush(self, m: _Member, now: float) -> None:
-        msgs = m.vehicle.take_outbox()
-        if not msgs:
-            return
-        if not self.network or m.link is None:
-            m.sent.extend(msgs)
-            return
-        # Like PX4's MAVLink module, a tick's messages leave in as few datagrams as fit.
-        datagrams: list[bytes] = []
-        buf = bytearray()
-        for msg in msgs:
-            packed = msg.pack(m.encoder)
-            m.encoder.seq = (m.encoder.seq + 1) % 256
-            if buf and len(buf) + len(packed) > _DATAGRAM_MAX:
-                datagrams.append(bytes(buf))
-                buf = bytearray()
-            buf += packed
-        if buf:
-            datagrams.append(bytes(buf))
-        clean = m.faults.clean
-        for data in datagrams:
-            if clean:
-                m.faults.sent.passed += 1
-                m.link.send(data)
-                continue
-            for t in m.faults.pass_through(now, outgoing=True):
-                if t <= now:
-                    m.link.send(data)
-                else:
-                    heapq.heappush(self._delayed, (t, next(self._seq), m.spec.name, "out", data))
-
-    def _release_delayed(self, now: float) -> None:
-        while self._delayed and self._delayed[0][0] <= now:
-            _, _, name, direction, item = heapq.heappop(self._delayed)
-            m = self._members[name]
-            if direction == "out":
-                if m.link is not None:
-                    m.link.send(item)
-            else:
-                self._handle(m, item, now)
-
     def move_port(self, name: str, port: int = 0) -> tuple[str, int]:
         """Move ``name``'s UDP socket (and every vehicle behind it) to another local port, as a
         vehicle whose address changes; its partner stays. Returns the new local address."""
         with self._lock:
-            m = self._members[name]
-            if m.link is None or m.link.udp is None:
-                raise ValueError(f"vehicle {name!r} has no UDP link to move")
-            entry = self._sock_link.pop(m.link.udp, None)
-            _old, new = m.link.rebind(port)
-            if entry is not None:
-                self._sock_link[new] = entry
-            addr = m.link.local_address
+            addr = self._radio.rebind(self._members[name], port)
             self._record(name, "fault", f"link moved to {addr[0]}:{addr[1]}", 4)
             return addr
 
     def _close_links(self) -> None:
-        for link in self._links.values():
-            link.close()
-        self._sock_link.clear()
+        self._radio.close()
 
 
 class VehicleHandle:
