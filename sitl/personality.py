@@ -237,16 +237,19 @@ class Personality(ABC):
     def home_on_arm(self) -> bool:
         """Whether arming moves home to where the vehicle stands.
 
-        PX4's commander sets home on arming. ArduCopter 4.x does too (AP_Arming_Copter::arm,
-        unless home is locked), but the simulator keeps its ArduPilot home at the GPS fix,
-        so this is False for it."""
+        PX4's commander sets home on arming (the v1.16 recording: HOME_POSITION moves at the
+        arm). ArduCopter 4.7 does too unless home is locked (AP_Arming_Copter::arm,
+        set_home_to_current_location), but the simulated ArduPilot keeps the home of its GPS
+        fix: False for it, a known gap (the same spot unless the vehicle moved disarmed)."""
         return False
 
     @property
     def timesync_request_period_s(self) -> float | None:
         """How often it asks its partner for TIMESYNC (None: never, only answers).
 
-        PX4 asks about ten times a second (as recorded); ArduPilot only answers."""
+        PX4 v1.16 asks about ten times a second (recorded). ArduCopter 4.7 asks every 10 s
+        (the one-vehicle flight recording); the simulated ArduPilot never asks: None for it,
+        a known gap."""
         return None
 
     @property
