@@ -2,25 +2,72 @@
 
 ``StreamSchedule`` keeps one period and next-due time per message id (sim time);
 ``SET_MESSAGE_INTERVAL`` edits it. ``BUILDERS`` maps a message id to a function that builds that
-message from a vehicle's state (``sitl.vehicle_core.VehicleCore``); REQUEST_MESSAGE uses the
-same table.
+message from a vehicle's state (a ``TelemetrySource``: what ``sitl.vehicle_core.VehicleCore``
+offers, named here so that this module imports no vehicle); REQUEST_MESSAGE uses the same table.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import Protocol
 
+import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
-from sitl.config import TelemetryRates
-
-if TYPE_CHECKING:
-    from sitl.vehicle_core import VehicleCore
+from sitl.battery import SimBattery
+from sitl.bodies import Body
+from sitl.config import TelemetryRates, VehicleSim
+from sitl.personality import Mode, Personality
 
 _M = mavutil.mavlink
+
+
+class TelemetrySource(Protocol):
+    """What the message builders read of a vehicle (``sitl.vehicle_core.VehicleCore`` has it)."""
+
+    sysid: int
+    personality: Personality
+    sim: VehicleSim
+    body: Body
+    battery: SimBattery
+    rng: np.random.Generator
+    armed: bool
+    mode: Mode
+    home: np.ndarray | None
+    gps_fixed: bool
+    link_errors: int
+    boot_time: float
+    origin_set_at: float
+
+    @property
+    def gps(self) -> bool: ...
+
+    def time_boot_ms(self) -> int: ...
+
+    def time_usec(self) -> int: ...
+
+    def position_valid(self) -> bool: ...
+
+    def prearm_failure(self) -> str | None: ...
+
+    def estimate(self) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def to_local(self, world: np.ndarray) -> np.ndarray: ...
+
+    def to_geodetic(self, ned: np.ndarray) -> tuple[float, float, float]: ...
+
+    def origin_geodetic(self) -> tuple[float, float, float]: ...
+
+    def home_amsl(self) -> float: ...
+
+    def landed_state(self) -> int: ...
+
+    def system_status(self) -> int: ...
+
+    def extra_base_mode(self) -> int: ...
+
 
 _RATE_FIELDS = {
     _M.MAVLINK_MSG_ID_HEARTBEAT: "heartbeat",
@@ -83,7 +130,7 @@ class StreamSchedule:
         return min(times) if times else math.inf
 
 
-def heartbeat(v: VehicleCore) -> Message:
+def heartbeat(v: TelemetrySource) -> Message:
     base = _M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | v.extra_base_mode()
     if v.armed:
         base |= _M.MAV_MODE_FLAG_SAFETY_ARMED
@@ -114,7 +161,7 @@ _SENSORS = (
 )
 
 
-def sys_status(v: VehicleCore) -> Message:
+def sys_status(v: TelemetrySource) -> Message:
     present = _SENSORS
     present |= (
         _M.MAV_SYS_STATUS_SENSOR_VISION_POSITION if v.sim.indoor else _M.MAV_SYS_STATUS_SENSOR_GPS
@@ -144,7 +191,7 @@ def sys_status(v: VehicleCore) -> Message:
     )
 
 
-def battery_status(v: VehicleCore) -> Message:
+def battery_status(v: TelemetrySource) -> Message:
     b = v.battery
     cell_mv = min(65534, round(b.voltage / b.cells * 1000))
     cells = [cell_mv] * min(b.cells, 10) + [65535] * (10 - min(b.cells, 10))
@@ -166,7 +213,7 @@ def battery_status(v: VehicleCore) -> Message:
     )
 
 
-def local_position_ned(v: VehicleCore) -> Message | None:
+def local_position_ned(v: TelemetrySource) -> Message | None:
     if not v.position_valid():
         return None
     p, vel = v.estimate()
@@ -176,14 +223,14 @@ def local_position_ned(v: VehicleCore) -> Message | None:
     )
 
 
-def attitude(v: VehicleCore) -> Message:
+def attitude(v: TelemetrySource) -> Message:
     roll, pitch, _ = v.body.attitude()
     return _M.MAVLink_attitude_message(
         v.time_boot_ms(), roll, pitch, v.body.yaw, 0.0, 0.0, v.body.yaw_rate
     )
 
 
-def attitude_quaternion(v: VehicleCore) -> Message:
+def attitude_quaternion(v: TelemetrySource) -> Message:
     _, _, q = v.body.attitude()
     return _M.MAVLink_attitude_quaternion_message(
         v.time_boot_ms(),
@@ -198,7 +245,7 @@ def attitude_quaternion(v: VehicleCore) -> Message:
     )
 
 
-def global_position_int(v: VehicleCore) -> Message | None:
+def global_position_int(v: TelemetrySource) -> Message | None:
     if not v.position_valid():
         return None
     p, vel = v.estimate()
@@ -217,7 +264,7 @@ def global_position_int(v: VehicleCore) -> Message | None:
     )
 
 
-def gps_raw_int(v: VehicleCore) -> Message | None:
+def gps_raw_int(v: TelemetrySource) -> Message | None:
     if v.sim.indoor:
         return None
     p, _ = v.estimate()
@@ -239,11 +286,11 @@ def gps_raw_int(v: VehicleCore) -> Message | None:
     )
 
 
-def extended_sys_state(v: VehicleCore) -> Message:
+def extended_sys_state(v: TelemetrySource) -> Message:
     return _M.MAVLink_extended_sys_state_message(_M.MAV_VTOL_STATE_UNDEFINED, v.landed_state())
 
 
-def home_position(v: VehicleCore) -> Message | None:
+def home_position(v: TelemetrySource) -> Message | None:
     if v.home is None:
         return None
     h = v.home
@@ -266,7 +313,7 @@ def home_position(v: VehicleCore) -> Message | None:
     )
 
 
-def gps_global_origin(v: VehicleCore) -> Message | None:
+def gps_global_origin(v: TelemetrySource) -> Message | None:
     """The EKF origin (none for a vehicle on external vision only: it has no geodetic frame)."""
     if not v.gps or not v.gps_fixed:
         return None
@@ -279,7 +326,7 @@ def gps_global_origin(v: VehicleCore) -> Message | None:
     )
 
 
-def autopilot_version(v: VehicleCore) -> Message:
+def autopilot_version(v: TelemetrySource) -> Message:
     major, minor, patch = v.personality.version
     sw = (major << 24) | (minor << 16) | (patch << 8) | _M.FIRMWARE_VERSION_TYPE_OFFICIAL
     uid = 0x5349544C0000 + v.sysid
@@ -299,7 +346,7 @@ def autopilot_version(v: VehicleCore) -> Message:
     )
 
 
-BUILDERS: dict[int, Callable[[VehicleCore], Message | None]] = {
+BUILDERS: dict[int, Callable[[TelemetrySource], Message | None]] = {
     _M.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
     _M.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
     _M.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
