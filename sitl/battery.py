@@ -11,7 +11,7 @@ _CELL_FAILED_V = 2.5
 FAILED_FRACTION = 0.03
 
 
-class SimBattery:
+class BatteryCharge:
     """Charge state of one vehicle's battery."""
 
     def __init__(self, cfg: BatteryConfig) -> None:

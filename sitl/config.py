@@ -183,7 +183,7 @@ def resolve_signing_key(source: str) -> bytes:
     return hashlib.sha256(text.encode("utf-8")).digest()
 
 
-class SimOrigin(FrozenModel):
+class WorldOrigin(FrozenModel):
     """Geodetic position of the local NED origin (PX4 SITL's default field)."""
 
     lat_deg: Annotated[float, Field(ge=-90, le=90)] = 47.397742
@@ -209,7 +209,7 @@ class TelemetryRates(FrozenModel):
 class SimSection(FrozenModel):
     """Fleet-wide simulator settings."""
 
-    origin: SimOrigin = SimOrigin()
+    origin: WorldOrigin = WorldOrigin()
     rates: TelemetryRates = TelemetryRates()
     wind_ned_m_s: tuple[float, float, float] = Field(
         default=(0.0, 0.0, 0.0), description="steady wind, NED m/s"

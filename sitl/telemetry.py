@@ -16,7 +16,7 @@ import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
-from sitl.battery import SimBattery
+from sitl.battery import BatteryCharge
 from sitl.bodies import Body
 from sitl.config import TelemetryRates, VehicleSim
 from sitl.personality import Mode, Personality
@@ -31,7 +31,7 @@ class TelemetrySource(Protocol):
     personality: Personality
     sim: VehicleSim
     body: Body
-    battery: SimBattery
+    battery: BatteryCharge
     rng: np.random.Generator
     armed: bool
     mode: Mode

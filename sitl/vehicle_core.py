@@ -24,9 +24,9 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
 from sitl import telemetry
-from sitl.battery import SimBattery
+from sitl.battery import BatteryCharge
 from sitl.bodies import Body
-from sitl.config import SimOrigin, TelemetryRates, VehicleSim
+from sitl.config import TelemetryRates, VehicleSim, WorldOrigin
 from sitl.geo import geodetic_to_ned, ned_to_geodetic
 from sitl.personality import Behaviour, Mode, Personality
 from sitl.rc import RcModel
@@ -86,7 +86,7 @@ class VehicleCore(VehicleParams):
         body: Body,
         sim: VehicleSim,
         rates: TelemetryRates,
-        origin: SimOrigin,
+        origin: WorldOrigin,
         now: float,
         rng: np.random.Generator,
         events: EventSink | None = None,
@@ -103,7 +103,7 @@ class VehicleCore(VehicleParams):
         self._events = events
         self.boot_s = boot_s
         super().__init__(name, sysid, personality, sim)
-        self.battery = SimBattery(sim.battery)
+        self.battery = BatteryCharge(sim.battery)
         self.rc = RcModel(sim.rc) if sim.rc is not None else None
         self.timesync_answers = 0  # answers to our own TIMESYNC requests
         self._timesync_asked: set[int] = set()

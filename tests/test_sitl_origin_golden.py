@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
-from sitl.config import SimOrigin, SimSection
+from sitl.config import SimSection, WorldOrigin
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.geo import geodetic_to_ned
 from sitl.testing import as_received, run_for
@@ -55,7 +55,7 @@ def fleet_at(firmware: str, index: int) -> Fleet:
     lat, lon, alt = HOMES[firmware]
     east = geodetic_to_ned(lat, lon + 0.00005 * index, alt, lat, lon, alt)[1]
     spec = VehicleSpec("v", firmware, index + 1, "udpin:127.0.0.1:1", start_ne=(0.0, east))
-    sim = SimSection(origin=SimOrigin(lat_deg=lat, lon_deg=lon, alt_m=alt))
+    sim = SimSection(origin=WorldOrigin(lat_deg=lat, lon_deg=lon, alt_m=alt))
     return Fleet([spec], clock=ManualClock(), sim=sim, network=False)
 
 

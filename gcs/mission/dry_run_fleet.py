@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from gcs.config.mission import MissionConfig
 from gcs.config.sim import VehicleSimConfig
-from sitl.config import SimOrigin, SimSection, VehicleSim
+from sitl.config import SimSection, VehicleSim, WorldOrigin
 from sitl.fleet import Fleet, VehicleSpec
 from spacetime.clock import Clock
 
@@ -32,7 +32,7 @@ def sim_section(mission: MissionConfig) -> SimSection:
     sim = SimSection.model_validate(mission.sim.model_dump())
     site = mission.site
     if site.lat_deg is not None and site.lon_deg is not None and site.alt_amsl_m is not None:
-        origin = SimOrigin(lat_deg=site.lat_deg, lon_deg=site.lon_deg, alt_m=site.alt_amsl_m)
+        origin = WorldOrigin(lat_deg=site.lat_deg, lon_deg=site.lon_deg, alt_m=site.alt_amsl_m)
         sim = sim.model_copy(update={"origin": origin})
     return sim
 
