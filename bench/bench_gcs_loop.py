@@ -48,6 +48,8 @@ import yaml
 from pymavlink import mavutil
 
 from gcs.config.mission import load_mission
+from gcs.link.setpoints import FRAME as SETPOINT_FRAME
+from gcs.link.setpoints import VELOCITY_TYPE_MASK as VELOCITY_MASK
 from gcs.mission.dry_run_fleet import mission_fleet
 from gcs.mission.loop_stats import LoopFigures, LoopStats
 from gcs.mission.runner import TELEMETRY_RATES_HZ, MissionRunner, RunOptions
@@ -59,16 +61,6 @@ ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 RATE_HZ = 100.0
 WARMUP_S = 1.0  # bare loop: the first second (rate requests taking effect) is not measured
 GRID_SPACING_M = 2.0
-VELOCITY_MASK = (
-    M.POSITION_TARGET_TYPEMASK_X_IGNORE
-    | M.POSITION_TARGET_TYPEMASK_Y_IGNORE
-    | M.POSITION_TARGET_TYPEMASK_Z_IGNORE
-    | M.POSITION_TARGET_TYPEMASK_AX_IGNORE
-    | M.POSITION_TARGET_TYPEMASK_AY_IGNORE
-    | M.POSITION_TARGET_TYPEMASK_AZ_IGNORE
-    | M.POSITION_TARGET_TYPEMASK_YAW_IGNORE
-    | M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
-)
 
 
 @dataclass
@@ -330,7 +322,7 @@ def bare_run(path: Path, seconds: float, in_process: bool) -> Figures:
                                 msg.time_boot_ms,
                                 sysids[i],
                                 1,
-                                M.MAV_FRAME_LOCAL_NED,
+                                SETPOINT_FRAME,
                                 VELOCITY_MASK,
                                 0.0,
                                 0.0,

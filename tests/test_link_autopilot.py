@@ -20,16 +20,13 @@ from gcs.link import (
     LinkManager,
     PreconditionFailed,
     Px4Strategy,
+    UnknownStrategy,
     Vehicle,
     WrongAutopilot,
     strategy_for,
 )
-from gcs.link.autopilot import (
-    PRESTREAM_MIN_HZ,
-    PRESTREAM_S,
-    VELOCITY_TYPE_MASK,
-    velocity_setpoint,
-)
+from gcs.link.autopilot import PRESTREAM_MIN_HZ, PRESTREAM_S
+from gcs.link.setpoints import VELOCITY_TYPE_MASK, velocity_setpoint
 from spacetime.clock import ScaledClock
 from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, running_peer
 
@@ -49,7 +46,11 @@ def test_registry_keys_match_each_strategys_autopilot() -> None:
         assert cls.autopilot == key
         s = strategy_for(key)
         assert isinstance(s, cls)
-    assert strategy_for(_mav.MAV_AUTOPILOT_GENERIC) is None
+    unknown = strategy_for(_mav.MAV_AUTOPILOT_GENERIC)
+    assert isinstance(unknown, UnknownStrategy) and not isinstance(
+        unknown, tuple(STRATEGIES.values())
+    )
+    assert not unknown.flyable and all(cls.flyable for cls in STRATEGIES.values())
 
 
 def test_setpoint_timeouts_are_the_firmware_defaults() -> None:
@@ -112,7 +113,7 @@ def test_velocity_setpoint_fields() -> None:
     msg = velocity_setpoint(_FakeLink(), state, (1.0, -2.0, 0.5))  # type: ignore[arg-type]
     assert msg.type_mask == 3527 and msg.coordinate_frame == _mav.MAV_FRAME_LOCAL_NED
     assert (msg.vx, msg.vy, msg.vz) == (1.0, -2.0, 0.5) and msg.target_system == 3
-    with_rate = velocity_setpoint(_FakeLink(), state, (0, 0, 0), yaw_rate=0.3)  # type: ignore[arg-type]
+    with_rate = velocity_setpoint(_FakeLink(), state, (0, 0, 0), yaw_rate_rad_s=0.3)  # type: ignore[arg-type]
     assert not with_rate.type_mask & _mav.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
     assert with_rate.yaw_rate == pytest.approx(0.3)
     with pytest.raises(ValueError, match="'c'"):

@@ -253,7 +253,8 @@ def test_serial_device_link_over_a_pty() -> None:
                 )
                 os.write(master, hb.pack(pv.mav))
                 assert await _wait(clock, lambda: state.heartbeat is not None)
-                assert state.strategy is not None and state.strategy.name == "ardupilot"
+                assert state.heartbeat is not None
+                assert state.heartbeat.autopilot == _mav.MAV_AUTOPILOT_ARDUPILOTMEGA
                 link.send_heartbeat()
                 os.set_blocking(master, False)
                 data = b""

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from pymavlink import mavutil
 
 from gcs.link import LinkManager, ParamError, ParamPolicy, Vehicle
-from gcs.link.params import decode_param, encode_param
+from gcs.link.param_codec import decode_param, encode_param
 from spacetime.clock import ScaledClock
 from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, running_peer
 

@@ -12,13 +12,8 @@ import pytest
 from pymavlink import mavutil
 
 from gcs.link import LinkManager, ParamError, ParamPolicy, Vehicle, VehicleState
-from gcs.link.params import (
-    decode_param,
-    encode_param,
-    is_int_type,
-    param_encoding,
-    param_set,
-)
+from gcs.link.param_codec import decode_param, encode_param, is_int_type
+from gcs.link.params import param_set
 from gcs.link.vehicle_state import AutopilotVersion
 from spacetime.clock import ScaledClock
 from tests.test_link_params import FAST, INT32, REAL32, params_px4, with_vehicle
@@ -391,7 +386,7 @@ def test_a_value_with_an_index_past_the_count_is_not_part_of_the_list() -> None:
 def test_the_encoding_follows_the_vehicles_capabilities(capability: int, encoding: str) -> None:
     state = VehicleState("alpha", 1)
     state.version = AutopilotVersion(capability, 0, 0, 0, 0, 0, 0.0)
-    assert param_encoding(state) == encoding
+    assert state.param_encoding == encoding
 
 
 def test_a_write_waits_for_its_own_name_even_when_another_arrives_alone() -> None:

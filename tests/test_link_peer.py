@@ -20,7 +20,7 @@ from typing import Any
 
 from pymavlink import mavutil
 
-from gcs.link.params import encode_param
+from gcs.link.param_codec import encode_param
 
 _mav = mavutil.mavlink
 LOCALHOST = "127.0.0.1"

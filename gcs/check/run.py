@@ -36,6 +36,7 @@ from gcs.link import (
     ParamPolicy,
     Vehicle,
     VehicleState,
+    attach_strategy,
     param_read,
     request_message,
 )
@@ -127,6 +128,7 @@ async def _find(
     candidates = [v.state] if adopted is None else [v.state, adopted]
     if await wait_until(clock, lambda: any(_heard(s, clock, t) for s in candidates), t):
         probe.state = next(s for s in candidates if _heard(s, clock, t))
+        attach_strategy(probe.state)  # its parameter encoding, if AUTOPILOT_VERSION is silent
         return
     strangers = [s for s in link.unknown_systems if (link.url, s) not in claimed]
     if len(strangers) == 1:
@@ -135,6 +137,7 @@ async def _find(
         state = link.vehicles.get(sysid) or link.attach(sysid, v.name)
         if await wait_until(clock, lambda: _heard(state, clock, t), t):
             probe.state = state
+            attach_strategy(state)
             return
     heard = sorted(link.unknown_systems)
     extra = f"; heard system id(s) {heard} there instead" if heard else ""

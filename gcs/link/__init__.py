@@ -2,7 +2,8 @@
 
 Entry points: ``LinkManager`` (one ``Link`` per distinct URL, ``Vehicle`` handles by name),
 ``Link`` (one socket or serial port), ``VehicleState`` (telemetry), ``send_command`` (the request
-primitive), ``Px4Strategy`` / ``ArduPilotStrategy`` (everything autopilot-specific).
+primitive), ``Px4Strategy`` / ``ArduPilotStrategy`` (everything autopilot-specific;
+``UnknownStrategy`` for an autopilot we cannot fly), ``velocity_setpoint`` (the setpoint stream).
 """
 
 from gcs.link.autopilot import (
@@ -10,8 +11,9 @@ from gcs.link.autopilot import (
     ArduPilotStrategy,
     AutopilotStrategy,
     Px4Strategy,
+    UnknownStrategy,
+    attach_strategy,
     strategy_for,
-    velocity_setpoint,
 )
 from gcs.link.commands import CommandPolicy, request_message, send_command, set_message_interval
 from gcs.link.connection import GCS_COMPID, GCS_SYSID, Link
@@ -29,6 +31,7 @@ from gcs.link.errors import (
 )
 from gcs.link.manager import LinkManager
 from gcs.link.params import ParamPolicy, param_list, param_read, param_set
+from gcs.link.setpoints import VelocitySetpoint, velocity_setpoint
 from gcs.link.signing import SigningConfig, SigningKey
 from gcs.link.vehicle import Vehicle
 from gcs.link.vehicle_state import VehicleState
@@ -54,10 +57,13 @@ __all__ = [
     "SigningConfig",
     "SigningKey",
     "SigningKeyError",
+    "UnknownStrategy",
     "Vehicle",
     "VehicleNotFound",
     "VehicleState",
+    "VelocitySetpoint",
     "WrongAutopilot",
+    "attach_strategy",
     "param_list",
     "param_read",
     "param_set",

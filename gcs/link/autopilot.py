@@ -1,28 +1,32 @@
 """Autopilot strategies: everything that differs between PX4 and ArduPilot, in one place.
 
-The HEARTBEAT's ``autopilot`` field picks the strategy (``STRATEGIES``). Each owns all of its
-mode numbers (no mode number appears anywhere else in the GCS), decodes the mode name from a
-heartbeat, and implements the flight procedures the mission runs: arm, disarm, takeoff, entering
-offboard/guided control, land, hold, return to launch. It also exposes the setpoint timeout after
-which the autopilot gives up on our setpoint stream, so the caller can pick its stream rate.
+The HEARTBEAT's ``autopilot`` field picks the strategy (``STRATEGIES``); ``attach_strategy``
+puts it on the vehicle's state where the vehicle is validated, after the heartbeat is heard.
+Each owns all of its mode numbers (no mode number appears anywhere else in the GCS), decodes the
+mode name from a heartbeat, and implements the flight procedures the mission runs: arm, disarm,
+takeoff, entering offboard/guided control, land, hold, return to launch. It also exposes the
+setpoint timeout after which the autopilot gives up on our setpoint stream, so the caller can
+pick its stream rate.
 
-Also here: the velocity setpoint builder (SET_POSITION_TARGET_LOCAL_NED, velocity-only).
+An autopilot we cannot fly gets ``UnknownStrategy``, a null object whose capabilities are the
+safe ones: not ``flyable``, and every procedure refused (``WrongAutopilot``) before anything is
+sent. It is never treated as PX4 or ArduPilot.
 """
 
 from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar, Literal
+from collections.abc import Mapping
+from typing import Any, ClassVar, Literal, NoReturn
 
-import numpy as np
 from pymavlink import mavutil
 
-from gcs.link.commands import CommandPolicy, send_command
+from gcs.link.commands import CommandPolicy, request_message, send_command
 from gcs.link.connection import Link
 from gcs.link.errors import ModeChangeFailed, PreconditionFailed, WrongAutopilot
-from gcs.link.params import Encoding
+from gcs.link.param_codec import Encoding
+from gcs.link.params import param_read
 from gcs.link.vehicle_state import VehicleState
 from gcs.link.waiting import wait_until
 
@@ -42,61 +46,12 @@ STREAM_WAIT_S = 3.0
 FORCE_ARM_DISARM = 21196
 """MAV_CMD_COMPONENT_ARM_DISARM param2 that overrides checks (both autopilots use it)."""
 
-# Velocity-only setpoint: ignore position, acceleration and yaw; yaw rate only when given.
-VELOCITY_TYPE_MASK = (
-    _mav.POSITION_TARGET_TYPEMASK_X_IGNORE
-    | _mav.POSITION_TARGET_TYPEMASK_Y_IGNORE
-    | _mav.POSITION_TARGET_TYPEMASK_Z_IGNORE
-    | _mav.POSITION_TARGET_TYPEMASK_AX_IGNORE
-    | _mav.POSITION_TARGET_TYPEMASK_AY_IGNORE
-    | _mav.POSITION_TARGET_TYPEMASK_AZ_IGNORE
-    | _mav.POSITION_TARGET_TYPEMASK_YAW_IGNORE
-    | _mav.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
-)
-VELOCITY_YAW_RATE_TYPE_MASK = VELOCITY_TYPE_MASK & ~_mav.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
-
-
-def velocity_setpoint(
-    link: Link,
-    state: VehicleState,
-    velocity_ned: Sequence[float] | np.ndarray,
-    yaw_rate: float | None = None,
-    time_boot_ms: int = 0,
-) -> Any:
-    """SET_POSITION_TARGET_LOCAL_NED commanding ``velocity_ned`` (m/s) in MAV_FRAME_LOCAL_NED."""
-    if np.shape(velocity_ned) != (3,):
-        raise ValueError(
-            f"vehicle {state.name!r}: velocity_ned must have shape (3,), "
-            f"got {np.shape(velocity_ned)}"
-        )
-    vn, ve, vd = (float(v) for v in velocity_ned)
-    if not all(math.isfinite(v) for v in (vn, ve, vd)):
-        raise ValueError(f"vehicle {state.name!r}: non-finite velocity setpoint {velocity_ned}")
-    mask = VELOCITY_TYPE_MASK if yaw_rate is None else VELOCITY_YAW_RATE_TYPE_MASK
-    return link.mav.set_position_target_local_ned_encode(
-        time_boot_ms & 0xFFFFFFFF,
-        state.sysid,
-        state.compid,
-        _mav.MAV_FRAME_LOCAL_NED,
-        mask,
-        0.0,
-        0.0,
-        0.0,
-        vn,
-        ve,
-        vd,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0 if yaw_rate is None else float(yaw_rate),
-    )
-
 
 class AutopilotStrategy(ABC):
     """What the GCS does differently per autopilot. One instance per vehicle."""
 
-    autopilot: ClassVar[int]
+    autopilot: int
+    """HEARTBEAT.autopilot of the firmware this strategy flies."""
     name: ClassVar[str]
     """The mission file's spelling (``px4``, ``ardupilot``)."""
     param_encoding: ClassVar[Encoding]
@@ -109,6 +64,8 @@ class AutopilotStrategy(ABC):
     """The mode in which the vehicle lands where it is (AUTO.LAND, LAND)."""
     takeoff_param7_amsl: ClassVar[bool]
     """NAV_TAKEOFF param7 is an altitude above mean sea level (PX4); else above home (ArduPilot)."""
+    flyable: ClassVar[bool] = True
+    """The GCS can fly this autopilot (``UnknownStrategy``: no, and it refuses every procedure)."""
 
     def __init__(self, policy: CommandPolicy | None = None) -> None:
         self.policy = policy or CommandPolicy()
@@ -124,8 +81,6 @@ class AutopilotStrategy(ABC):
         return self._setpoint_timeout
 
     async def refresh_setpoint_timeout(self, link: Link, state: VehicleState) -> float:
-        from gcs.link.params import param_read
-
         pv = await param_read(link, state, self.setpoint_timeout_param)
         self._setpoint_timeout = float(pv.value)
         return self._setpoint_timeout
@@ -213,8 +168,6 @@ class AutopilotStrategy(ABC):
         if reference == "home" and not self.takeoff_param7_amsl:
             return float(altitude)
         if state.home is None:
-            from gcs.link.commands import request_message
-
             await request_message(link, state, _mav.MAVLINK_MSG_ID_HOME_POSITION)
         if state.home is None:
             raise PreconditionFailed(state.name, "takeoff: home position unknown")
@@ -485,7 +438,101 @@ STRATEGIES_BY_NAME: dict[str, type[AutopilotStrategy]] = {s.name: s for s in STR
 """The mission file's ``autopilot:`` value -> strategy class."""
 
 
-def strategy_for(autopilot: int) -> AutopilotStrategy | None:
-    """A fresh strategy for a HEARTBEAT's ``autopilot`` field; ``None`` if we cannot fly it."""
+# --------------------------------------------------------------------------------------------
+class UnknownStrategy(AutopilotStrategy):
+    """An autopilot the GCS cannot fly (neither PX4 nor ArduPilot): the null object.
+
+    Its telemetry still reads (modes by number, integer parameters C-cast, as MAVLink's default);
+    every procedure raises ``WrongAutopilot`` naming the vehicle before a packet is sent.
+    """
+
+    name = "unknown"
+    param_encoding = "c_cast"
+    default_setpoint_timeout = 0.0
+    """No setpoint stream is ever started, so none can time out."""
+    setpoint_timeout_param = ""
+    external_mode = ""
+    """No mode of an unknown autopilot follows our setpoints (no decoded mode is empty)."""
+    land_mode = ""
+    takeoff_param7_amsl = False
+    flyable = False
+
+    def __init__(self, autopilot: int, policy: CommandPolicy | None = None) -> None:
+        super().__init__(policy)
+        self.autopilot = autopilot
+
+    @property
+    def modes(self) -> Mapping[str, Any]:
+        return {}
+
+    def decode_mode(self, base_mode: int, custom_mode: int) -> str:
+        return f"custom {custom_mode}"
+
+    def custom_mode(self, mode: str) -> NoReturn:
+        raise ValueError(f"autopilot {self.autopilot}: no mode {mode!r} known (not PX4/ArduPilot)")
+
+    def set_mode_params(self, mode: str) -> NoReturn:
+        self.custom_mode(mode)
+
+    def require(self, state: VehicleState) -> NoReturn:
+        hb = state.heartbeat
+        found = hb.autopilot_name if hb is not None else "nothing (no heartbeat yet)"
+        raise WrongAutopilot(state.name, "px4 or ardupilot", found)
+
+    async def refresh_setpoint_timeout(self, link: Link, state: VehicleState) -> float:
+        self.require(state)
+
+    async def set_mode(self, link: Link, state: VehicleState, mode: str) -> None:
+        self.require(state)
+
+    async def arm(self, link: Link, state: VehicleState, force: bool = False) -> None:
+        self.require(state)
+
+    async def disarm(self, link: Link, state: VehicleState, force: bool = False) -> None:
+        self.require(state)
+
+    async def takeoff(
+        self,
+        link: Link,
+        state: VehicleState,
+        altitude: float | None,
+        reference: TakeoffReference = "home",
+    ) -> None:
+        self.require(state)
+
+    async def start_offboard(self, link: Link, state: VehicleState) -> None:
+        self.require(state)
+
+    async def land(self, link: Link, state: VehicleState) -> None:
+        self.require(state)
+
+    async def hold(self, link: Link, state: VehicleState) -> None:
+        self.require(state)
+
+    async def return_to_launch(self, link: Link, state: VehicleState) -> None:
+        self.require(state)
+
+
+def strategy_for(autopilot: int) -> AutopilotStrategy:
+    """A fresh strategy for a HEARTBEAT's ``autopilot`` field (``UnknownStrategy`` if we cannot
+    fly it)."""
     cls = STRATEGIES.get(autopilot)
-    return cls() if cls is not None else None
+    return cls() if cls is not None else UnknownStrategy(autopilot)
+
+
+def attach_strategy(state: VehicleState) -> AutopilotStrategy:
+    """The strategy of the autopilot ``state``'s HEARTBEAT names, attached to ``state``.
+
+    Called where a vehicle is validated, after its heartbeat is heard; the one attached earlier
+    is kept while the heartbeat still names the same autopilot (it holds what was read from the
+    vehicle, such as its setpoint timeout). ``PreconditionFailed`` before any heartbeat.
+    """
+    hb = state.heartbeat
+    if hb is None:
+        raise PreconditionFailed(state.name, "no heartbeat from the autopilot yet")
+    current = state.strategy
+    if isinstance(current, AutopilotStrategy) and current.autopilot == hb.autopilot:
+        return current
+    fresh = strategy_for(hb.autopilot)
+    state.strategy = fresh
+    return fresh

@@ -5,7 +5,7 @@ command id from that vehicle, resends with ``confirmation`` incremented when an 
 out, keeps waiting while the vehicle answers MAV_RESULT_IN_PROGRESS, and raises
 ``CommandDenied`` (carrying the MAV_RESULT) or ``CommandTimeout``. One command id is in flight
 per vehicle at a time, since a COMMAND_ACK names only the command, not the request.
-The parameter protocol lives in ``gcs.link.params`` and is re-exported here.
+The parameter protocol lives in ``gcs.link.params``.
 """
 
 from __future__ import annotations
@@ -21,22 +21,12 @@ from pymavlink import mavutil
 
 from gcs.link.connection import Link
 from gcs.link.errors import CommandDenied, CommandTimeout
-from gcs.link.params import ParamPolicy, param_list, param_read, param_set
 from gcs.link.vehicle_state import VehicleState
 from gcs.link.waiting import MessageWaiter
 
 _mav = mavutil.mavlink
 
-__all__ = [
-    "CommandPolicy",
-    "ParamPolicy",
-    "param_list",
-    "param_read",
-    "param_set",
-    "request_message",
-    "send_command",
-    "set_message_interval",
-]
+__all__ = ["CommandPolicy", "request_message", "send_command", "set_message_interval"]
 
 
 @dataclass(frozen=True)

@@ -1,49 +1,26 @@
 """The MAVLink parameter protocol: read, set (confirmed by PARAM_VALUE), list (gap-filling).
 
-PARAM_VALUE and PARAM_SET carry every value in one float field. How an integer parameter fits
-in it depends on the autopilot: PX4 copies the integer's bytes into the float
-(MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE), ArduPilot converts the number to float
-(MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST). The vehicle's AUTOPILOT_VERSION capabilities decide
-when known, else its autopilot strategy's convention.
-
-Known limit of bytewise encoding through Python floats: integers whose bit pattern is a
-signalling NaN (0x7F800001..0x7FBFFFFF and the same with the sign bit) may not survive the
-float32 -> float64 -> float32 trip; no PX4 parameter uses such values.
+How a value fits in the protocol's one float field is ``gcs.link.param_codec``; the vehicle's
+integer encoding is ``VehicleState.param_encoding`` (its capabilities, else its autopilot's).
 """
 
 from __future__ import annotations
 
-import math
-import struct
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
-
-from pymavlink import mavutil
+from typing import TYPE_CHECKING
 
 from gcs.link.errors import ParamError
+from gcs.link.param_codec import encode_param, same_value
 from gcs.link.vehicle_state import ParamValue, VehicleState
 from gcs.link.waiting import MessageWaiter
 
 if TYPE_CHECKING:
     from gcs.link.connection import Link
 
-_mav = mavutil.mavlink
-
-Encoding = Literal["bytewise", "c_cast"]
 Progress = Callable[[int, int], None]
 """``progress(received, total)``; ``total`` is 0 until the vehicle has said how many."""
 
-_INT_FORMATS: dict[int, str] = {
-    _mav.MAV_PARAM_TYPE_UINT8: "B",
-    _mav.MAV_PARAM_TYPE_INT8: "b",
-    _mav.MAV_PARAM_TYPE_UINT16: "H",
-    _mav.MAV_PARAM_TYPE_INT16: "h",
-    _mav.MAV_PARAM_TYPE_UINT32: "I",
-    _mav.MAV_PARAM_TYPE_INT32: "i",
-}
-_WIDE_INTS = frozenset({_mav.MAV_PARAM_TYPE_UINT64, _mav.MAV_PARAM_TYPE_INT64})
-_FLOATS = frozenset({_mav.MAV_PARAM_TYPE_REAL32, _mav.MAV_PARAM_TYPE_REAL64})
 PARAM_ID_LEN = 16
 
 
@@ -64,69 +41,11 @@ class ParamPolicy:
 DEFAULT_PARAM_POLICY = ParamPolicy()
 
 
-def is_int_type(param_type: int) -> bool:
-    return param_type in _INT_FORMATS or param_type in _WIDE_INTS
-
-
-def param_encoding(state: VehicleState) -> Encoding:
-    """Which integer encoding ``state``'s vehicle uses (capabilities first, then autopilot)."""
-    v = state.version
-    if v is not None:
-        if v.has_capability(_mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE):
-            return "bytewise"
-        if v.has_capability(_mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST):
-            return "c_cast"
-    if state.strategy is not None:
-        return state.strategy.param_encoding
-    return "c_cast"
-
-
-def encode_param(value: float, param_type: int, encoding: Encoding) -> float:
-    """The float to put in PARAM_SET.param_value for ``value`` of ``param_type``."""
-    if param_type in _FLOATS:
-        return float(value)
-    if not is_int_type(param_type):
-        raise ValueError(f"unknown MAV_PARAM_TYPE {param_type}")
-    if not float(value).is_integer():
-        raise ValueError(f"{value!r} is not an integer (parameter type {param_type})")
-    ivalue = int(value)
-    fmt = _INT_FORMATS.get(param_type)
-    if encoding == "c_cast" or fmt is None:
-        return float(ivalue)
-    try:
-        raw = struct.pack("<" + fmt, ivalue).ljust(4, b"\0")
-    except struct.error:
-        raise ValueError(f"{ivalue} does not fit parameter type {param_type}") from None
-    return float(struct.unpack("<f", raw)[0])
-
-
-def decode_param(wire: float, param_type: int, state: VehicleState | Encoding) -> int | float:
-    """The value a PARAM_VALUE.param_value field carries (int for integer types)."""
-    if param_type in _FLOATS or not is_int_type(param_type):
-        return float(wire)
-    encoding = state if isinstance(state, str) else param_encoding(state)
-    fmt = _INT_FORMATS.get(param_type)
-    if encoding == "c_cast" or fmt is None:
-        return round(wire) if math.isfinite(wire) else 0
-    raw = struct.pack("<f", wire)
-    size = struct.calcsize(fmt)
-    return int(struct.unpack("<" + fmt, raw[:size])[0])
-
-
 def _check_name(state: VehicleState, name: str) -> bytes:
     b = name.encode("ascii", "strict")
     if not 0 < len(b) <= PARAM_ID_LEN:
         raise ParamError(state.name, name, f"names are 1..{PARAM_ID_LEN} ASCII characters")
     return b
-
-
-def _same(a: float, b: float, param_type: int) -> bool:
-    if is_int_type(param_type):
-        return int(a) == int(b)
-    # the value travelled as a float32: compare at that precision
-    fa = struct.unpack("<f", struct.pack("<f", a))[0]
-    fb = struct.unpack("<f", struct.pack("<f", b))[0]
-    return bool(fa == fb or (math.isnan(fa) and math.isnan(fb)))
 
 
 async def param_read(
@@ -168,9 +87,8 @@ async def param_set(
     if param_type is None:
         cached = state.params.get(name)
         param_type = cached.type if cached else (await param_read(link, state, name)).type
-    encoding = param_encoding(state)
     try:
-        wire = encode_param(value, param_type, encoding)
+        wire = encode_param(value, param_type, state.param_encoding)
     except ValueError as e:
         raise ParamError(state.name, name, str(e)) from None
     with MessageWaiter(link, state, "PARAM_VALUE", lambda m: _pid(m) == name) as waiter:
@@ -182,7 +100,7 @@ async def param_set(
             if await waiter.wait(policy.timeout) is None:
                 continue
             got = state.params[name]
-            if not _same(float(got.value), float(value), param_type):
+            if not same_value(float(got.value), float(value), param_type):
                 raise ParamError(state.name, name, f"wrote {value!r}, vehicle holds {got.value!r}")
             return got
     raise ParamError(state.name, name, f"no PARAM_VALUE after {policy.attempts} writes")

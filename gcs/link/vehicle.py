@@ -16,12 +16,13 @@ from gcs.link.autopilot import (
     STRATEGIES_BY_NAME,
     AutopilotStrategy,
     TakeoffReference,
-    velocity_setpoint,
+    attach_strategy,
 )
 from gcs.link.commands import DEFAULT_POLICY, CommandPolicy
 from gcs.link.connection import Link
 from gcs.link.errors import VehicleNotFound, WrongAutopilot
 from gcs.link.params import DEFAULT_PARAM_POLICY, ParamPolicy, Progress
+from gcs.link.setpoints import velocity_setpoint
 from gcs.link.vehicle_state import ParamValue, VehicleState
 from gcs.link.waiting import wait_until
 
@@ -49,14 +50,18 @@ class Vehicle:
 
     @property
     def strategy(self) -> AutopilotStrategy:
-        """The strategy chosen from the heartbeat; checks it against the mission's autopilot."""
+        """The strategy of the autopilot the heartbeat names, validated against the mission's.
+
+        This is where the vehicle is validated: the strategy is attached to its state here
+        (``attach_strategy``), and an autopilot we cannot fly is refused (``WrongAutopilot``).
+        """
         s = self.state
         if s.heartbeat is None:
             raise VehicleNotFound(
                 self.name, f"no heartbeat on {self.link.url} (sysid {self.sysid})"
             )
-        found = s.strategy
-        if found is None:
+        found = attach_strategy(s)
+        if not found.flyable:
             raise WrongAutopilot(
                 self.name, self.expected_autopilot or "px4 or ardupilot", s.heartbeat.autopilot_name
             )
@@ -93,12 +98,12 @@ class Vehicle:
     def send_velocity(
         self,
         velocity_ned: Sequence[float] | np.ndarray,
-        yaw_rate: float | None = None,
+        yaw_rate_rad_s: float | None = None,
         time_boot_ms: int = 0,
     ) -> None:
         """One velocity setpoint (m/s, local NED); stream it above the strategy's rate."""
         self.link.send(
-            velocity_setpoint(self.link, self.state, velocity_ned, yaw_rate, time_boot_ms),
+            velocity_setpoint(self.link, self.state, velocity_ned, yaw_rate_rad_s, time_boot_ms),
             self.state,
         )
 

@@ -3,6 +3,10 @@
 ``VehicleState`` is plain data plus one explicit ``{message type: handler}`` table
 (``HANDLERS``); the link routes each packet from the vehicle's system id here. Times are clock
 seconds (``spacetime.clock``) at arrival, so staleness checks scale with a sped-up clock.
+
+The handlers store data only. The autopilot strategy that names the modes is not chosen here:
+it is attached where the vehicle is validated, after its HEARTBEAT is heard
+(``gcs.link.autopilot.attach_strategy``); until then ``strategy`` is ``UNIDENTIFIED``.
 """
 
 from __future__ import annotations
@@ -11,13 +15,12 @@ import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 from pymavlink import mavutil
 
-if TYPE_CHECKING:
-    from gcs.link.autopilot import AutopilotStrategy
+from gcs.link.param_codec import Encoding, decode_param, encoding_for
 
 _mav = mavutil.mavlink
 
@@ -33,6 +36,36 @@ def enum_name(enum: str, value: int) -> str:
     """Name of ``value`` in the MAVLink enum ``enum``; the number when unknown."""
     entry = _mav.enums.get(enum, {}).get(value)
     return entry.name if entry is not None else f"{enum} {value}"
+
+
+class AutopilotIdentity(Protocol):
+    """What the telemetry needs of the vehicle's autopilot strategy (``gcs.link.autopilot``)."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def param_encoding(self) -> Encoding:
+        """How integer parameters travel when AUTOPILOT_VERSION does not say."""
+        ...
+
+    def decode_mode(self, base_mode: int, custom_mode: int) -> str:
+        """Mode name from HEARTBEAT.base_mode/custom_mode."""
+        ...
+
+
+@dataclass(frozen=True)
+class Unidentified:
+    """The strategy of a vehicle not validated yet: modes by number, integers C-cast."""
+
+    name: str = "unidentified"
+    param_encoding: Encoding = "c_cast"
+
+    def decode_mode(self, base_mode: int, custom_mode: int) -> str:
+        return f"custom {custom_mode}"
+
+
+UNIDENTIFIED = Unidentified()
 
 
 @dataclass(frozen=True)
@@ -238,7 +271,8 @@ class VehicleState:
     sysid: int
     compid: int = _mav.MAV_COMP_ID_AUTOPILOT1
     heartbeat: Heartbeat | None = None
-    strategy: AutopilotStrategy | None = None
+    strategy: AutopilotIdentity = UNIDENTIFIED
+    """Attached on validation (``gcs.link.autopilot.attach_strategy``), never by a handler."""
     position: LocalPosition | None = None
     attitude: Attitude | None = None
     battery: Battery | None = None
@@ -268,9 +302,13 @@ class VehicleState:
         hb = self.heartbeat
         if hb is None:
             return "UNKNOWN"
-        if self.strategy is None:
-            return f"custom {hb.custom_mode}"
         return self.strategy.decode_mode(hb.base_mode, hb.custom_mode)
+
+    @property
+    def param_encoding(self) -> Encoding:
+        """How this vehicle's integer parameters travel: its capabilities, else its autopilot's."""
+        v = self.version
+        return encoding_for(None if v is None else v.capabilities, self.strategy.param_encoding)
 
     @property
     def landed_state_name(self) -> str:
@@ -331,10 +369,6 @@ def _on_heartbeat(s: VehicleState, m: Any, now: float) -> None:
     ):
         return
     s.compid = m.get_srcComponent()
-    if s.heartbeat is None or s.heartbeat.autopilot != m.autopilot:
-        from gcs.link.autopilot import strategy_for
-
-        s.strategy = strategy_for(m.autopilot)
     s.heartbeat = Heartbeat(
         autopilot=m.autopilot,
         type=m.type,
@@ -457,13 +491,11 @@ def _on_autopilot_version(s: VehicleState, m: Any, now: float) -> None:
 
 
 def _on_param_value(s: VehicleState, m: Any, now: float) -> None:
-    from gcs.link.params import decode_param
-
     name = m.param_id if isinstance(m.param_id, str) else bytes(m.param_id).decode()
     name = name.rstrip("\x00")
     s.params[name] = ParamValue(
         name=name,
-        value=decode_param(m.param_value, m.param_type, s),
+        value=decode_param(m.param_value, m.param_type, s.param_encoding),
         type=m.param_type,
         index=m.param_index,
         count=m.param_count,

@@ -118,7 +118,7 @@ def _telemetry(fl: Flight, offset: float, sysids: dict[int, str]) -> dict[str, _
             if sysid not in strategies:
                 strategies[sysid] = strategy_for(msg.autopilot)
             st = strategies[sysid]
-            mode = st.decode_mode(msg.base_mode, msg.custom_mode) if st else str(msg.custom_mode)
+            mode = st.decode_mode(msg.base_mode, msg.custom_mode)
             armed = bool(msg.base_mode & _M.MAV_MODE_FLAG_SAFETY_ARMED)
             if not tel.mode or tel.mode[-1][1:] != (mode, armed):
                 tel.mode.append((t, mode, armed))
