@@ -24,7 +24,8 @@ from gcs.check.model import Verdict
 from gcs.check.report import CheckReport, audit_passes, exit_status, failure_rows
 from gcs.check.run import CheckPolicy, CheckSession, run_check
 from gcs.config.mission import MissionConfig, load_mission
-from gcs.link import LinkManager, ParamPolicy, SigningKey
+from gcs.config.signing import SigningKey
+from gcs.link import LinkManager, ParamPolicy
 from gcs.mission.dry_run_fleet import mission_fleet, sim_section, vehicle_sim
 from sitl.fleet import Fleet, VehicleSpec
 from sitl.testing import free_udp_ports

@@ -142,7 +142,8 @@ def test_parameters_and_version_against_the_simulator() -> None:
 
 @pytest.mark.parametrize("same_key", [True, False])
 def test_signed_link_against_a_signing_vehicle(same_key: bool) -> None:
-    from gcs.link import CommandPolicy, CommandTimeout, SigningKey
+    from gcs.config.signing import SigningKey
+    from gcs.link import CommandPolicy, CommandTimeout
 
     secret = bytes(range(32))
     ours = SigningKey(secret if same_key else bytes(range(1, 33)))

@@ -16,13 +16,14 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 from pymavlink import mavutil
 
+from gcs.config.link_guard import LinkGuardConfig
 from gcs.config.mission import MissionConfig
-from gcs.link import Link, SigningConfig, SigningKey
+from gcs.config.signing import SigningConfig, SigningKey
+from gcs.link import Link
 from gcs.link.peers import (
     MAX_SOURCES,
     OTHERS,
     PENDING_S,
-    LinkGuardConfig,
     Offer,
     PeerTable,
     heartbeat_sysids,

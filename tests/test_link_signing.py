@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 from pymavlink import mavutil
 
-from gcs.link import LinkManager, SigningConfig, SigningKey, SigningKeyError
+from gcs.config.signing import SigningConfig, SigningKey, SigningKeyError
+from gcs.link import LinkManager
 from gcs.link.signing import is_signed, signing_timestamp, verify_signature
 from spacetime.clock import ScaledClock
 from tests.test_link_peer import PeerVehicle, free_udp_port, running_peer

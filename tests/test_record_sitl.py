@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
-from gcs.link import GCS_SYSID, LinkManager, SigningConfig
+from gcs.config.signing import SigningConfig
+from gcs.link import GCS_SYSID, LinkManager
 from gcs.record.flight_folder import FlightFolder
 from gcs.record.mavframe import parse_header
 from gcs.record.tlog import read_tlog_raw

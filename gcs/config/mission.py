@@ -18,14 +18,14 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from gcs.config.battery import BatteryPack
+from gcs.config.link_guard import LinkGuardConfig
 from gcs.config.mocap import MocapConfig
 from gcs.config.rc import RcConfig
 from gcs.config.safety import SafetyParams
+from gcs.config.signing import SigningConfig
 from gcs.config.sim import SimConfig, VehicleSimConfig
 from gcs.config.site import GeodeticStart, SiteConfig
 from gcs.geo import Geodetic, geodetic_to_ned
-from gcs.link.peers import LinkGuardConfig
-from gcs.link.signing import SigningConfig
 from gcs.swarm.overrides import controller_params, validate_swarm_overrides
 from gcs.swarm.params import ControllerParams
 from spacetime.loader import FrozenModel, load_yaml_model, relative_to_file

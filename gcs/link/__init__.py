@@ -25,14 +25,13 @@ from gcs.link.errors import (
     ModeChangeFailed,
     ParamError,
     PreconditionFailed,
-    SigningKeyError,
+    SigningFailed,
     VehicleNotFound,
     WrongAutopilot,
 )
 from gcs.link.manager import LinkManager
 from gcs.link.params import ParamPolicy, param_list, param_read, param_set
 from gcs.link.setpoints import VelocitySetpoint, velocity_setpoint
-from gcs.link.signing import SigningConfig, SigningKey
 from gcs.link.vehicle import Vehicle
 from gcs.link.vehicle_state import VehicleState
 
@@ -54,9 +53,7 @@ __all__ = [
     "ParamPolicy",
     "PreconditionFailed",
     "Px4Strategy",
-    "SigningConfig",
-    "SigningKey",
-    "SigningKeyError",
+    "SigningFailed",
     "UnknownStrategy",
     "Vehicle",
     "VehicleNotFound",

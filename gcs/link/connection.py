@@ -31,16 +31,18 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink import mavutil
 
+from gcs.config.link_guard import LinkGuardConfig
+from gcs.config.signing import unsigned_allowance
 from gcs.link.errors import LinkOpenError, VehicleNotFound
-from gcs.link.peers import DEFAULT_GUARD, Addr, LinkGuardConfig, Offer, PeerTable, RateAlarm
+from gcs.link.peers import DEFAULT_GUARD, Addr, Offer, PeerTable, RateAlarm
 from gcs.link.peers import OTHERS as _OTHERS
 from gcs.link.peers import heartbeat_sysids as _heartbeat_sysids
-from gcs.link.signing import SignatureVerifier, Verdict, unsigned_allowance
+from gcs.link.signing import SignatureVerifier, Verdict, signing_timestamp
 from gcs.link.vehicle_state import VehicleState
 from spacetime.clock import Clock
 
 if TYPE_CHECKING:
-    from gcs.link.signing import SigningKey
+    from gcs.config.signing import SigningKey
 
 _mav = mavutil.mavlink
 log = logging.getLogger(__name__)
@@ -479,8 +481,6 @@ class Link:
         (or replayed), and unsigned ones except RADIO_STATUS and what ``accept_unsigned`` names
         (``True``: every unsigned packet, for a migration). From now on a vehicle's address is
         pinned and re-pinned on signed HEARTBEATs only."""
-        from gcs.link.signing import signing_timestamp
-
         if not 0 <= link_id <= 255:
             raise ValueError(f"link {self.url}: signing link_id must be 0..255, got {link_id}")
         with self._lock:
@@ -498,8 +498,6 @@ class Link:
 
     def send_setup_signing(self, vehicle: VehicleState, key: SigningKey) -> None:
         """Give ``vehicle`` our key (SETUP_SIGNING); this packet never reaches a tap or a log."""
-        from gcs.link.signing import signing_timestamp
-
         msg = self.mav.setup_signing_encode(
             vehicle.sysid,
             vehicle.compid,

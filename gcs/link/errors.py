@@ -116,5 +116,6 @@ class PreconditionFailed(LinkError):
         self.detail = detail
 
 
-class SigningKeyError(LinkError):
-    """A signing key could not be read; the message never contains the key itself."""
+class SigningFailed(LinkError):
+    """Signing could not start: the mission's key could not be read (the message never holds
+    the key itself)."""

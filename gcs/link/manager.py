@@ -10,9 +10,11 @@ import asyncio
 from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
 
+from gcs.config.link_guard import LinkGuardConfig
+from gcs.config.signing import SigningKeyError
 from gcs.link.connection import HEARTBEAT_HZ, EventListener, Link, Tap, normalize_url
-from gcs.link.errors import VehicleNotFound, VehiclesNotFound
-from gcs.link.peers import DEFAULT_GUARD, LinkGuardConfig
+from gcs.link.errors import SigningFailed, VehicleNotFound, VehiclesNotFound
+from gcs.link.peers import DEFAULT_GUARD
 from gcs.link.timesync import answer_requests
 from gcs.link.vehicle import Vehicle
 from spacetime.clock import Clock
@@ -21,7 +23,7 @@ if TYPE_CHECKING:
     from pathlib import Path
 
     from gcs.config.mission import MissionConfig
-    from gcs.link.signing import SigningConfig, SigningKey
+    from gcs.config.signing import SigningConfig, SigningKey
 
 
 class LinkManager:
@@ -113,8 +115,12 @@ class LinkManager:
 
         With ``setup_vehicles`` each vehicle first gets the key (SETUP_SIGNING, unsigned, as a
         vehicle without a key expects); then every link signs. Returns the key (masked repr).
+        ``SigningFailed`` (a link error, as every failure to fly) if the key cannot be read.
         """
-        key = cfg.load_key(base_dir)
+        try:
+            key = cfg.load_key(base_dir)
+        except SigningKeyError as e:
+            raise SigningFailed(str(e)) from None
         if cfg.setup_vehicles:
             for veh in self.vehicles.values():
                 veh.link.send_setup_signing(veh.state, key)

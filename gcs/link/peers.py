@@ -25,11 +25,8 @@ from __future__ import annotations
 import enum
 from collections.abc import Container
 from dataclasses import dataclass, field
-from typing import Annotated
 
-from pydantic import Field
-
-from spacetime.loader import FrozenModel
+from gcs.config.link_guard import LinkGuardConfig
 
 Addr = tuple[str, int]
 
@@ -43,31 +40,6 @@ MAX_SOURCES = 1024
 """Sources counted one by one; past that, the rest are counted together under ``OTHERS``, so a
 flood from ever new addresses cannot grow the table without bound."""
 OTHERS: Addr = ("other addresses", 0)
-
-
-class LinkGuardConfig(FrozenModel):
-    """``link_guard:`` section: how ``udpin`` links pin each vehicle's address."""
-
-    repin: bool = Field(
-        default=True,
-        description="let a vehicle whose address changes be re-pinned on a valid HEARTBEAT of "
-        "its system id (false: the first address is kept for the whole flight)",
-    )
-    repin_silence_s: Annotated[float, Field(gt=0)] = Field(
-        default=0.5,
-        description="unsigned links: a re-pin needs the pinned address silent this long, s "
-        "(signed links need the mission key instead)",
-    )
-    probe_hz: Annotated[float, Field(gt=0)] = Field(
-        default=50.0,
-        description="datagrams a second from unpinned addresses that may be decoded to look "
-        "for a vehicle's HEARTBEAT; the rest are dropped unread",
-    )
-    drop_burst: Annotated[int, Field(ge=1)] = Field(
-        default=20,
-        description="this many dropped packets (strangers, spoofs, bad signatures) within 1 s "
-        "raise an event",
-    )
 
 
 DEFAULT_GUARD = LinkGuardConfig()

@@ -79,7 +79,7 @@ TARGETS: tuple[Target, ...] = (
     ),
     Target(
         "params",
-        ("gcs/link/params.py",),
+        ("gcs/link/params.py", "gcs/link/param_codec.py"),
         ("tests/test_link_params.py", "tests/test_link_params_errors.py"),
     ),
     Target(
