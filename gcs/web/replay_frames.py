@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from pymavlink import mavutil
 
-from gcs.link.autopilot import strategy_for
+from gcs.link.autopilot import AutopilotStrategy, strategy_for
 from gcs.record.controller_metrics import ReplayParams
 from gcs.record.errors import RecordingError
 from gcs.record.replay import Flight, vehicle_names
@@ -88,7 +88,7 @@ def _telemetry(fl: Flight, offset: float, sysids: dict[int, str]) -> dict[str, _
         return out
     seqs: dict[tuple[int, int], int] = {}
     counts: dict[str, list[int]] = defaultdict(lambda: [0, 0])  # received, lost
-    strategies: dict[int, Any] = {}
+    strategies: dict[int, AutopilotStrategy] = {}
     try:
         records = list(read_tlog_raw(fl.tlog, TlogScan()))
     except RecordingError:
