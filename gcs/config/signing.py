@@ -18,8 +18,7 @@ from pathlib import Path
 from pydantic import Field, SecretStr, ValidationInfo, field_validator, model_validator
 from pymavlink import mavutil
 
-from gcs.errors import UserError
-from spacetime.loader import FrozenModel, relative_to_file
+from spacetime.loader import ConfigError, FrozenModel, relative_to_file
 
 KEY_LEN = 32
 ALWAYS_UNSIGNED = frozenset({"RADIO_STATUS"})
@@ -31,7 +30,7 @@ _MESSAGE_NAMES = frozenset(
 )
 
 
-class SigningKeyError(UserError, ValueError):
+class SigningKeyError(ConfigError):
     """A signing key could not be read; the message never contains the key itself."""
 
 

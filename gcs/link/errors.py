@@ -118,4 +118,4 @@ class PreconditionFailed(LinkError):
 
 class SigningFailed(LinkError):
     """Signing could not start: the mission's key could not be read (the message never holds
-    the key itself)."""
+    the key itself). A ``SigningKeyError`` (``gcs.config.signing``) raised at flight time."""
