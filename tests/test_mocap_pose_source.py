@@ -12,20 +12,25 @@ from hypothesis import strategies as st
 
 from gcs.pose import PoseBuffer, PoseSample, PoseSource
 from gcs.pose.mock import MockPoseSource, ScriptPose, static_script
+from gcs.pose.source import VELOCITY_GAP_S, differentiated_velocity
 from spacetime.clock import ManualClock, ScaledClock
 
 
 def sample(
     t: float, pos: tuple[float, float, float] = (1.0, 2.0, -1.0), frame: int = 0
 ) -> PoseSample:
-    return PoseSample(np.array(pos), np.array([1.0, 0, 0, 0]), t, t + 0.001, frame)
+    return PoseSample(
+        np.array(pos), np.array([1.0, 0, 0, 0]), t, t + 0.001, frame, velocity_ned_m_s=np.zeros(3)
+    )
 
 
 def test_sample_rejects_bad_shapes() -> None:
     with pytest.raises(ValueError, match="position_ned"):
-        PoseSample(np.zeros(2), None, 0.0, 0.0, 0)
+        PoseSample(np.zeros(2), None, 0.0, 0.0, 0, velocity_ned_m_s=np.zeros(3))
     with pytest.raises(ValueError, match="quaternion_wxyz"):
-        PoseSample(np.zeros(3), np.zeros(3), 0.0, 0.0, 0)
+        PoseSample(np.zeros(3), np.zeros(3), 0.0, 0.0, 0, velocity_ned_m_s=np.zeros(3))
+    with pytest.raises(ValueError, match="velocity_ned_m_s"):
+        PoseSample(np.zeros(3), None, 0.0, 0.0, 0, velocity_ned_m_s=np.zeros(2))
 
 
 @given(st.lists(st.floats(0, 100, allow_nan=False), min_size=1, max_size=30))
@@ -155,3 +160,55 @@ def test_a_failing_callback_neither_stops_the_others_nor_the_source() -> None:
     assert buf.publish("alpha", sample(1.0, frame=7))
     assert seen == [7]
     assert buf.callback_errors == 1
+
+
+@given(
+    st.lists(st.floats(0.001, 0.99 * VELOCITY_GAP_S), min_size=2, max_size=40),
+    st.tuples(*[st.floats(-8.0, 8.0)] * 3),
+)
+def test_a_straight_track_differentiates_to_its_velocity_at_any_sample_spacing(
+    gaps: list[float], velocity: tuple[float, float, float]
+) -> None:
+    v = np.array(velocity)
+    buf = PoseBuffer(["alpha"])
+    t = 0.0
+    for k, dt in enumerate([0.0, *gaps]):
+        t += dt
+        pos = np.array([1.0, -2.0, -1.5]) + v * t
+        est = differentiated_velocity(buf.latest("alpha"), pos, t)
+        if k == 0:
+            assert np.all(np.isnan(est)), "no velocity from a single position"
+        else:
+            np.testing.assert_allclose(est, v, atol=1e-6 * (1 + np.abs(v).max() * t / dt))
+        buf.publish("alpha", PoseSample(pos, None, t, t, k, velocity_ned_m_s=est))
+
+
+def test_a_gap_forgets_the_velocity_and_the_filter_smooths_a_step() -> None:
+    def at(t: float, pos: list[float], prev: PoseSample | None) -> PoseSample:
+        p = np.array(pos)
+        return PoseSample(p, None, t, t, 0, velocity_ned_m_s=differentiated_velocity(prev, p, t))
+
+    a = at(0.0, [0.0, 0.0, 0.0], None)
+    b = at(0.01, [0.01, 0.0, 0.0], a)  # 1 m/s north
+    np.testing.assert_allclose(b.velocity_ned_m_s, [1.0, 0.0, 0.0])
+    c = at(0.02, [0.01, 0.0, 0.0], b)  # stopped: the estimate moves towards 0, not onto it
+    assert 0.0 < c.velocity_ned_m_s[0] < 1.0
+    same = at(0.02, [0.5, 0.0, 0.0], c)  # same capture instant: no division by zero
+    np.testing.assert_array_equal(same.velocity_ned_m_s, c.velocity_ned_m_s)
+    late = at(0.02 + VELOCITY_GAP_S + 0.01, [3.0, 0.0, 0.0], c)
+    assert np.all(np.isnan(late.velocity_ned_m_s))
+
+
+def test_mock_samples_carry_the_scripted_velocity() -> None:
+    clock = ManualClock()
+
+    def script(t: float) -> dict[str, ScriptPose]:
+        return {"alpha": (np.array([2.0 * t, -0.5 * t, -1.0]), None)}
+
+    src = MockPoseSource(["alpha"], script, clock, rate_hz=20)
+    for _ in range(5):
+        src.tick()
+        clock.advance(0.05)
+    latest = src.latest("alpha")
+    assert latest is not None
+    np.testing.assert_allclose(latest.velocity_ned_m_s, [2.0, -0.5, 0.0], atol=1e-9)

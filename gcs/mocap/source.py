@@ -6,7 +6,8 @@ one-way estimate: the fastest frame is taken as zero-latency, so reported latenc
 delay *above* the fastest delivery (queueing, jitter), which is what grows when the link or
 the GCS falls behind. The offset creeps up by at most 200 ppm so clock drift does not
 accumulate; a server restart (timestamps going backwards) resets the map. Frames without a
-server timestamp are stamped on arrival.
+server timestamp are stamped on arrival. Mocap measures poses only: each sample's velocity is
+the positions differentiated over these capture times (``differentiated_velocity``).
 
 ``make_pose_source(config, clock)`` is what the mission runner calls: a ``MockPoseSource``
 for ``system: mock``, otherwise a ``MocapPoseSource`` over the configured backend. Once
@@ -26,7 +27,13 @@ import numpy as np
 from gcs.config.mocap import MocapConfig
 from gcs.mocap.backends import MocapBackend, MocapConnectError, MocapFrame, make_backend
 from gcs.pose.mock import MockPoseSource, ScriptPose, static_script
-from gcs.pose.source import BufferedPoseSource, PoseBuffer, PoseSample, PoseSource
+from gcs.pose.source import (
+    BufferedPoseSource,
+    PoseBuffer,
+    PoseSample,
+    PoseSource,
+    differentiated_velocity,
+)
 from spacetime.clock import Clock
 from spacetime.frames import FrameConverter
 
@@ -152,7 +159,9 @@ class MocapPoseSource(BufferedPoseSource):
                 continue  # an untracked or corrupt body: skip it, it goes stale
             pos = self._conv.position_to_ned(body.position_m)
             quat = None if body.rotation is None else self._conv.rotation_to_ned(body.rotation)
-            self.buffer.publish(vehicle, PoseSample(pos, quat, t_cap, t_rx, frame.frame_number))
+            vel = differentiated_velocity(self.buffer.latest(vehicle), pos, t_cap)
+            sample = PoseSample(pos, quat, t_cap, t_rx, frame.frame_number, velocity_ned_m_s=vel)
+            self.buffer.publish(vehicle, sample)
 
 
 def mock_source(config: MocapConfig, clock: Clock) -> MockPoseSource:

@@ -10,7 +10,8 @@ HOME_POSITION keep checking that the origin stays put. A vehicle whose origin is
 pose (it is stale, so it never flies).
 LOCAL_POSITION_NED carries no capture time we can map without TIMESYNC, so ``t_capture`` is the
 arrival time (zero latency as far as this source knows); the link layer's receive path is the
-only delay. Frozen-pose detection is off by default: an autopilot's estimate of a vehicle
+only delay. The velocity is the message's own (``vx, vy, vz``: the estimator's), rotated into
+the mission frame with the position, so one message gives one sample. Frozen-pose detection is off by default: an autopilot's estimate of a vehicle
 standing still can legitimately repeat bit for bit; staleness here means "no new message".
 """
 
@@ -58,12 +59,14 @@ class MavlinkPoseSource(BufferedPoseSource):
         def on_position(state: VehicleState, msg: Any) -> None:
             now = self.clock.now()
             pos = np.array([msg.x, msg.y, msg.z], dtype=np.float64)
+            vel = np.array([msg.vx, msg.vy, msg.vz], dtype=np.float64)
             if self.frames is not None:
                 self.frames.watch(name, state, now)
                 frame = self.frames.frame(name)
                 if frame is None:
                     return  # outdoors with no origin yet: no pose in the mission frame
                 pos = frame.to_mission(pos)
+                vel = frame.velocity_to_mission(vel)
             self._frames[name] += 1
             self.buffer.publish(
                 name,
@@ -73,6 +76,7 @@ class MavlinkPoseSource(BufferedPoseSource):
                     t_capture=now,
                     t_received=now,
                     frame_number=self._frames[name],
+                    velocity_ned_m_s=vel,
                 ),
             )
 

@@ -5,7 +5,9 @@ quaternion_wxyz (4,) or None)``; a vehicle missing from the returned mapping get
 that tick (a dropout). ``static_script`` builds one from fixed poses. Samples are published
 at ``rate_hz`` clock-Hz by a background task, or one tick at a time with ``tick()`` when the
 test drives a ``ManualClock``. Frozen-pose detection is off by default because a static
-mock repeats identical values on purpose.
+mock repeats identical values on purpose. Velocities are the scripted positions differentiated
+over the publishing times (``gcs.pose.source.differentiated_velocity``): zero for a static
+script, NaN on a vehicle's first sample.
 """
 
 from __future__ import annotations
@@ -17,7 +19,13 @@ from collections.abc import Callable, Iterable, Mapping
 import numpy as np
 from numpy.typing import ArrayLike
 
-from gcs.pose.source import BufferedPoseSource, FloatArray, PoseBuffer, PoseSample
+from gcs.pose.source import (
+    BufferedPoseSource,
+    FloatArray,
+    PoseBuffer,
+    PoseSample,
+    differentiated_velocity,
+)
 from spacetime.clock import Clock
 
 ScriptPose = tuple[FloatArray, FloatArray | None]
@@ -79,7 +87,15 @@ class MockPoseSource(BufferedPoseSource):
         for name, (pos, quat) in self._script(now).items():
             if name not in self.buffer.vehicles:
                 continue
-            sample = PoseSample(pos, quat, t_capture=now, t_received=now, frame_number=self._frame)
+            vel = differentiated_velocity(self.buffer.latest(name), pos, now)
+            sample = PoseSample(
+                pos,
+                quat,
+                t_capture=now,
+                t_received=now,
+                frame_number=self._frame,
+                velocity_ned_m_s=vel,
+            )
             n += int(self.buffer.publish(name, sample))
         return n
 

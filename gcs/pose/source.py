@@ -3,6 +3,11 @@
 Conventions (the same for every source):
 
 - position: local NED, metres, shape (3,), float64.
+- velocity: the same NED frame, metres per second, shape (3,), float64, for the instant
+  ``t_capture`` on the same clock; a component is NaN while the source has no estimate
+  (a finite-difference source's first sample, or one after a gap of ``VELOCITY_GAP_S``).
+  Telemetry sources pass the autopilot's own estimate; sources that measure positions only
+  (mocap, the mock) differentiate them over capture times (``differentiated_velocity``).
 - attitude: unit quaternion, Hamilton convention, **scalar first** ``(w, x, y, z)``, rotating
   body FRD vectors into NED (``v_ned = q * v_frd * q^-1``); ``None`` when the source has no
   attitude (position-only telemetry).
@@ -37,6 +42,12 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 LOG = logging.getLogger(__name__)
 
+VELOCITY_GAP_S = 0.5
+"""Two samples further apart than this (capture clock s) give no finite-difference velocity."""
+VELOCITY_SMOOTHING_S = 0.05
+"""Time constant of the first-order filter over finite-difference velocities (clock s): enough
+to calm the jitter of arrival-stamped frames, short against the control period's tens of ms."""
+
 
 @dataclass(frozen=True, slots=True)
 class PoseSample:
@@ -47,12 +58,18 @@ class PoseSample:
     t_capture: float
     t_received: float
     frame_number: int
+    # Keyword-only and without a default: every source says what it knows of the velocity.
+    velocity_ned_m_s: FloatArray = field(kw_only=True)
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.position_ned, dtype=np.float64)
         if pos.shape != (3,):
             raise ValueError(f"position_ned: expected shape (3,), got {pos.shape}")
         object.__setattr__(self, "position_ned", pos)
+        vel = np.asarray(self.velocity_ned_m_s, dtype=np.float64)
+        if vel.shape != (3,):
+            raise ValueError(f"velocity_ned_m_s: expected shape (3,), got {vel.shape}")
+        object.__setattr__(self, "velocity_ned_m_s", vel)
         if self.quaternion_wxyz is not None:
             q = np.asarray(self.quaternion_wxyz, dtype=np.float64)
             if q.shape != (4,):
@@ -65,12 +82,44 @@ class PoseSample:
         return self.t_received - self.t_capture
 
     def same_pose(self, other: PoseSample) -> bool:
-        """True when both samples carry bit-identical position and attitude."""
+        """True when both samples carry bit-identical position and attitude.
+
+        The velocity is not compared: it is the autopilot's own estimate or derived from the
+        positions, and a frozen body is one whose measurement stopped changing.
+        """
         if not np.array_equal(self.position_ned, other.position_ned):
             return False
         if self.quaternion_wxyz is None or other.quaternion_wxyz is None:
             return self.quaternion_wxyz is None and other.quaternion_wxyz is None
         return bool(np.array_equal(self.quaternion_wxyz, other.quaternion_wxyz))
+
+
+UNKNOWN_VELOCITY = np.full(3, np.nan)
+"""The velocity of a sample whose source has no estimate (copied by ``PoseSample``)."""
+
+
+def differentiated_velocity(
+    previous: PoseSample | None, position_ned: FloatArray, t_capture: float
+) -> FloatArray:
+    """The velocity (NED m/s) at ``t_capture`` from positions alone, for position-only sources.
+
+    The finite difference from ``previous`` (the vehicle's newest sample so far) over their
+    capture times, smoothed with time constant ``VELOCITY_SMOOTHING_S`` against the previous
+    estimate. NaN without a previous sample or after a gap over ``VELOCITY_GAP_S``; a sample
+    captured at the same instant as ``previous`` keeps its estimate.
+    """
+    if previous is None:
+        return UNKNOWN_VELOCITY.copy()
+    dt = t_capture - previous.t_capture
+    if dt <= 0.0:
+        return np.array(previous.velocity_ned_m_s)
+    if dt > VELOCITY_GAP_S:
+        return UNKNOWN_VELOCITY.copy()
+    raw = (np.asarray(position_ned, dtype=np.float64) - previous.position_ned) / dt
+    before = previous.velocity_ned_m_s
+    if not np.all(np.isfinite(before)):
+        return raw
+    return before + (dt / (VELOCITY_SMOOTHING_S + dt)) * (raw - before)
 
 
 PoseCallback = Callable[[str, PoseSample], None]
