@@ -4,10 +4,11 @@ One asyncio TaskGroup owns every task of a flight (the control loop, the status 
 commands); nothing outlives ``run``. The same code flies real vehicles (``gcs fly``) and
 simulated ones (``gcs dry-run``): only the links' far ends differ.
 
-The control loop is the only sender of setpoints. It streams to every vehicle that is armed
-and not landing, from before the offboard switch (PX4 needs a stream before OFFBOARD) to the
-landing, at ``flight.rate_hz`` at least: a tick runs when new poses arrive (low latency) but
-never faster than 1.5x the rate, and at the latest one period after the previous one.
+The control loop (``gcs.mission.control_loop.ControlLoop``) is the only sender of setpoints
+and owns the stream: the phases call ``hover`` (before the offboard switch: PX4 needs a stream
+before OFFBOARD), ``start`` (the formation) and ``stop`` (the landing) on it. It streams to
+every vehicle that is armed and not landing, at ``flight.rate_hz`` at least and never faster
+than 1.5x the rate, checking takeovers and failsafes every tick.
 
 Frames: the controller, the preflight and the summary see every position in the mission frame
 (``gcs.pose.mission_frames``): outdoors each vehicle's origin is asked for at connect time, its
@@ -30,13 +31,11 @@ import asyncio
 import contextlib
 import dataclasses
 import json
-import time
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from pymavlink import mavutil
 
 from gcs.check.report import failure_rows, verdict_lines
@@ -53,9 +52,10 @@ from gcs.link.errors import (
 from gcs.link.vehicle import Vehicle
 from gcs.mission.abort import Abort, AbortLevel
 from gcs.mission.activity import activity
+from gcs.mission.control_loop import ControlLoop, LoopHooks
 from gcs.mission.controller import Controller, load_mission_qtable
-from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
-from gcs.mission.loop_stats import LoopFigures, LoopStats
+from gcs.mission.failsafe import FailsafeMonitor, Status
+from gcs.mission.loop_stats import LoopFigures
 from gcs.mission.preflight import (
     CheckFailure,
     PreflightFailed,
@@ -63,7 +63,7 @@ from gcs.mission.preflight import (
     check_vehicle,
     mission_position,
 )
-from gcs.mission.takeover import TakeoverWatch
+from gcs.mission.takeover import Takeover, TakeoverWatch
 from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.pose.mission_frames import MissionFrames
 from gcs.pose.source import PoseSource
@@ -214,26 +214,37 @@ class MissionRunner:
         self._hold_until = 0.0
         self.frames = MissionFrames(mission)
         self.abort = self.opts.abort or Abort(self.opts.notify)
-        self.stats = LoopStats()
         self.phase = "preflight"
-        self.streaming: set[str] = set()
-        self.formation = False
-        self.last_sent: dict[str, np.ndarray] = {n: np.zeros(3) for n in self.names}
         self.report = FlightReport(mission=mission.name, folder=None)
         self.manager: LinkManager | None = None
         self.poses: PoseSource | None = None
-        self._wake = asyncio.Event()
-        self._pose_pending = False
-        self._newest_pose_wall = 0.0
-        self._seen: set[str] = set()  # vehicles with a new pose since the last tick
-        self._expected: set[str] = set(self.names)  # whose new poses a tick waits for
+        on_tick = self.opts.on_tick
+        self.loop = ControlLoop(
+            self.names,
+            mission.flight.rate_hz,
+            mission.safety.stale_pose_hold_s,
+            clock,
+            self.vehicle,
+            self.frames,
+            self.monitor,
+            self.watch,
+            self.controller,
+            LoopHooks(
+                note=lambda text, failsafe: self.note(text, failsafe=failsafe),
+                on_takeover=self._on_takeover,
+                on_land=self._start_landing,
+                on_tick=(lambda now: on_tick(self, now))
+                if on_tick is not None
+                else LoopHooks.on_tick,
+            ),
+        )
+        self.stats = self.loop.stats
         self._landing_tasks: dict[str, asyncio.Task[None]] = {}
         self._ctl_log: ControllerLogWriter | None = None
         self._folder: FlightFolder | None = None
         # Links stamp the tlog with clock.wall(), ticks carry clock.now(); the difference is
         # constant, recorded in the controller log and used for events.log.
         self._clock_offset_s = self.clock.wall() - self.clock.now()
-        self._active_events: set[str] = set()
         self._disarming: set[str] = set()
         self._run_task: asyncio.Task[Any] | None = None
         self._tg: asyncio.TaskGroup | None = None
@@ -296,7 +307,7 @@ class MissionRunner:
                 async with asyncio.timeout(TEARDOWN_TIMEOUT_S):
                     await self.poses.start()
                 try:
-                    self.poses.on_pose(self._on_pose)
+                    self.loop.attach(self.poses, self._ctl_log)
                     self._run_task = asyncio.current_task()
                     await self._fly()
                 finally:
@@ -365,7 +376,7 @@ class MissionRunner:
             return
         async with asyncio.TaskGroup() as tg:
             self._tg = tg
-            loop = tg.create_task(self._control_loop(), name="control-loop")
+            loop = tg.create_task(self.loop.run(), name="control-loop")
             watch = (
                 tg.create_task(self._poll_origins(), name="origin-watch")
                 if self.frames.outdoor
@@ -560,8 +571,8 @@ class MissionRunner:
 
     async def _offboard_all(self) -> None:
         self.phase = "offboard"
-        self.streaming = set(self.monitor.flying())
         # The stream runs (zero velocity: hover) before the switch, as PX4 requires.
+        self.loop.hover(self.monitor.flying())
         await self.clock.sleep(1.2)
         await asyncio.gather(
             *(
@@ -575,7 +586,7 @@ class MissionRunner:
     async def _formation_flight(self) -> None:
         f = self.mission.flight
         self.phase = "formation"
-        self.formation = True
+        self.loop.start()
         t_end = self.clock.now() + f.mission_timeout_s
         while True:
             if self.abort.level:
@@ -600,18 +611,15 @@ class MissionRunner:
     async def _land_all(self) -> None:
         f = self.mission.flight
         self.phase = "landing"
-        self.formation = False
         # a dropped vehicle is out of reach, a taken-over one in someone else's hands
         airborne = [
             n
             for n in self.names
             if self.monitor.status[n] not in (Status.DROPPED, Status.TAKEN_OVER)
         ]
-        if self.abort.level < AbortLevel.LAND_NOW and self.streaming:
-            # An orderly stop: hover a moment so the swarm is still before it descends.
-            for n in self.streaming:
-                self.last_sent[n] = np.zeros(3)
-            await self.clock.sleep(1.0)
+        # An orderly stop hovers a moment so the swarm is still before it descends; then no
+        # vehicle gets another setpoint.
+        await self.loop.stop(hover_s=1.0 if self.abort.level < AbortLevel.LAND_NOW else 0.0)
         for n in airborne:
             why = (
                 "abort"
@@ -647,7 +655,7 @@ class MissionRunner:
             self.note("all landed")
 
     def _start_landing(self, name: str, why: str) -> None:
-        self.streaming.discard(name)
+        self.loop.drop(name)
         self.watch.release(name)  # our own LAND is no takeover
         task = self._landing_tasks.get(name)
         if task is not None and not task.done():
@@ -677,153 +685,34 @@ class MissionRunner:
             await self.clock.sleep(0.05)
         return False
 
-    # -- the control loop ------------------------------------------------------------------------
-    def _on_pose(self, vehicle: str, sample: Any) -> None:
-        # Vehicles report in bursts: a tick waits until every vehicle it flies has a new pose
-        # (or its period runs out), so that one tick answers the whole burst.
-        self._seen.add(vehicle)
-        self._newest_pose_wall = time.perf_counter()
-        if self._seen >= self._expected:
-            self._pose_pending = True
-            self._wake.set()
-
-    async def _control_loop(self) -> None:
-        period = 1.0 / self.mission.flight.rate_hz
-        min_gap = period / 1.5
-        loop = asyncio.get_running_loop()
-        last = self.clock.now() - period
-        while True:
-            wait = last + period - self.clock.now()
-            if wait > 0 and not self._pose_pending:
-                # A timer and a plain await, not asyncio.wait_for: in Python 3.11 wait_for can
-                # swallow the cancellation that ends this loop when its wait completes too.
-                timer = loop.call_later(wait / self.clock.speed, self._wake.set)
-                try:
-                    await self._wake.wait()
-                finally:
-                    timer.cancel()
-            self._wake.clear()
-            now = self.clock.now()
-            gap = now - last
-            if gap < min_gap:
-                await self.clock.sleep(min_gap - gap)
-                now = self.clock.now()
-            pose_wall = self._newest_pose_wall if self._pose_pending else None
-            self._pose_pending = False
-            self._seen.clear()
-            overrun = now - last > 2.0 * period
-            last = now
-            self._tick(now)
-            latency = time.perf_counter() - pose_wall if pose_wall is not None else None
-            self.stats.tick(now, latency, overrun)
-            if self.opts.on_tick is not None:
-                self.opts.on_tick(self, now)
-
-    def _tick(self, now: float) -> None:
-        assert self.poses is not None
-        n = len(self.names)
-        positions = np.full((n, 3), np.nan)
-        velocities = np.zeros((n, 3))
-        for i, name in enumerate(self.names):
-            sample = self.poses.latest(name)
-            if sample is not None:
-                positions[i] = sample.position_ned
-            vel = self.frames.velocity(name, self.vehicle(name).state)
-            if vel is not None:
-                velocities[i] = vel
-        if self.phase in ("offboard", "formation"):
-            self._takeovers(now)
-            self._failsafes(now)
-        if self.formation:
-            active = np.array(
-                [
-                    self.monitor.status[nm] is Status.FLYING
-                    and self.poses.is_fresh(nm, now, self.mission.safety.stale_pose_hold_s)
-                    for nm in self.names
-                ]
-            )
-            rec = self.controller.step(now, positions, velocities, active)
-            assert self._ctl_log is not None
-            self._ctl_log.write_tick(rec)
-            for text in rec.events:
-                if text not in self._active_events:
-                    self.note(text, failsafe="formed up" not in text)
-            self._active_events = set(rec.events)
-            held = self._after_takeover == "hold"
-            for i, name in enumerate(self.names):
-                self.last_sent[name] = np.zeros(3) if held else rec.sent[i]
-        for name in list(self.streaming):
-            try:
-                local = self.frames.velocity_to_local(name, self.last_sent[name])
-                self.vehicle(name).send_velocity(local)
-            except LinkError as exc:
-                self.note(f"{name}: setpoint not sent: {exc}")
-        hold = self.mission.safety.stale_pose_hold_s
-        fresh = {n for n in self.monitor.flying() if self.poses.is_fresh(n, now, hold)}
-        self._expected = fresh or set(self.names)
-
-    def _takeovers(self, now: float) -> None:
-        """Take out of the formation every vehicle that left our control unasked."""
-        for name in self.monitor.flying():
-            veh = self.vehicle(name)
-            st = veh.state
-            if st.heartbeat is None:
-                continue
-            strat = veh.strategy
-            found = self.watch.update(
-                now, name, st.mode, strat.external_mode, st.armed, strat.land_mode
-            )
-            if found is None:
-                continue
-            self.monitor.force(name, Status.LANDING if found.landing else Status.TAKEN_OVER)
-            self.streaming.discard(name)  # not one more setpoint
-            self.last_sent[name] = np.zeros(3)
-            said = [m.text for m in st.statustext if now - m.received < STATUSTEXT_RECENT_S]
-            why = found.reason + (f"; it said: {said[-1]}" if said else "")
-            self.report.takeovers.append(
-                {
-                    "vehicle": name,
-                    "t": round(found.t, 2),
-                    "mode": found.mode,
-                    "landing": found.landing,
-                    "why": why,
-                }
-            )
-            what = "LAND" if found.landing else "TAKEN OVER"
-            # the summary lists failsafes without their stamps: say when in the text
-            self.note(f"{name}: {what}: {why} (at {found.t:.1f} s)", failsafe=True)
-            if found.landing:
-                continue  # its own failsafe, not a pilot: the others carry on
-            rc = self.mission.rc
-            then = rc.on_takeover if rc is not None else "continue"
-            if then != "continue" and self._after_takeover is None:
-                self._after_takeover = then
-                self._hold_until = now + (rc.hold_s if rc is not None else 0.0)
-                self.note(f"the others: {then} (rc.on_takeover)")
-
-    def _failsafes(self, now: float) -> None:
-        assert self.poses is not None
-        obs = {}
-        for name in self.monitor.flying():
-            st = self.vehicle(name).state
-            bat = st.battery.remaining_pct if st.battery is not None else None
-            moved = self.frames.watch(name, st, now)
-            obs[name] = Observation(
-                pose_age=self.poses.pose_age(name, now),
-                heard_age=st.stats.age(now),
-                battery_fraction=None if bat is None else bat / 100.0,
-                frame_moved_age=None if moved is None else now - moved.since,
-                frame_moved_reason="" if moved is None else moved.reason,
-            )
-        for d in self.monitor.update(obs):
-            self.note(f"{d.vehicle}: {d.action.value.upper()}: {d.reason}", failsafe=True)
-            if d.action in (Action.HOLD, Action.DROP):
-                self.last_sent[d.vehicle] = np.zeros(3)
-            if d.action is Action.LAND:
-                self._start_landing(d.vehicle, d.reason)
-            elif d.action is Action.DROP:
-                # No more setpoints: the vehicle's own offboard-loss failsafe takes over.
-                self.streaming.discard(d.vehicle)
+    # -- takeovers ----------------------------------------------------------------------------
+    def _on_takeover(self, name: str, found: Takeover, now: float) -> None:
+        """Report a vehicle the control loop took out of the stream, and apply rc.on_takeover."""
+        st = self.vehicle(name).state
+        said = [m.text for m in st.statustext if now - m.received < STATUSTEXT_RECENT_S]
+        why = found.reason + (f"; it said: {said[-1]}" if said else "")
+        self.report.takeovers.append(
+            {
+                "vehicle": name,
+                "t": round(found.t, 2),
+                "mode": found.mode,
+                "landing": found.landing,
+                "why": why,
+            }
+        )
+        what = "LAND" if found.landing else "TAKEN OVER"
+        # the summary lists failsafes without their stamps: say when in the text
+        self.note(f"{name}: {what}: {why} (at {found.t:.1f} s)", failsafe=True)
+        if found.landing:
+            return  # its own failsafe, not a pilot: the others carry on
+        rc = self.mission.rc
+        then = rc.on_takeover if rc is not None else "continue"
+        if then != "continue" and self._after_takeover is None:
+            self._after_takeover = then
+            self._hold_until = now + (rc.hold_s if rc is not None else 0.0)
+            self.note(f"the others: {then} (rc.on_takeover)")
+            if then == "hold":
+                self.loop.hold()
 
     # -- reporting -------------------------------------------------------------------------------
     async def _status_task(self) -> None:

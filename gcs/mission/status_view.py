@@ -54,7 +54,7 @@ def status_table(r: MissionRunner, width: int = WIDE_COLUMNS) -> Table:
         veh = r.vehicle(name)
         st = veh.state
         pos = r.frames.position(name, st)  # in the mission frame
-        sp = r.last_sent[name]
+        sp = r.loop.setpoint(name)  # None: it gets none
         state = activity(st, r.monitor.status[name], heard=veh.connected)
         battery = (
             "-"
@@ -62,7 +62,7 @@ def status_table(r: MissionRunner, width: int = WIDE_COLUMNS) -> Table:
             else f"{st.battery.remaining_pct:.0f}%"
         )
         pos_s = "-" if pos is None else _triple(pos)
-        sp_s = _triple(sp) if name in r.streaming else "-"
+        sp_s = "-" if sp is None else _triple(sp)
         age = st.stats.age(now)
         link = "never" if age == float("inf") else f"{age:.1f} s {st.stats.loss_pct:.0f}%"
         cells = [pos_s, sp_s] if wide else [f"{pos_s}\n{sp_s}"]

@@ -161,13 +161,12 @@ class LiveSnapshots:
             elif st.position is not None:
                 positions[i] = st.position.position
             bat = st.battery.remaining_pct if st.battery is not None else None
-            streaming = name in r.streaming
-            sp = r.last_sent[name]
+            sp = r.loop.setpoint(name)  # None: it gets none
             vehicles.append(
                 {
                     "name": name,
                     "pos": _ne_alt(positions[i]) if np.all(np.isfinite(positions[i])) else None,
-                    "setpoint": [_r(sp[0]), _r(sp[1]), _r(-sp[2])] if streaming else None,
+                    "setpoint": None if sp is None else [_r(sp[0]), _r(sp[1]), _r(-sp[2])],
                     "mode": st.mode,
                     "armed": st.armed,
                     "landed": st.landed,
