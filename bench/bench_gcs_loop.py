@@ -188,8 +188,8 @@ class TickTimes:
 
 
 def _instrument(runner: MissionRunner, times: TickTimes, profile: cProfile.Profile | None) -> None:
-    """Time (and optionally profile) the runner's own tick and controller step as they run."""
-    tick, step = runner._tick, runner.controller.step
+    """Time (and optionally profile) the control loop's own tick and controller step as they run."""
+    tick, step = runner.loop.tick, runner.controller.step
 
     def timed_tick(now: float) -> None:
         if runner.phase != "formation":
@@ -197,7 +197,7 @@ def _instrument(runner: MissionRunner, times: TickTimes, profile: cProfile.Profi
             return
         t0 = time.perf_counter()
         # the newest pose this tick answers, as the runner stamped it
-        times.wait.append(t0 - runner._newest_pose_wall)
+        times.wait.append(t0 - runner.loop._newest_pose_wall)
         if profile is not None:
             profile.enable()
         try:
@@ -214,8 +214,8 @@ def _instrument(runner: MissionRunner, times: TickTimes, profile: cProfile.Profi
         finally:
             times.step.append(time.perf_counter() - t0)
 
-    # instance attributes shadow the methods; the runner's code itself is unchanged
-    runner._tick = timed_tick  # type: ignore[method-assign]
+    # instance attributes shadow the methods; the loop's code itself is unchanged
+    runner.loop.tick = timed_tick  # type: ignore[method-assign]
     runner.controller.step = timed_step  # type: ignore[method-assign]
 
 

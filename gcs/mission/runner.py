@@ -218,7 +218,6 @@ class MissionRunner:
         self.report = FlightReport(mission=mission.name, folder=None)
         self.manager: LinkManager | None = None
         self.poses: PoseSource | None = None
-        on_tick = self.opts.on_tick
         self.loop = ControlLoop(
             self.names,
             mission.flight.rate_hz,
@@ -233,9 +232,7 @@ class MissionRunner:
                 note=lambda text, failsafe: self.note(text, failsafe=failsafe),
                 on_takeover=self._on_takeover,
                 on_land=self._start_landing,
-                on_tick=(lambda now: on_tick(self, now))
-                if on_tick is not None
-                else LoopHooks.on_tick,
+                on_tick=self._after_tick,
             ),
         )
         self.stats = self.loop.stats
@@ -684,6 +681,10 @@ class MissionRunner:
                 return True
             await self.clock.sleep(0.05)
         return False
+
+    def _after_tick(self, now: float) -> None:
+        if self.opts.on_tick is not None:
+            self.opts.on_tick(self, now)
 
     # -- takeovers ----------------------------------------------------------------------------
     def _on_takeover(self, name: str, found: Takeover, now: float) -> None:

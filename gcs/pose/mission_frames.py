@@ -173,12 +173,6 @@ class MissionFrames:
             return None
         return frame.to_mission(pos.position)
 
-    def velocity(self, name: str, state: VehicleState) -> FloatArray | None:
-        pos, frame = state.position, self._frames[name]
-        if pos is None or frame is None:
-            return None
-        return frame.velocity_to_mission(pos.velocity)
-
     def velocity_to_local(self, name: str, velocity: FloatArray) -> FloatArray:
         """A mission-frame velocity setpoint in ``name``'s local NED (a rotation of micro-rad)."""
         frame = self._frames[name]
