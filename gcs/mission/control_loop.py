@@ -35,7 +35,6 @@ from typing import Protocol
 
 import numpy as np
 
-from gcs.clock import Clock
 from gcs.link.autopilot import AutopilotStrategy
 from gcs.link.errors import LinkError
 from gcs.link.vehicle_state import VehicleState
@@ -46,6 +45,7 @@ from gcs.mission.takeover import Takeover, TakeoverWatch
 from gcs.pose.mission_frames import MissionFrames
 from gcs.pose.source import PoseSample, PoseSource
 from gcs.record.controller_log import ControllerLogWriter
+from spacetime.clock import Clock
 
 FAST_BOUND = 1.5
 """Ticks come at most this many times the stream rate (a tick waits ``period / FAST_BOUND``)."""
