@@ -69,8 +69,12 @@ def test_px4_arm_takeoff_offboard_failsafe_land() -> None:
             M.MAV_RESULT_TEMPORARILY_REJECTED
         )
         stream = VelocityStream(gcs, 1, (2.0, 0.0, 0.0), hz=50).start()
-        time.sleep(0.1)
-        assert gcs.command(1, M.MAV_CMD_DO_SET_MODE, *offboard) == M.MAV_RESULT_ACCEPTED
+        # PX4 wants the stream seen for a while first; on a loaded machine the stream thread
+        # may take longer than planned to get there, so ask again within a bounded wait.
+        assert wait_until(
+            lambda: gcs.command(1, M.MAV_CMD_DO_SET_MODE, *offboard) == M.MAV_RESULT_ACCEPTED,
+            10.0,
+        )
         hb = gcs.recv("HEARTBEAT", 2.0, lambda h: h.custom_mode == px4_custom_mode(6))
         assert hb is not None
         start_n = fleet["alpha"].state().position[0]
