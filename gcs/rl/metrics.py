@@ -13,6 +13,9 @@ Definitions (also in docs/rl-boids.md):
 - Minimum inter-agent distance: the smallest centre-to-centre distance over all pairs and steps.
 - Time to complete: simulated time at which the leader has finished its path and the swarm's
   centroid has arrived at the last waypoint; ``None`` if the time limit came first.
+- Stragglers: agents farther than ``gcs.rl.task.straggler_distance`` from the goal when the run
+  ended. A run is *completed* only when the swarm arrived and no agent straggles (one agent
+  stuck behind a column while the rest arrive is not a completed run).
 """
 
 from __future__ import annotations
@@ -74,6 +77,8 @@ class Contacts:
 
     flags: np.ndarray
     min_distance: float
+    # Smallest gap between an agent's body and an obstacle surface (negative on contact).
+    obstacle_gap: float = float("inf")
 
     @property
     def obstacle(self) -> np.ndarray:
@@ -102,14 +107,17 @@ def contacts(positions: np.ndarray, geometry: Geometry, radius: float) -> Contac
     d = cdist(p, p)
     np.fill_diagonal(d, np.inf)
     nearest = d.min(axis=1)
+    gap = float("inf")
     if len(geometry.discs):
         reach = geometry.discs[:, 2] + radius
-        np.any(cdist(ne, geometry.discs[:, :2]) < reach, axis=1, out=flags[0])
+        to_disc = cdist(ne, geometry.discs[:, :2]) - reach
+        np.any(to_disc < 0, axis=1, out=flags[0])
+        gap = float(to_disc.min())
     else:
         flags[0] = False
     flags[1] = ((ne - geometry.lo).min(axis=1) < radius) | ((geometry.hi - ne).min(axis=1) < radius)
     np.less(nearest, 2.0 * radius, out=flags[2])
-    return Contacts(flags, float(nearest.min()) if len(p) > 1 else float("inf"))
+    return Contacts(flags, float(nearest.min()) if len(p) > 1 else float("inf"), gap)
 
 
 class CollisionCounter:
@@ -153,11 +161,20 @@ class RunMetrics:
     sim_time: float
     total_reward: float
     decisions: int
+    # Agents farther than the scenario's straggler distance from the goal when the run ended
+    # (``gcs.rl.task.straggler_distance``); -1 where a caller did not count them.
+    stragglers: int = -1
 
     @property
     def collisions(self) -> int:
         return self.collisions_obstacle + self.collisions_wall + self.collisions_agent
 
     @property
-    def completed(self) -> bool:
+    def arrived(self) -> bool:
+        """The swarm's centroid reached the goal in the time limit (stragglers not looked at)."""
         return self.time_to_complete is not None
+
+    @property
+    def completed(self) -> bool:
+        """Arrived with every agent accounted for: no straggler (where they were counted)."""
+        return self.time_to_complete is not None and self.stragglers <= 0

@@ -18,6 +18,16 @@ Table A1 reproduction (docs/rl-boids.md, "Appendix A reproduced"):
   ends the period more than this many metres from the virtual leader (it is held back).
 - ``split_failure`` (every state): an agent ends the period with no other agent within this many
   metres (the swarm broke apart, e.g. around a column).
+
+One more, off by default (0), for the task where the gains must do the avoiding (issue 21,
+docs/rl-boids.md, "A task where the trade-off is real"):
+
+- ``safe_obstacle_distance`` (obstacle states): the obstacle reward "encourag[es] agents to
+  maintain a safe distance from obstacles", so an agent whose body came closer than this to an
+  obstacle surface at any control step of the period fails it (``min_obstacle_clearance``, the
+  smallest body-to-surface gap over the period). With it, a stiff, expanded swarm pressed
+  against the columns of a doorway fails where a contracted one slips through; contraction in
+  open space already fails the expansion criterion, and expansion near a wall the wall distance.
 """
 
 from __future__ import annotations
@@ -40,15 +50,17 @@ class RewardParams:
 
     lag_failure: centroid-to-leader distance above which an obstacle state fails, m (0 = off).
     split_failure: nearest-neighbour distance above which any state fails, m (0 = off).
+    safe_obstacle_distance: body-to-obstacle gap below which an obstacle state fails, m (0 = off).
     """
 
     safe_wall_distance: float = 1.0
     expansion_ratio: float = 0.8
     lag_failure: float = 0.0
     split_failure: float = 0.0
+    safe_obstacle_distance: float = 0.0
 
     def __post_init__(self) -> None:
-        for key in ("lag_failure", "split_failure"):
+        for key in ("lag_failure", "split_failure", "safe_obstacle_distance"):
             v = getattr(self, key)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"{key}: must be >= 0 (0 = off), got {v!r}")
@@ -121,16 +133,21 @@ def reward(
     params: RewardParams,
     failed: bool,
     lag: float = 0.0,
+    min_obstacle_clearance: float = float("inf"),
 ) -> float:
     """The component that applies to ``state`` (the state in which the action was chosen).
 
     ``lag``: the swarm centroid's distance from the virtual leader at the end of the period, m.
+    ``min_obstacle_clearance``: the smallest gap between an agent's body and an obstacle surface
+    over the period, m (negative on contact).
     """
     if params.split_failure > 0:
         nn = nearest_neighbour_distances(positions)
         failed = failed or bool(np.any(nn[np.isfinite(nn)] > params.split_failure))
     if state in OBSTACLE_STATES and params.lag_failure > 0:
         failed = failed or lag > params.lag_failure
+    if state in OBSTACLE_STATES and params.safe_obstacle_distance > 0:
+        failed = failed or min_obstacle_clearance < params.safe_obstacle_distance
     if state in OBSTACLE_STATES:
         return obstacle_avoidance_reward(positions, failed)
     if state in DIFFUSION_STATES:
