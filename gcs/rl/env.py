@@ -21,10 +21,13 @@ import numpy as np
 
 from gcs.rl.actions import N_ACTIONS, ORDER_3A, ColumnOrder
 from gcs.rl.actions import gains as action_gains
-from gcs.rl.metrics import CollisionCounter, CoverageGrid, RunMetrics, contacts
+from gcs.rl.kernels import Kernel, contacts_arrays, leader_arrays
+from gcs.rl.kernels import available as kernels_available
+from gcs.rl.metrics import CollisionCounter, Contacts, CoverageGrid, RunMetrics, contacts
 from gcs.rl.rewards import FAILURE, reward
 from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.states import N_STATES, StateFeatures, features, state_from_features
+from gcs.rl.task import FieldMode, count_stragglers, field_params, straggler_distance
 from gcs.swarm import (
     LeaderState,
     ObstacleSet,
@@ -83,10 +86,15 @@ class SwarmEnv:
         record: bool = False,
         coverage: bool = False,
         order: ColumnOrder = ORDER_3A,
+        field: FieldMode = "full",
+        kernel: str = "numpy",
     ):
         self.scenario = scenario
         self.order = order
-        self.params = scenario.controller_params()
+        self.field = field
+        # ``field``: the obstacle field as the scenario declares it, or weakened to a last-resort
+        # layer so that the gains must do the avoiding (gcs.rl.task).
+        self.params = field_params(scenario.controller_params(), field, scenario.agents.radius)
         self.obstacles = ObstacleSet.from_world(scenario.world)
         self.geometry = scenario.geometry()
         self.waypoints = scenario.waypoints_ned()
@@ -98,6 +106,15 @@ class SwarmEnv:
         self.record = record
         self.with_coverage = coverage
         self._started = False
+        # ``kernel``: "numpy" (the reference, default) or "numba" (gcs.rl.kernels: the same
+        # step compiled; agrees to rounding, not bit for bit, so one run uses one of them).
+        if kernel not in ("numpy", "numba"):
+            raise ValueError(f"kernel: expected 'numpy' or 'numba', got {kernel!r}")
+        self._kernel: Kernel | None = None
+        if kernel == "numba":
+            if not kernels_available():
+                raise ValueError("kernel 'numba': numba is not installed (pip install numba)")
+            self._kernel = Kernel(self.params, self.obstacles, self.dt)
 
     # -- session -------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> int:
@@ -154,7 +171,10 @@ class SwarmEnv:
         if self.over:
             raise RuntimeError("the session is over; call reset()")
         state, t0, failed = self.state, self.t, False
-        for _ in range(self.k_steps):
+        gap = float("inf")
+        if self._kernel is not None:
+            failed, gap = self._compiled_period(k_coh, k_rep)
+        for _ in range(self.k_steps if self._kernel is None else 0):
             self.velocity = velocity_command(
                 self.positions,
                 self.velocity,
@@ -179,6 +199,7 @@ class SwarmEnv:
             c = contacts(self.positions, self.geometry, self.radius)
             self.counter.update(c)
             failed = failed or c.any
+            gap = min(gap, c.obstacle_gap)
             self._observe()
             if self.leader.done:
                 self.time_to_complete = self.t
@@ -191,6 +212,7 @@ class SwarmEnv:
             self.reward_params,
             failed,
             lag=float(np.linalg.norm(self.positions.mean(axis=0)[:2] - self.leader.position[:2])),
+            min_obstacle_clearance=gap,
         )
         self.failed = r == FAILURE
         self.total_reward += r
@@ -198,6 +220,55 @@ class SwarmEnv:
         self.over = self.leader.done or self.t >= self.scenario.duration - 1e-9
         self.classify()
         return r, self.state, self.over
+
+    def _compiled_period(self, k_coh: float, k_rep: float) -> tuple[bool, float]:
+        """The control steps of one decision period with the compiled kernels."""
+        assert self._kernel is not None
+        kern, g, lp = self._kernel, self.geometry, self.params.leader
+        pos = np.array(self.leader.position)
+        seg, done = self.leader.segment, self.leader.done
+        failed, gap = False, float("inf")
+        if self.coverage is None and not self.record:
+            # Nothing to observe per step: the whole period in one compiled call.
+            ctr = self.counter
+            out = kern.period(
+                self.positions, self.velocity, pos, seg, done, k_coh, k_rep, self.k_steps,
+                g, self.radius, self.waypoints, ctr._prev, ctr._counts,
+            )  # fmt: skip
+            self.positions, self.velocity, pos, seg, done, failed, gap, min_d, taken = out[:9]
+            ctr._prev, ctr._counts = out[9], out[10]
+            ctr.min_distance = min(ctr.min_distance, float(min_d))
+            for _ in range(int(taken)):
+                self.t += self.dt  # one addition per step, as the per-step path does
+            self.steps += int(taken)
+            if done:
+                self.time_to_complete = self.t
+            self.leader = LeaderState(position=pos, segment=int(seg), done=bool(done))
+            return bool(failed), float(gap)
+        for _ in range(self.k_steps):
+            self.velocity = kern.velocity(self.positions, self.velocity, pos, k_coh, k_rep)
+            self.positions = self.positions + self.dt * self.velocity
+            pos, seg, done = leader_arrays(
+                pos, seg, done, self.waypoints, self.positions.mean(axis=0), self.dt,
+                lp.speed, lp.max_lag, lp.arrive_tolerance,
+            )  # fmt: skip
+            self.t += self.dt
+            self.steps += 1
+            flags, nearest, step_gap = contacts_arrays(
+                self.positions, g.discs, g.lo, g.hi, self.radius
+            )
+            c = Contacts(flags, nearest if len(self.positions) > 1 else float("inf"), step_gap)
+            self.counter.update(c)
+            failed = failed or c.any
+            gap = min(gap, step_gap)
+            if self.coverage is not None or self.record:
+                self.leader = LeaderState(position=pos, segment=seg, done=done)
+                self._observe()
+            if done:
+                self.time_to_complete = self.t
+                break
+        self.leader = LeaderState(position=pos, segment=seg, done=done)
+        return failed, gap
 
     def metrics(self) -> RunMetrics:
         return RunMetrics(
@@ -210,4 +281,9 @@ class SwarmEnv:
             sim_time=self.t,
             total_reward=self.total_reward,
             decisions=len(self.timeline),
+            stragglers=count_stragglers(
+                self.positions,
+                self.waypoints[-1],
+                straggler_distance(self.params.boids.d0, len(self.positions)),
+            ),
         )
