@@ -10,11 +10,11 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from gcs.config.scenario import load_scenario
 from gcs.rl import kernels
 from gcs.rl.env import SwarmEnv
 from gcs.rl.geometry import Geometry
 from gcs.rl.metrics import contacts
+from gcs.rl.scenario import load_scenario
 from gcs.swarm import LeaderState, ObstacleSet, leader_step, velocity_command
 from gcs.swarm.params import BoidsParams, ControllerParams, ObstacleParams
 

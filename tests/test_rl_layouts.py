@@ -9,8 +9,8 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from gcs.config.scenario import load_scenario
 from gcs.rl.layouts import LayoutParams, generate, reachable, scenario_yaml, write_scenario
+from gcs.rl.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "mission_configs" / "scenarios"
 TEMPLATE = load_scenario(SCENARIOS / "task-32.yaml")

@@ -12,9 +12,9 @@ import sys
 from pathlib import Path
 
 from gcs.commands._args import nonneg_int, writable_folder
-from gcs.config import ConfigError
-from gcs.config.scenario import load_scenario
 from gcs.rl.layouts import generate, write_scenario
+from gcs.rl.scenario import load_scenario
+from spacetime.loader import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
 TEMPLATE = ROOT / "mission_configs" / "scenarios" / "task-32.yaml"

@@ -12,12 +12,14 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from gcs.commands._args import nonneg_int, positive_int, unit_interval, writable_folder
+from gcs.commands._train_layouts import train_layouts_to_file
 from gcs.rl.actions import COLUMN_ORDERS, ORDER_3A, ColumnOrder
 from gcs.rl.dqn import DQNParams
 from gcs.rl.qlearning import QLearningParams, epsilon
 from gcs.rl.qtable import QTable, save_qtable
 from gcs.rl.scenario import load_scenario
 from gcs.rl.states import STATE_LABELS, STATE_NAMES
+from gcs.rl.task import FIELD_MODES
 from gcs.rl.training import Trained, TrainedDQN, train_dqn_scenario, train_scenario
 from spacetime.loader import ConfigError
 
@@ -56,6 +58,16 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="table: tabular Q-learning (Algorithm 1, a Q-table YAML); dqn: Deep Q-learning over "
         "continuous features (a JSON network file; --alpha is unused)",
     )
+    g = p.add_argument_group(
+        "generated layouts (issue 21)",
+        "with --layouts N the scenario is the template of gcs.rl.layouts and training draws its "
+        "episodes from layout seeds 0..N-1, in parallel processes",
+    )
+    g.add_argument("--layouts", type=positive_int, default=None, help="number of layout seeds")
+    g.add_argument("--episodes", type=positive_int, default=1000, help="training episodes")
+    g.add_argument("--field", choices=FIELD_MODES, default="last-resort", help="potential field")
+    g.add_argument("--workers", type=positive_int, default=2, help="processes flying episodes")
+    g.add_argument("--batch", type=positive_int, default=8, help="episodes per frozen-table round")
     p.set_defaults(func=run)
 
 
@@ -170,6 +182,12 @@ def train_dqn_to_file(
 def run(args: argparse.Namespace) -> int:
     console = Console()
     try:
+        if args.layouts is not None:
+            if args.method != "table":
+                raise ValueError("--layouts trains a table (--method table)")
+            writable_folder(Path(args.out).parent, f"--out {args.out}")
+            train_layouts_to_file(args, console, summary_table)
+            return 0
         if args.method == "dqn":
             dparams = DQNParams(
                 gamma=args.gamma, sessions=args.sessions, failure_ends=args.failure_ends

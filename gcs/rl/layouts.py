@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from gcs.config.scenario import ScenarioConfig
 from gcs.rl.geometry import Geometry
+from gcs.rl.scenario import ScenarioConfig
 
 SEGMENT_KINDS = ("doorway", "offset", "field", "wall_run", "column")
 WALL_RADIUS_M = 0.75

@@ -88,6 +88,19 @@ class QTableFile(FrozenModel):
     actions: dict[str, tuple[ActionEntry, ...]]
     values: dict[str, tuple[Finite, ...]]
     provenance: Provenance
+    # States training never met, each with the action it flies instead, chosen and written down
+    # by the trainer (``gcs.rl.task_training``); without this key such a row yields A11.
+    fallback: dict[str, str] | None = None
+
+    @field_validator("fallback")
+    @classmethod
+    def _fallback(cls, v: dict[str, str] | None) -> dict[str, str] | None:
+        for s, a in (v or {}).items():
+            if s not in STATE_LABELS:
+                raise ValueError(f"unknown state label {s!r} (expected one of S1..S5)")
+            if a not in ACTION_LABELS:
+                raise ValueError(f"{s}: unknown action label {a!r} (expected one of A1..A11)")
+        return v
 
     @field_validator("states")
     @classmethod
@@ -157,10 +170,15 @@ class QTable:
     def greedy_action(self, state: int) -> int:
         """Action index 0..10 with the largest value in ``state``; ties go to the lower index.
 
-        A row whose values are all equal was never learned (training never met the state): it
+        A state listed in the file's ``fallback`` flies the action listed there. Otherwise a row
+        whose values are all equal was never learned (training never met the state): it
         yields A11 (``k_rep = k_coh``), the neutral action, rather than whatever A1 means there.
         """
-        row = self.values[self._state(state)]
+        s = self._state(state)
+        fb = self.file.fallback or {}
+        if STATE_LABELS[s] in fb:
+            return ACTION_LABELS.index(fb[STATE_LABELS[s]])
+        row = self.values[s]
         if np.all(row == row[0]):
             return N_ACTIONS - 1
         return int(np.argmax(row))
@@ -191,6 +209,7 @@ def build_table_file(
     state_params: StateParams,
     provenance: Provenance,
     order: ColumnOrder = ORDER_3A,
+    fallback: dict[str, str] | None = None,
 ) -> QTableFile:
     """A file model for ``values`` over this project's states and actions (``gcs.rl.actions``).
 
@@ -225,6 +244,8 @@ def build_table_file(
         "values": {STATE_LABELS[s]: [round(float(x), 6) for x in v[s]] for s in range(N_STATES)},
         "provenance": provenance.model_dump(exclude_none=True),
     }
+    if fallback:
+        data["fallback"] = dict(fallback)
     return QTableFile.model_validate(data)
 
 
@@ -246,6 +267,8 @@ def dump_qtable(f: QTableFile, header: str = "") -> str:
     lines.append("values:  # columns A1..A11")
     lines += [f"  {s}: {json.dumps([float(x) for x in row])}" for s, row in f.values.items()]
     lines.append(f"provenance: {json.dumps(f.provenance.model_dump(exclude_none=True))}")
+    if f.fallback:
+        lines.append(f"fallback: {json.dumps(f.fallback)}  # states training never met")
     return "\n".join(lines) + "\n"
 
 

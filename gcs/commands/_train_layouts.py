@@ -1,0 +1,59 @@
+"""``gcs train TEMPLATE --layouts N``: Q-learning over generated layouts, to a table file."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+
+from rich.console import Console
+from rich.table import Table
+
+from gcs.rl.qtable import QTable, save_qtable
+from gcs.rl.scenario import load_scenario
+from gcs.rl.task_training import (
+    TaskTrainingParams,
+    TaskTrainingResult,
+    table_file,
+    train_on_layouts,
+)
+
+
+def train_layouts_to_file(
+    args: argparse.Namespace, console: Console, summary: Callable[[QTable, float], Table]
+) -> TaskTrainingResult:
+    """What ``gcs train TEMPLATE --layouts N --out T`` runs: train, write, summarise."""
+    template = load_scenario(args.scenario)
+    params = TaskTrainingParams(
+        episodes=args.episodes, alpha=args.alpha, gamma=args.gamma, batch=args.batch,
+        workers=args.workers, field=args.field,
+    )  # fmt: skip
+    layouts = list(range(args.layouts))
+    t0 = time.perf_counter()
+    result = train_on_layouts(template, layouts, params, args.seed)
+    elapsed = time.perf_counter() - t0
+    name = args.name or f"trained-layouts-{template.name}"
+    f = table_file(template, result, params, args.seed, layouts, name)
+    header = (
+        f"Trained by: gcs train {args.scenario} --layouts {args.layouts} --episodes "
+        f"{args.episodes} --field {args.field} --alpha {args.alpha:g} --gamma {args.gamma:g} "
+        f"--batch {args.batch} --seed {args.seed} --out {args.out}\n"
+        f"Visits per state (S1..S5): {result.visits.sum(axis=1).tolist()}; fewest tries of one "
+        f"action in a met state: {int(result.visits[result.visits.sum(axis=1) > 0].min())}"
+    )
+    path = save_qtable(f, args.out, header=header)
+    console.print(summary(QTable.from_file(f), template.base_gain))
+    if f.fallback:
+        console.print(
+            "[yellow]never met in training, flying a fallback:[/] "
+            + ", ".join(f"{s} -> {a}" for s, a in f.fallback.items())
+        )
+    r = result.returns
+    k = max(1, len(r) // 10)
+    console.print(
+        f"{params.episodes} episodes over {len(layouts)} layouts in {elapsed:.1f} s "
+        f"({params.workers} workers, kernel {params.kernel}); mean return first {k}: "
+        f"{sum(r[:k]) / k:.1f}, last {k}: {sum(r[-k:]) / k:.1f}"
+    )
+    console.print(f"wrote {path}")
+    return result
