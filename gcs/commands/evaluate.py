@@ -67,6 +67,26 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument(
         "--out", default=None, help="write the markdown report here (e.g. docs/results.md)"
     )
+    t = p.add_argument_group(
+        "the task where the gains matter (issue 21)",
+        "with --task: the table trained on generated layouts against the best fixed ratio, GA, "
+        "ACO and PSO on held-out generated layouts and files, in both potential-field modes",
+    )
+    t.add_argument("--task", action="store_true", help="run this evaluation instead")
+    t.add_argument("--task-template", default=str(CONFIGS / "scenarios" / "task-32.yaml"))
+    t.add_argument("--task-table", default=str(CONFIGS / "qtables" / "trained-layouts-32.yaml"))
+    t.add_argument(
+        "--task-files",
+        nargs="*",
+        default=[str(CONFIGS / "scenarios" / n) for n in ("task-32.yaml", "forest-32.yaml")],
+        help="shipped scenario files flown besides the generated layouts",
+    )
+    t.add_argument(
+        "--task-layouts", type=positive_int, default=4, help="held-out layouts (10000..)"
+    )
+    t.add_argument("--task-seeds", type=positive_int, default=20, help="spawn seeds per layout")
+    t.add_argument("--tuning-layouts", type=positive_int, default=6, help="training layouts 0..")
+    t.add_argument("--workers", type=positive_int, default=2, help="processes flying episodes")
     p.set_defaults(func=run)  # fmt: skip
 
 
@@ -118,9 +138,39 @@ def evaluate_command(args: argparse.Namespace, console: Console, argv: list[str]
     return report
 
 
+def task_command(args: argparse.Namespace, console: Console, argv: list[str]) -> None:
+    from gcs.rl.task_evaluation import evaluate_task, task_markdown
+
+    if args.out:
+        writable_folder(Path(args.out).parent, f"--out {args.out}")
+    template = load_scenario(args.task_template)
+    for f in args.task_files:
+        load_scenario(f)  # a bad file is refused before anything is flown
+    table = load_qtable(args.task_table)
+    with console.status("evaluating the task") as status:
+        report = evaluate_task(
+            template, table, list(range(10_000, 10_000 + args.task_layouts)), args.task_files,
+            list(range(args.first_seed, args.first_seed + args.task_seeds)),
+            list(range(args.tuning_layouts)), workers=args.workers, seed=args.seed,
+            on_step=lambda msg: status.update(f"evaluating: {msg}"),
+        )  # fmt: skip
+    command = "gcs evaluate " + " ".join(shlex.quote(a) for a in argv)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    context = f"Code at commit `{_commit()}`. Load average at the end {load:.1f} on {os.cpu_count()} cores.\n"
+    md = task_markdown(report, command.strip(), context=context)
+    console.print(md, markup=False, highlight=False)
+    if args.out:
+        Path(args.out).write_text(md, encoding="utf-8")
+        console.print(f"wrote {args.out}")
+
+
 def run(args: argparse.Namespace) -> int:
     console = Console()
     try:
+        if args.task:
+            argv = sys.argv[2:] if len(sys.argv) > 1 and sys.argv[1] == "evaluate" else []
+            task_command(args, console, argv)
+            return 0
         argv = sys.argv[2:] if len(sys.argv) > 1 and sys.argv[1] == "evaluate" else []
         evaluate_command(args, console, argv)
     except (ConfigError, ValueError) as exc:
