@@ -123,6 +123,27 @@ SCENARIO_COMMANDS = {
     "simulate": lambda s, out: ["simulate", s, "--out", out],
     "train": lambda s, out: ["train", s, "--out", f"{out}/t.yaml", "--sessions", "1"],
     "evaluate": lambda s, out: ["evaluate", "--scenario", s, "--seeds", "1", "--out", f"{out}/r"],
+    "layout": lambda s, out: ["layout", "--seed", "0", "--template", s, "--out", f"{out}/g.yaml"],
+    "train --layouts": lambda s, out: [
+        "train",
+        s,
+        "--layouts",
+        "2",
+        "--episodes",
+        "1",
+        "--workers",
+        "1",
+        "--out",
+        f"{out}/t.yaml",
+    ],
+    "evaluate --task": lambda s, out: [
+        "evaluate",
+        "--task",
+        "--task-template",
+        s,
+        "--out",
+        f"{out}/r",
+    ],
 }
 
 
@@ -159,6 +180,15 @@ def _option_cases(f: Files) -> dict[str, tuple[list[str], str]]:
         "simulate garbage --qtable": (["simulate", sc, "--out", out, "--qtable", garbage], "garbage.yaml"),
         "simulate to an unwritable folder": (["simulate", sc, "--out", unwritable], "--out"),
         "evaluate --seeds 0": (["evaluate", "--seeds", "0"], "--seeds"),
+        "layout --seed -1": (["layout", "--seed", "-1", "--out", f"{out}/g.yaml"], "--seed"),
+        "layout --scale 0": (["layout", "--seed", "1", "--scale", "0", "--out", f"{out}/g.yaml"], "--scale"),
+        "train --layouts 0": (["train", sc, "--layouts", "0", "--out", f"{out}/t.yaml"], "--layouts"),
+        "train --layouts --method dqn": (
+            ["train", sc, "--layouts", "2", "--method", "dqn", "--out", f"{out}/t.yaml"], "--layouts"
+        ),
+        "evaluate --task garbage --task-table": (
+            ["evaluate", "--task", "--task-table", garbage, "--out", f"{out}/r"], "garbage.yaml"
+        ),
         "evaluate --tuning-seeds 0": (["evaluate", "--tuning-seeds", "0"], "--tuning-seeds"),
         "evaluate garbage --trained": (["evaluate", "--trained", garbage, "--out", f"{out}/r"], "garbage.yaml"),
         "evaluate garbage --dqn": (["evaluate", "--dqn", garbage, "--out", f"{out}/r"], "garbage.yaml"),
@@ -258,7 +288,8 @@ OPTION_CASE_NAMES = [
     "train --seed -1", "train to an unwritable folder", "simulate --seed -1",
     "simulate garbage --qtable", "simulate to an unwritable folder", "evaluate --seeds 0",
     "evaluate --tuning-seeds 0", "evaluate garbage --trained", "evaluate to an unwritable folder",
-    "evaluate garbage --dqn", "train --column-order 3c", "train --method dqn --gamma 1",
+    "evaluate garbage --dqn", "layout --seed -1", "layout --scale 0", "train --layouts 0",
+    "train --layouts --method dqn", "evaluate --task garbage --task-table", "train --column-order 3c", "train --method dqn --gamma 1",
     "replay a missing flight", "replay random bytes named .tlog", "replay an empty .tlog",
     "replay an empty folder", "replay --animate --frames 0", "replay --d0 -1",
     "replay --hard-min nan", "replay --qtable without --rerun", "unknown option",

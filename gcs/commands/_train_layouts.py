@@ -26,7 +26,7 @@ def train_layouts_to_file(
     template = load_scenario(args.scenario)
     params = TaskTrainingParams(
         episodes=args.episodes, alpha=args.alpha, gamma=args.gamma, batch=args.batch,
-        workers=args.workers, field=args.field,
+        workers=args.workers, field=args.field, layout_scale=args.layout_scale,
     )  # fmt: skip
     layouts = list(range(args.layouts))
     t0 = time.perf_counter()
@@ -37,7 +37,9 @@ def train_layouts_to_file(
     header = (
         f"Trained by: gcs train {args.scenario} --layouts {args.layouts} --episodes "
         f"{args.episodes} --field {args.field} --alpha {args.alpha:g} --gamma {args.gamma:g} "
-        f"--batch {args.batch} --seed {args.seed} --out {args.out}\n"
+        f"--batch {args.batch} --seed {args.seed} --out {args.out}"
+        + (f" --layout-scale {args.layout_scale:g}" if args.layout_scale != 1 else "")
+        + "\n"
         f"Visits per state (S1..S5): {result.visits.sum(axis=1).tolist()}; fewest tries of one "
         f"action in a met state: {int(result.visits[result.visits.sum(axis=1) > 0].min())}"
     )

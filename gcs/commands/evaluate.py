@@ -12,7 +12,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from gcs.commands._args import nonneg_int, positive_int, writable_folder
+from gcs.commands._args import nonneg_int, positive_float, positive_int, writable_folder
 from gcs.rl.dqn import load_dqn
 from gcs.rl.evaluation import Report, evaluate, results_markdown
 from gcs.rl.qtable import load_qtable
@@ -86,6 +86,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     t.add_argument("--task-seeds", type=positive_int, default=20, help="spawn seeds per layout")
     t.add_argument("--tuning-layouts", type=positive_int, default=6, help="training layouts 0..")
+    t.add_argument("--task-scale", type=positive_float, default=1.0, help="layout scale")
     t.add_argument("--workers", type=positive_int, default=2, help="processes flying episodes")
     p.set_defaults(func=run)  # fmt: skip
 
@@ -152,7 +153,7 @@ def task_command(args: argparse.Namespace, console: Console, argv: list[str]) ->
             template, table, list(range(10_000, 10_000 + args.task_layouts)), args.task_files,
             list(range(args.first_seed, args.first_seed + args.task_seeds)),
             list(range(args.tuning_layouts)), workers=args.workers, seed=args.seed,
-            on_step=lambda msg: status.update(f"evaluating: {msg}"),
+            on_step=lambda msg: status.update(f"evaluating: {msg}"), scale=args.task_scale,
         )  # fmt: skip
     command = "gcs evaluate " + " ".join(shlex.quote(a) for a in argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")

@@ -11,8 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from gcs.commands._args import nonneg_int, writable_folder
-from gcs.rl.layouts import generate, write_scenario
+from gcs.commands._args import nonneg_int, positive_float, writable_folder
+from gcs.rl.layouts import LayoutParams, generate, write_scenario
 from gcs.rl.scenario import load_scenario
 from spacetime.loader import ConfigError
 
@@ -28,6 +28,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         default=str(TEMPLATE),
         help="scenario whose swarm, gains, thresholds and rewards the layout takes",
     )
+    p.add_argument("--scale", type=positive_float, default=1.0, help="length scale (indoor 0.2)")
     p.add_argument("--out", required=True, help="scenario YAML to write")
     p.set_defaults(func=run)
 
@@ -36,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         writable_folder(Path(args.out).parent, f"--out {args.out}")
         template = load_scenario(args.template)
-        layout = generate(args.seed, template)
+        layout = generate(args.seed, template, LayoutParams(scale=args.scale))
         path = write_scenario(layout, args.out)
     except (ConfigError, ValueError) as exc:
         print(f"gcs layout: {exc}", file=sys.stderr)

@@ -11,7 +11,13 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from gcs.commands._args import nonneg_int, positive_int, unit_interval, writable_folder
+from gcs.commands._args import (
+    nonneg_int,
+    positive_float,
+    positive_int,
+    unit_interval,
+    writable_folder,
+)
 from gcs.commands._train_layouts import train_layouts_to_file
 from gcs.rl.actions import COLUMN_ORDERS, ORDER_3A, ColumnOrder
 from gcs.rl.dqn import DQNParams
@@ -67,6 +73,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     g.add_argument("--episodes", type=positive_int, default=1000, help="training episodes")
     g.add_argument("--field", choices=FIELD_MODES, default="last-resort", help="potential field")
     g.add_argument("--workers", type=positive_int, default=2, help="processes flying episodes")
+    g.add_argument("--layout-scale", type=positive_float, default=1.0, help="indoor: 0.2")
     g.add_argument("--batch", type=positive_int, default=8, help="episodes per frozen-table round")
     p.set_defaults(func=run)
 

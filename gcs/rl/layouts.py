@@ -54,6 +54,13 @@ class LayoutParams:
     field_columns: tuple[int, int] = (3, 12)
     path_clearance_m: float = 1.5
     start_clear_m: float = 16.0
+    # Every length above and in the segments is multiplied by this: 1 for the 32-agent swarm,
+    # 0.25 for the three quadcopters of indoor-3 (a 5-7 m wide room, openings of 0.75-2 m).
+    scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.scale) and self.scale > 0):
+            raise ValueError(f"scale: must be > 0, got {self.scale!r}")
 
 
 @dataclass(frozen=True)
@@ -193,14 +200,19 @@ def generate(seed: int, template: ScenarioConfig, params: LayoutParams | None = 
     d0 = template.controller_params().boids.d0
     n = template.agents.count
     # A formation contracted to 0.6 d0 spacing has about this radius; the goal leaves room for it.
+    k = p.scale
     r_min = 0.6 * d0 * 0.55 * math.sqrt(n) + template.agents.radius
-    goal_wall = float(rng.uniform(1.2 * r_min + 1.0, 2.0 * r_min + 1.0))
+    # Drawn in metres of the real world, then expressed in the generator's unscaled lengths.
+    goal_wall = float(rng.uniform(1.2 * r_min + k, 2.0 * r_min + k)) / k
     north_max = north + 6.0 + goal_wall
     goal_e = 0.0
     if rng.random() < 0.5:
         goal_e = float(np.sign(rng.uniform(-1, 1)) * (half - goal_wall))
     b.waypoints.append((north_max - goal_wall, goal_e))
-    wps = _dedupe(b.waypoints)
+    wps = [(a * k, e * k) for a, e in _dedupe(b.waypoints)]
+    discs = [(a * k, e * k, r * k) for a, e, r in b.discs]
+    openings = [Opening(o.north * k, o.east_lo * k, o.east_hi * k) for o in b.openings]
+    half, north_max, start = half * k, north_max * k, (start[0] * k, start[1] * k)
     length = sum(math.dist(a, c) for a, c in itertools.pairwise(wps))
     speed = template.world.path.speed
     base = template.model_dump(mode="json", exclude_defaults=False)
@@ -208,23 +220,27 @@ def generate(seed: int, template: ScenarioConfig, params: LayoutParams | None = 
     base["description"] = f"generated layout, seed {seed}: {', '.join(kinds)}"
     base["world"] = {
         "arena": {
-            "north": [0.0, round(north_max, 3)],
+            "north": [0.0, round(north_max, 3)],  # scaled above
             "east": [round(-half, 3), round(half, 3)],
             "ceiling": template.world.arena.ceiling,
         },
         "obstacles": [
             {"kind": "cylinder", "center": [round(a, 3), round(e, 3)], "radius": round(r, 3)}
-            for a, e, r in b.discs
+            for a, e, r in discs
         ],
         "path": {"waypoints": [[round(a, 3), round(e, 3)] for a, e in wps], "speed": speed},
     }
     spawn = dict(base["agents"]["spawn"])
     if spawn.get("center") is not None:
         spawn["center"] = list(start)
+    else:  # explicit points: the same formation, moved so its centroid is at the start
+        pts = np.array(spawn["points"], dtype=float)
+        pts += np.array(start) - pts.mean(axis=0)
+        spawn["points"] = [[round(float(a), 3), round(float(e), 3)] for a, e in pts]
     base["agents"]["spawn"] = spawn
     base["duration"] = round(min(3600.0, 2.5 * length / speed + 40.0), 1)
     scenario = ScenarioConfig.model_validate(base)
-    return Layout(seed, scenario, kinds, b.openings)
+    return Layout(seed, scenario, kinds, openings)
 
 
 def _dedupe(wps: list[tuple[float, float]]) -> list[tuple[float, float]]:

@@ -33,7 +33,6 @@ from functools import lru_cache
 import numpy as np
 from scipy import stats
 
-from gcs.config.scenario import ScenarioConfig, load_scenario
 from gcs.rl.actions import N_ACTIONS
 from gcs.rl.baselines import (
     ant_colony,
@@ -44,10 +43,11 @@ from gcs.rl.baselines import (
 )
 from gcs.rl.env import SwarmEnv
 from gcs.rl.kernels import available as kernels_available
-from gcs.rl.layouts import generate
+from gcs.rl.layouts import LayoutParams, generate
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.policies import FixedGains, Policy, TablePolicy, run_episode
 from gcs.rl.qtable import QTable
+from gcs.rl.scenario import ScenarioConfig, load_scenario
 from gcs.rl.states import N_STATES, STATE_LABELS, STATE_NAMES
 from gcs.rl.task import FIELD_MODES, FieldMode
 
@@ -56,11 +56,12 @@ LayoutRef = tuple[str, int | str]
 
 _TEMPLATE: ScenarioConfig | None = None
 _KERNEL = "numpy"
+_SCALE = 1.0
 
 
-def _init(template: ScenarioConfig, kernel: str) -> None:
-    global _TEMPLATE, _KERNEL
-    _TEMPLATE, _KERNEL = template, kernel
+def _init(template: ScenarioConfig, kernel: str, scale: float = 1.0) -> None:
+    global _TEMPLATE, _KERNEL, _SCALE
+    _TEMPLATE, _KERNEL, _SCALE = template, kernel, scale
     _scenario.cache_clear()
     _env.cache_clear()
 
@@ -70,7 +71,7 @@ def _scenario(ref: LayoutRef) -> ScenarioConfig:
     kind, what = ref
     if kind == "generated":
         assert _TEMPLATE is not None
-        return generate(int(what), _TEMPLATE).scenario
+        return generate(int(what), _TEMPLATE, LayoutParams(scale=_SCALE)).scenario
     return load_scenario(str(what))
 
 
@@ -104,11 +105,13 @@ def _fly(job: tuple[LayoutRef, str, Policy, int, bool]) -> Flown:
 class Runner:
     """Flies jobs in worker processes (or in this one with ``workers == 1``)."""
 
-    def __init__(self, template: ScenarioConfig, workers: int, kernel: str) -> None:
+    def __init__(
+        self, template: ScenarioConfig, workers: int, kernel: str, scale: float = 1.0
+    ) -> None:
         self.workers = max(1, min(workers, os.cpu_count() or 1))
-        _init(template, kernel)
+        _init(template, kernel, scale)
         self.pool = (
-            ProcessPoolExecutor(self.workers, initializer=_init, initargs=(template, kernel))
+            ProcessPoolExecutor(self.workers, initializer=_init, initargs=(template, kernel, scale))
             if self.workers > 1
             else None
         )
@@ -223,11 +226,12 @@ def evaluate_task(
     workers: int = 2,
     seed: int = 0,
     on_step: Callable[[str], None] | None = None,
+    scale: float = 1.0,
 ) -> TaskReport:
     t0 = time.perf_counter()
     note = on_step or (lambda _m: None)
     kernel = "numba" if kernels_available() else "numpy"
-    runner = Runner(template, workers, kernel)
+    runner = Runner(template, workers, kernel, scale)
     refs: list[LayoutRef] = [("generated", s) for s in held_out_layouts] + [
         ("file", f) for f in files
     ]

@@ -33,7 +33,7 @@ import numpy as np
 from gcs.rl.actions import ACTION_LABELS, N_ACTIONS
 from gcs.rl.env import SwarmEnv
 from gcs.rl.kernels import available as kernels_available
-from gcs.rl.layouts import generate
+from gcs.rl.layouts import LayoutParams, generate
 from gcs.rl.qlearning import argmax_random, td_update
 from gcs.rl.qtable import Provenance, QTableFile, build_table_file
 from gcs.rl.scenario import ScenarioConfig
@@ -52,6 +52,7 @@ class TaskTrainingParams:
     workers: int = 2
     field: FieldMode = "last-resort"
     kernel: str = "numba" if kernels_available() else "numpy"
+    layout_scale: float = 1.0
 
 
 def stretched_epsilon(i: int, episodes: int) -> float:
@@ -72,9 +73,9 @@ _TEMPLATE: ScenarioConfig | None = None
 
 
 @lru_cache(maxsize=64)
-def _env(layout_seed: int, field_mode: str, kernel: str) -> SwarmEnv:
+def _env(layout_seed: int, field_mode: str, kernel: str, scale: float = 1.0) -> SwarmEnv:
     assert _TEMPLATE is not None
-    sc = generate(layout_seed, _TEMPLATE).scenario
+    sc = generate(layout_seed, _TEMPLATE, LayoutParams(scale=scale)).scenario
     return SwarmEnv(sc, field=field_mode, kernel=kernel)  # type: ignore[arg-type]
 
 
@@ -92,9 +93,10 @@ def fly_episode(
     eps: float,
     seed: tuple[int, int],
     kernel: str = "numpy",
+    scale: float = 1.0,
 ) -> EpisodeResult:
     """One episode with the frozen ``q``; least-tried exploration from ``visits``."""
-    env = _env(layout_seed, field_mode, kernel)
+    env = _env(layout_seed, field_mode, kernel, scale)
     rng = np.random.default_rng(list(seed))
     counts = visits.copy()
     x = env.reset(rng)
@@ -119,7 +121,7 @@ def fly_episode(
 
 
 def _fly_job(
-    args: tuple[int, str, np.ndarray, np.ndarray, float, tuple[int, int], str],
+    args: tuple[int, str, np.ndarray, np.ndarray, float, tuple[int, int], str, float],
 ) -> EpisodeResult:
     return fly_episode(*args)
 
@@ -165,6 +167,7 @@ def train_on_layouts(
                     stretched_epsilon(i, params.episodes),
                     (seed, i),
                     params.kernel,
+                    params.layout_scale,
                 )
                 for i in idx
             ]
@@ -207,7 +210,8 @@ def table_file(
     provenance = Provenance(
         source=(
             "trained by gcs train --layouts (tabular Q-learning over generated layouts "
-            f"{layouts[0]}..{layouts[-1]}, field {params.field}, least-tried exploration, "
+            f"{layouts[0]}..{layouts[-1]} at scale {params.layout_scale:g}, field {params.field}, "
+            "least-tried exploration, "
             f"batch {params.batch}; gcs.rl.task_training)"
         ),
         scenario=template.name,
