@@ -47,7 +47,9 @@ def test_layout_is_valid(seed: int) -> None:
 
 @settings(max_examples=10, deadline=None)
 @given(seed=SEEDS)
-def test_layout_is_fixed_by_its_seed_and_round_trips_as_a_file(seed: int, tmp_path_factory) -> None:  # type: ignore[no-untyped-def]
+def test_layout_is_fixed_by_its_seed_and_round_trips_as_a_file(
+    seed: int, tmp_path_factory: pytest.TempPathFactory
+) -> None:
     a, b = generate(seed, TEMPLATE), generate(seed, TEMPLATE)
     assert scenario_yaml(a) == scenario_yaml(b)
     path = write_scenario(a, tmp_path_factory.mktemp("layout") / "g.yaml")
