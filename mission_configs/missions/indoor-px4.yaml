@@ -24,7 +24,7 @@ vehicles:
     sim: &sim {local_frame: room, params: {COM_OBL_RC_ACT: 4, COM_RC_IN_MODE: 4, COM_RCL_EXCEPT: 4, COM_LOW_BAT_ACT: 2}}}
   bravo: {autopilot: px4, link: "udpin:127.0.0.1:14541", sysid: 2, start: [-3.2, 0.6], sim: *sim}
   charlie: {autopilot: px4, link: "udpin:127.0.0.1:14542", sysid: 3, start: [-2.4, 0.0], sim: *sim}
-qtable: ../qtables/trained-indoor-3.yaml
+qtable: ../qtables/trained-layouts-indoor-3.yaml
 flight:
   altitude: 1.2
   rate_hz: 50
