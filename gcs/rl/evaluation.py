@@ -236,6 +236,11 @@ def results_markdown(report: Report, command: str, context: str = "") -> str:
         "were trained offline once (`bench/bench_rl.py`: about 20 s for 100 sessions) and adapt "
         "per situation online at the cost of one lookup.",
         "",
+        "Both scenarios here leave the avoiding to the potential field, so one strong expansion "
+        "wins. The task where the gains must do it (generated layouts, a last-resort field, "
+        "stragglers, 95% intervals, paired tests) is evaluated by `gcs evaluate --task` in "
+        "`docs/results-task.md`.",
+        "",
     ]
     for sc in [report.train_scenario, *report.held_out]:
         tag = (
