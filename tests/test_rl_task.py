@@ -10,11 +10,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcs.config.scenario import load_scenario
 from gcs.rl.kernels import available as kernels_available
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.qtable import QTable, dump_qtable, load_qtable
 from gcs.rl.rewards import FAILURE, RewardParams, reward
+from gcs.rl.scenario import load_scenario
 from gcs.rl.task import count_stragglers, field_params, last_resort_reach, straggler_distance
 from gcs.rl.task_evaluation import mean_ci, paired
 from gcs.rl.task_training import (
@@ -140,7 +140,7 @@ def test_a_state_never_met_gets_an_explicit_fallback_that_the_table_flies(tmp_pa
 
 
 def test_a_fallback_with_an_unknown_label_is_refused(tmp_path: Path) -> None:
-    from gcs.config import ConfigError
+    from spacetime.loader import ConfigError
 
     text = (SCENARIOS.parent / "qtables" / "trained-paper-32.yaml").read_text()
     path = tmp_path / "bad.yaml"
