@@ -363,7 +363,7 @@ def task_markdown(report: TaskReport, command: str, context: str = "") -> str:
             f"### Per state, field {mode}: the table's action and what {fixed} lost there",
             "",
             "Mean reward per decision in the state, pooled over every layout and seed above "
-            "(the training reward of task-32: -1 on failure, else the spread).",
+            "(the template's training reward: -1 on failure, else the spread).",
             "",
             "| state | table's action | rule | table reward/decision (n) | fixed reward/decision (n) | fixed lost |",
             "|---|---|---|---|---|---|",
