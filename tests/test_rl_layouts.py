@@ -20,6 +20,7 @@ SEEDS = st.integers(0, 10**6)
 @settings(max_examples=25, deadline=None)
 @given(seed=SEEDS)
 @example(seed=2)  # three openings, two of them a two-row slot
+@example(seed=4455)  # an opening offset to the edge left a stub shorter than a column: 9.2 m
 def test_layout_is_valid(seed: int) -> None:
     layout = generate(seed, TEMPLATE)
     sc = layout.scenario

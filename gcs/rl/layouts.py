@@ -87,8 +87,12 @@ class Layout:
 def _wall_across(north: float, lo: float, hi: float) -> list[tuple[float, float, float]]:
     """Columns filling east ``lo..hi`` at ``north``; the surface spans exactly ``lo..hi``."""
     r = WALL_RADIUS_M
-    if hi - lo < 2 * r:
+    if hi - lo <= 1e-9:
         return []
+    if hi - lo < 2 * r:
+        # A stub shorter than one column (an opening offset right to the edge, or rounding):
+        # one thinner column fills it, so the opening is never wider than drawn.
+        return [(north, 0.5 * (lo + hi), 0.5 * (hi - lo))]
     n = max(1, math.ceil((hi - lo - 2 * r) / WALL_PITCH_M))
     es = np.linspace(lo + r, hi - r, n + 1)
     return [(north, float(e), r) for e in es]
