@@ -3,6 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+comma  := ,
 
 .PHONY: install test check lint types imports pytest dry-run bench mutation clean
 
@@ -10,8 +11,15 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+# PyTorch for the [dqn] extra (training a Deep Q-learning network; its tests skip without it).
+# torch==2.13.0 is the CPU build this machine kind keeps on disk (pip takes it from there; PyPI's
+# default Linux torch is a ~3 GB CUDA build). Elsewhere set TORCH to a CPU wheel or index;
+# `make install TORCH=` leaves PyTorch out.
+TORCH ?= torch==2.13.0
+
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(if $(TORCH),$(BIN)/python -m pip install --quiet '$(TORCH)')
+	$(BIN)/python -m pip install --quiet -e '.[test$(if $(TORCH),$(comma)dqn)]'
 	touch $(STAMP)
 
 install: $(STAMP)

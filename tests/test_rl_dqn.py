@@ -1,5 +1,8 @@
-"""Deep Q-learning: the numpy network learns, the agent finds a bandit's best action, files round-trip,
-and the same episode loop flies it."""
+"""Deep Q-learning: the flight's numpy forward pass is the PyTorch network it was trained as, the
+agent finds a bandit's best action, files round-trip, and the same episode loop flies it.
+
+Tests that train need PyTorch (the ``[dqn]`` extra) and skip, saying so, where it is missing;
+``make install`` installs it, so they run in CI."""
 
 from __future__ import annotations
 
@@ -9,8 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
-from gcs.rl.dqn import MLP, N_FEATURES, DQNParams, DQNPolicy, load_dqn, observation, train_dqn
+from gcs.rl.actions import N_ACTIONS
+from gcs.rl.dqn import MLP, N_FEATURES, DQNParams, DQNPolicy, load_dqn, observation
+from gcs.rl.dqn_torch import build_net, export, train_dqn
 from gcs.rl.policies import run_episode
 from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.states import StateFeatures, StateParams
@@ -19,39 +26,56 @@ from gcs.rl.training import train_dqn_scenario
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 
 
-def test_the_network_fits_a_linear_map_by_adam() -> None:
+def _torch():  # type: ignore[no-untyped-def]
+    return pytest.importorskip("torch", reason="the [dqn] extra (PyTorch) is not installed")
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    hidden=st.lists(st.integers(1, 40), min_size=0, max_size=3),
+    seed=st.integers(0, 2**32 - 1),
+    scale=st.floats(0.01, 100.0),
+)
+@example(hidden=[], seed=0, scale=1.0)  # no hidden layer: a linear map
+def test_numpy_forward_agrees_with_torch(hidden: list[int], seed: int, scale: float) -> None:
+    """The flight's numpy forward pass of the exported weights is the trained torch network."""
+    torch = _torch()
+    rng = np.random.default_rng(seed)
+    net = build_net([N_FEATURES, *hidden, N_ACTIONS], rng)
+    with torch.no_grad():  # non-zero biases too, so their export is checked
+        for m in net:
+            if isinstance(m, torch.nn.Linear):
+                m.bias.copy_(torch.from_numpy(rng.normal(size=m.bias.shape)))
+    x = rng.uniform(-scale, scale, size=(64, N_FEATURES)).astype(np.float32)
+    with torch.no_grad():
+        want = net(torch.from_numpy(x)).double().numpy()
+    exported = MLP.from_dict(json.loads(json.dumps(export(net).to_dict())))
+    got = exported.forward(x)
+    np.testing.assert_allclose(got, want, rtol=1e-4, atol=1e-4 * scale)
+    np.testing.assert_array_equal(
+        np.argmax(got, axis=1)[got.max(1) - np.sort(got)[:, -2] > 1e-3 * scale],
+        np.argmax(want, axis=1)[got.max(1) - np.sort(got)[:, -2] > 1e-3 * scale],
+    )
+
+
+def test_a_file_with_the_wrong_shape_is_refused() -> None:
     rng = np.random.default_rng(0)
-    net = MLP([3, 16, 2], rng)
-    x = rng.normal(size=(256, 3))
-    y = x @ np.array([[1.0, -2.0], [0.5, 0.0], [0.0, 1.0]])
-
-    def loss() -> float:
-        return float(np.mean((net.forward(x) - y) ** 2))
-
-    before = loss()
-    for _ in range(400):
-        net.train_step(x, lambda out: 2 * (out - y) / len(out), 1e-2)
-    assert loss() < 0.05 * before
-
-
-def test_backprop_matches_a_finite_difference() -> None:
-    rng = np.random.default_rng(1)
-    net = MLP([4, 5, 3], rng)
-    x = rng.normal(size=(7, 4))
-    w0 = [w.copy() for w in net.w]
-    # A plain gradient step of size lr on loss = sum(out) changes the loss by about -lr |g|^2.
-    f0 = float(net.forward(x).sum())
-    eps = 1e-6
-    num = np.zeros_like(w0[0])
-    for i in range(4):
-        for j in range(5):
-            net.w[0][i, j] += eps
-            num[i, j] = (float(net.forward(x).sum()) - f0) / eps
-            net.w[0][i, j] = w0[0][i, j]
-    acts = np.maximum(x @ net.w[0] + net.b[0], 0)
-    g_out = np.ones((7, 3))
-    g_hidden = (g_out @ net.w[1].T) * (acts > 0)
-    np.testing.assert_allclose(x.T @ g_hidden, num, atol=1e-4)
+    good = {
+        "sizes": [N_FEATURES, 4, N_ACTIONS],
+        "w": [rng.normal(size=(N_FEATURES, 4)).tolist(), rng.normal(size=(4, N_ACTIONS)).tolist()],
+        "b": [[0.0] * 4, [0.0] * N_ACTIONS],
+    }
+    assert MLP.from_dict(good).forward(np.zeros(N_FEATURES)).shape == (1, N_ACTIONS)
+    with pytest.raises(ValueError, match="expected shape"):
+        MLP.from_dict({**good, "b": [[0.0] * 3, [0.0] * N_ACTIONS]})
+    with pytest.raises(ValueError, match="inputs"):
+        MLP.from_dict(
+            {
+                "sizes": [3, N_ACTIONS],
+                "w": [np.zeros((3, N_ACTIONS)).tolist()],
+                "b": [[0.0] * N_ACTIONS],
+            }
+        )
 
 
 class Bandit:
@@ -69,6 +93,7 @@ class Bandit:
 
 
 def test_dqn_finds_the_best_action_of_a_bandit_reproducibly() -> None:
+    _torch()
     obs = np.zeros(N_FEATURES)
     obs[0] = 1.0
     params = DQNParams(gamma=0.0, sessions=100, batch=16, reward_scale=1.0, lr=5e-3)
@@ -76,6 +101,7 @@ def test_dqn_finds_the_best_action_of_a_bandit_reproducibly() -> None:
     b = train_dqn(Bandit(), params, np.random.default_rng(0), observe=lambda: obs)
     assert int(np.argmax(a.net.forward(obs)[0])) == 3
     np.testing.assert_array_equal(a.net.w[0], b.net.w[0])
+    np.testing.assert_array_equal(a.net.w[-1], b.net.w[-1])
     assert np.mean(a.returns[-10:]) > np.mean(a.returns[:10])
 
 
@@ -94,6 +120,7 @@ def _short(duration: float) -> ScenarioConfig:
 
 
 def test_a_trained_dqn_round_trips_and_flies_deterministically(tmp_path: Path) -> None:
+    _torch()
     sc = _short(4.0)
     tr = train_dqn_scenario(sc, DQNParams(sessions=2, batch=4), seed=3, date="2026-01-01")
     f = load_dqn(tr.file.save(tmp_path / "d.json"))
@@ -112,6 +139,35 @@ def test_a_bad_dqn_file_names_the_file(tmp_path: Path) -> None:
         load_dqn(tmp_path / "missing.json")
 
 
-def test_shipped_dqn_loads() -> None:
-    f = load_dqn(ROOT / "qtables" / "dqn-paper-32.json")
-    assert f.provenance["scenario"] == "paper-32" and f.provenance["sessions"] == 100
+@pytest.mark.parametrize(
+    "name,scenario", [("dqn-paper-32", "paper-32"), ("dqn-indoor-3", "indoor-3")]
+)
+def test_shipped_dqn_loads(name: str, scenario: str) -> None:
+    f = load_dqn(ROOT / "qtables" / f"{name}.json")
+    assert f.provenance["scenario"] == scenario and f.provenance["sessions"] == 100
+    assert str(f.provenance["library"]).startswith("torch ")
+
+
+def test_training_without_pytorch_says_how_to_install_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import builtins
+
+    from gcs.cli import main
+
+    real_import = builtins.__import__
+
+    def no_torch(name: str, *args: object, **kwargs: object) -> object:
+        if name == "torch" or name.startswith("torch."):
+            raise ImportError("No module named 'torch'")
+        return real_import(name, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(builtins, "__import__", no_torch)
+    sc = str(ROOT / "scenarios" / "indoor-3.yaml")
+    status = main(["train", sc, "--method", "dqn", "--out", str(tmp_path / "d.json")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "[dqn]" in err[0], err
+    assert not (tmp_path / "d.json").exists()
+    # Flying the shipped network still works without it: the forward pass is numpy.
+    f = load_dqn(ROOT / "qtables" / "dqn-indoor-3.json")
+    assert DQNPolicy(f, 1.0).choose_observed(0, np.zeros(N_FEATURES))[0] in range(11)

@@ -21,6 +21,7 @@ from gcs.commands._args import (
 from gcs.commands._train_layouts import train_layouts_to_file
 from gcs.rl.actions import COLUMN_ORDERS, ORDER_3A, ColumnOrder
 from gcs.rl.dqn import DQNParams
+from gcs.rl.dqn_torch import require_torch
 from gcs.rl.qlearning import QLearningParams, epsilon
 from gcs.rl.qtable import QTable, save_qtable
 from gcs.rl.scenario import load_scenario
@@ -196,6 +197,7 @@ def run(args: argparse.Namespace) -> int:
             train_layouts_to_file(args, console, summary_table)
             return 0
         if args.method == "dqn":
+            require_torch()  # before any work: one line saying how to install it
             dparams = DQNParams(
                 gamma=args.gamma, sessions=args.sessions, failure_ends=args.failure_ends
             )
@@ -220,7 +222,7 @@ def run(args: argparse.Namespace) -> int:
             name=args.name,
             order=args.column_order,
         )
-    except (ConfigError, ValueError) as exc:
+    except (ConfigError, ValueError, ImportError) as exc:
         print(f"gcs train: {exc}", file=sys.stderr)
         return 2
     return 0

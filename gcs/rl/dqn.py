@@ -10,22 +10,20 @@ only the state label: the observation (``observation``) is
   distance / lookahead (each clipped to [0, 2]),
 - the swarm: mean nearest-neighbour distance / d0, centroid distance from the leader / lookahead.
 
-Network: a multilayer perceptron (ReLU hidden layers), written over numpy (forward, backprop and
-Adam, about 60 lines) rather than a deep-learning framework: the net has about 1,500 weights, a
-framework would add hundreds of megabytes to install for no speed gain. Training is standard
-DQN: experience replay, a target network copied every ``target_every`` updates, Huber loss on
-the TD error, epsilon from eq 24 per session like the table, terminal transitions (the end of a
-session, or a failure with ``failure_ends``) not bootstrapped.
-
-Everything takes an injected ``np.random.Generator``; a seed fixes the network.
+Network: a multilayer perceptron (ReLU hidden layers) with one Q-value per action. Training is
+in ``gcs.rl.dqn_torch`` on PyTorch (the optional ``[dqn]`` extra): experience replay, a target
+network copied every ``target_every`` updates, Huber loss on the TD error, Adam, epsilon from eq
+24 per session like the table, terminal transitions (the end of a session, or a failure with
+``failure_ends``) not bootstrapped. This module is what flying needs and nothing more: the
+observation, the numpy forward pass of the exported weights (the policy file is JSON), the file
+format and the greedy policy, so ``gcs fly`` and ``gcs dry-run`` never import PyTorch.
 """
 
 from __future__ import annotations
 
 import itertools
 import json
-from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +31,6 @@ import numpy as np
 
 from gcs.rl.actions import N_ACTIONS, ORDER_3A, ColumnOrder
 from gcs.rl.actions import gains as action_gains
-from gcs.rl.qlearning import epsilon
 from gcs.rl.rewards import nearest_neighbour_distances
 from gcs.rl.states import N_STATES, StateFeatures, StateParams
 
@@ -67,53 +64,24 @@ def observation(
 
 
 class MLP:
-    """A ReLU multilayer perceptron with a linear output layer, trained by Adam."""
+    """The flight's forward pass: a ReLU multilayer perceptron with a linear output, over numpy.
 
-    def __init__(self, sizes: list[int], rng: np.random.Generator):
-        self.sizes = list(sizes)
-        self.w = [rng.normal(0.0, np.sqrt(2.0 / a), (a, b)) for a, b in itertools.pairwise(sizes)]
-        self.b = [np.zeros(b) for b in sizes[1:]]
-        self._m = [np.zeros_like(p) for p in (*self.w, *self.b)]
-        self._v = [np.zeros_like(p) for p in (*self.w, *self.b)]
-        self._t = 0
+    ``w[i]`` is ``(inputs, outputs)`` and ``b[i]`` ``(outputs,)``: the exported weights of a
+    network ``gcs.rl.dqn_torch`` trained, so flying a DQN never imports PyTorch.
+    """
+
+    def __init__(self, w: list[np.ndarray], b: list[np.ndarray]):
+        self.w = [np.asarray(x, dtype=float) for x in w]
+        self.b = [np.asarray(x, dtype=float) for x in b]
+        self.sizes = [self.w[0].shape[0], *(x.shape[1] for x in self.w)] if self.w else []
 
     def forward(self, x: np.ndarray) -> np.ndarray:
-        h = np.atleast_2d(x)
+        h = np.atleast_2d(np.asarray(x, dtype=float))
         for i, (w, b) in enumerate(zip(self.w, self.b, strict=True)):
             h = h @ w + b
             if i < len(self.w) - 1:
                 h = np.maximum(h, 0.0)
         return h
-
-    def copy_from(self, other: MLP) -> None:
-        self.w = [w.copy() for w in other.w]
-        self.b = [b.copy() for b in other.b]
-
-    def train_step(
-        self, x: np.ndarray, grad_out_fn: Callable[[np.ndarray], np.ndarray], lr: float
-    ) -> None:
-        """One Adam step; ``grad_out_fn(outputs)`` gives d(loss)/d(outputs)."""
-        acts = [np.atleast_2d(x)]
-        for i, (w, b) in enumerate(zip(self.w, self.b, strict=True)):
-            z = acts[-1] @ w + b
-            acts.append(np.maximum(z, 0.0) if i < len(self.w) - 1 else z)
-        g = grad_out_fn(acts[-1])
-        gw: list[np.ndarray] = []
-        gb: list[np.ndarray] = []
-        for i in range(len(self.w) - 1, -1, -1):
-            gw.insert(0, acts[i].T @ g)
-            gb.insert(0, g.sum(axis=0))
-            if i > 0:
-                g = (g @ self.w[i].T) * (acts[i] > 0)
-        self._t += 1
-        b1, b2, eps = 0.9, 0.999, 1e-8
-        params = [*self.w, *self.b]
-        for k, (p, dp) in enumerate(zip(params, [*gw, *gb], strict=True)):
-            self._m[k] = b1 * self._m[k] + (1 - b1) * dp
-            self._v[k] = b2 * self._v[k] + (1 - b2) * dp * dp
-            mh = self._m[k] / (1 - b1**self._t)
-            vh = self._v[k] / (1 - b2**self._t)
-            p -= lr * mh / (np.sqrt(vh) + eps)
 
     def to_dict(self) -> dict[str, list]:
         return {
@@ -124,12 +92,16 @@ class MLP:
 
     @classmethod
     def from_dict(cls, d: dict[str, list]) -> MLP:
-        net = cls([int(s) for s in d["sizes"]], np.random.default_rng(0))
-        net.w = [np.asarray(w, dtype=float) for w in d["w"]]
-        net.b = [np.asarray(b, dtype=float) for b in d["b"]]
-        for w, (a, c) in zip(net.w, itertools.pairwise(net.sizes), strict=True):
-            if w.shape != (a, c):
-                raise ValueError(f"weights: expected shape {(a, c)}, got {w.shape}")
+        sizes = [int(s) for s in d["sizes"]]
+        if len(sizes) < 2 or len(d["w"]) != len(sizes) - 1 or len(d["b"]) != len(sizes) - 1:
+            raise ValueError(f"sizes {sizes}: expected one weight matrix and bias per layer")
+        net = cls([np.asarray(w, dtype=float) for w in d["w"]], [np.asarray(b) for b in d["b"]])
+        for w, b, (a, c) in zip(net.w, net.b, itertools.pairwise(sizes), strict=True):
+            if w.shape != (a, c) or b.shape != (c,):
+                raise ValueError(f"weights: expected shape {(a, c)} and {(c,)}, got {w.shape}")
+        if sizes[0] != N_FEATURES or sizes[-1] != N_ACTIONS:
+            raise ValueError(f"sizes {sizes}: expected {N_FEATURES} inputs, {N_ACTIONS} outputs")
+        net.sizes = sizes
         return net
 
 
@@ -161,13 +133,6 @@ class DQNParams:
             raise ValueError("lr and reward_scale must be > 0, target_every >= 1")
 
 
-@dataclass
-class DQNResult:
-    net: MLP
-    returns: list[float] = field(default_factory=list)
-    decisions: int = 0
-
-
 class ObservingEnv:
     """What DQN training needs: ``SwarmEnv``'s reset/step and the observation of its decision."""
 
@@ -184,71 +149,6 @@ class ObservingEnv:
             e.params.boids.d0,  # type: ignore[attr-defined]
             e.state_params,  # type: ignore[attr-defined]
         )
-
-
-def train_dqn(
-    env: object,
-    params: DQNParams,
-    rng: np.random.Generator,
-    on_session: Callable[[int, float], None] | None = None,
-    observe: Callable[[], np.ndarray] | None = None,
-) -> DQNResult:
-    """DQN on a ``SwarmEnv`` (or any env with ``observe``); epsilon per session from eq 24."""
-    look = observe or ObservingEnv(env).observe
-    sizes = [N_FEATURES, *params.hidden, N_ACTIONS]
-    net, target = MLP(sizes, rng), MLP(sizes, rng)
-    target.copy_from(net)
-    cap = params.replay
-    X = np.zeros((cap, N_FEATURES))
-    X2 = np.zeros((cap, N_FEATURES))
-    A = np.zeros(cap, dtype=int)
-    R = np.zeros(cap)
-    D = np.zeros(cap)
-    n = updates = 0
-    result = DQNResult(net)
-    for num in range(params.sessions):
-        eps = epsilon(num)
-        env.reset(rng)  # type: ignore[attr-defined]
-        x = look()
-        total = 0.0
-        for _ in range(params.max_decisions):
-            if rng.random() < eps:
-                a = int(rng.integers(N_ACTIONS))
-            else:
-                a = int(np.argmax(net.forward(x)[0]))
-            r, _, over = env.step(a)  # type: ignore[attr-defined]
-            failed = params.failure_ends and r == params.failure_reward
-            done = over or failed
-            x2 = look()
-            i = n % cap
-            X[i], A[i], R[i], X2[i], D[i] = x, a, r / params.reward_scale, x2, float(done)
-            n += 1
-            total += r
-            result.decisions += 1
-            if n >= params.batch:
-                idx = rng.integers(min(n, cap), size=params.batch)
-                y = R[idx] + params.gamma * (1 - D[idx]) * target.forward(X2[idx]).max(axis=1)
-                a_idx = A[idx]
-
-                def grad(
-                    out: np.ndarray, y: np.ndarray = y, a_idx: np.ndarray = a_idx
-                ) -> np.ndarray:
-                    g = np.zeros_like(out)
-                    err = out[np.arange(len(out)), a_idx] - y
-                    g[np.arange(len(out)), a_idx] = np.clip(err, -1.0, 1.0) / len(out)
-                    return g
-
-                net.train_step(X[idx], grad, params.lr)
-                updates += 1
-                if updates % params.target_every == 0:
-                    target.copy_from(net)
-            x = x2
-            if done:
-                break
-        result.returns.append(total)
-        if on_session is not None:
-            on_session(num, total)
-    return result
 
 
 @dataclass(frozen=True)

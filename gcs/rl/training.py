@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs.rl.actions import ORDER_3A, ColumnOrder
-from gcs.rl.dqn import DQNFile, DQNParams, DQNResult, train_dqn
+from gcs.rl.dqn import DQNFile, DQNParams
+from gcs.rl.dqn_torch import DQNResult, train_dqn
 from gcs.rl.env import SwarmEnv
 from gcs.rl.qlearning import QLearningParams, TrainingResult, train
 from gcs.rl.qtable import Provenance, QTableFile, build_table_file
@@ -61,6 +62,12 @@ def train_scenario(
     return Trained(table, result)
 
 
+def _torch_version() -> str:
+    import torch  # train_dqn imported it already
+
+    return f"torch {torch.__version__}"
+
+
 @dataclass
 class TrainedDQN:
     file: DQNFile
@@ -87,7 +94,8 @@ def train_dqn_scenario(
         state_params=scenario.state_params().as_dict(),
         net=result.net.to_dict(),
         provenance={
-            "source": "trained by gcs train --method dqn (Deep Q-learning, gcs.rl.dqn)",
+            "source": "trained by gcs train --method dqn (Deep Q-learning, gcs.rl.dqn_torch)",
+            "library": _torch_version(),
             "scenario": scenario.name,
             "seed": seed,
             "sessions": params.sessions,
