@@ -99,6 +99,16 @@ def _mission_garbage_qtable(f: Files) -> tuple[str, str]:
     return f.mission(point), "qtable"
 
 
+def _mission_garbage_dqn(f: Files) -> tuple[str, str]:
+    network = f.write("network.json", BINARY[:300])
+
+    def point(d: dict) -> None:
+        d.pop("qtable", None)
+        d["dqn"] = network
+
+    return f.mission(point), "dqn"
+
+
 def _scenario_unknown_key(f: Files) -> tuple[str, str]:
     data = yaml.safe_load(SCENARIO.read_text())
     data["swarm_size"] = 3
@@ -248,7 +258,9 @@ def assert_refused(status: int, text: str, place: str, argv: list[str]) -> None:
 
 @pytest.mark.parametrize("command", list(MISSION_COMMANDS))
 @pytest.mark.parametrize(
-    "case", [*FILE_CASES, "unknown key", "unreadable Q-table"], ids=lambda c: c.replace(" ", "-")
+    "case",
+    [*FILE_CASES, "unknown key", "unreadable Q-table", "unreadable DQN network"],
+    ids=lambda c: c.replace(" ", "-"),
 )
 def test_mission_commands_refuse_bad_files(
     files: Files, capsys: pytest.CaptureFixture[str], command: str, case: str
@@ -257,9 +269,10 @@ def test_mission_commands_refuse_bad_files(
         **FILE_CASES,
         "unknown key": _mission_unknown_key,
         "unreadable Q-table": _mission_garbage_qtable,
+        "unreadable DQN network": _mission_garbage_dqn,
     }[case]
-    if case == "unreadable Q-table" and command in ("sitl", "mocap"):
-        pytest.skip(f"{command} does not fly the mission's Q-table")
+    if case.startswith("unreadable") and command in ("sitl", "mocap"):
+        pytest.skip(f"{command} does not fly the mission's policy")
     path, place = make(files)
     argv = MISSION_COMMANDS[command](path)
     if command in ("fly", "dry-run"):

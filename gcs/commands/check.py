@@ -28,7 +28,7 @@ from gcs.check.run import CheckPolicy, CheckSession, param_progress
 from gcs.commands._args import positive_float
 from gcs.config.mission import load_mission
 from gcs.link import LinkError
-from gcs.mission.controller import load_mission_qtable
+from gcs.mission.controller import load_mission_dqn, load_mission_qtable
 from spacetime.clock import RealClock
 from spacetime.loader import ConfigError
 
@@ -132,8 +132,10 @@ def print_report(report: CheckReport, console: Console, hint_fix: bool = True) -
 
 async def _main(args: argparse.Namespace, console: Console) -> int:
     mission = load_mission(args.mission)
-    # A mission whose Q-table cannot be read cannot fly: say so before reaching any vehicle.
+    # A mission whose Q-table or DQN network cannot be read cannot fly: say so before reaching
+    # any vehicle.
     load_mission_qtable(mission, args.mission)
+    load_mission_dqn(mission, args.mission)
     ctx = mission_context(
         mission,
         pose_source=cast(Literal["mocap", "gps"] | None, args.pose_source),

@@ -39,7 +39,7 @@ def plan_table(mission: MissionConfig) -> Table:
         title=(
             f"{mission.name}: take off to {f.altitude} m, fly {length:.1f} m of path at "
             f"{mission.world.path.speed} m/s, land; control at {f.rate_hz:g} Hz; "
-            f"Q-table {Path(mission.qtable).name if mission.qtable else 'none (fixed gains)'}; "
+            f"{_policy_words(mission)}; "
             f"{_site_words(mission)}"
         )
     )
@@ -97,3 +97,10 @@ def run(args: argparse.Namespace) -> int:
             web.finish(report)
     print_summary(report, console)
     return 0 if report.ok else 1
+
+
+def _policy_words(mission: MissionConfig) -> str:
+    """What chooses the gains: the Q-table, the DQN network, or nothing (fixed gains)."""
+    if mission.dqn:
+        return f"DQN network {Path(mission.dqn).name}"
+    return f"Q-table {Path(mission.qtable).name if mission.qtable else 'none (fixed gains)'}"

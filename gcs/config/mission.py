@@ -114,6 +114,11 @@ class MissionConfig(FrozenModel):
     qtable: str | None = Field(
         default=None, description="Q-table YAML, relative to the mission file; none = fixed gains"
     )
+    dqn: str | None = Field(
+        default=None,
+        description="Deep Q-learning network JSON (gcs train --method dqn), relative to the "
+        "mission file, flown instead of a Q-table; at most one of qtable and dqn",
+    )
     flight: FlightConfig = FlightConfig()
     swarm: dict[str, Any] = Field(
         default_factory=dict,
@@ -194,14 +199,17 @@ class MissionConfig(FrozenModel):
         """Controller parameters: the swarm overrides, the leader at the path's speed."""
         return controller_params(self.swarm, self.world.path.speed)
 
-    @field_validator("qtable")
+    @field_validator("qtable", "dqn")
     @classmethod
-    def _qtable_relative(cls, v: str | None, info: ValidationInfo) -> str | None:
+    def _policy_relative(cls, v: str | None, info: ValidationInfo) -> str | None:
         if v is None:
             return None
+        if info.field_name == "dqn" and info.data.get("qtable") is not None:
+            raise ValueError("a mission flies a Q-table or a DQN network, not both (qtable)")
         p = relative_to_file(v, info)
         if not p.is_file():
-            raise ValueError(f"{v!r}: no such Q-table file ({p})")
+            what = "Q-table" if info.field_name == "qtable" else "DQN network"
+            raise ValueError(f"{v!r}: no such {what} file ({p})")
         return str(p)
 
 

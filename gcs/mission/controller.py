@@ -6,7 +6,8 @@ the same setpoints bit for bit.
 
 One tick: centroid of the flying vehicles -> virtual leader (eqs 5-6, held during form-up, then
 migrating along the path and waiting when the swarm lags) -> every ``decision_period`` the
-leader's situation is classified (S1..S5) and the Q-table's greedy action gives the gains ->
+leader's situation is classified (S1..S5) and the Q-table's greedy action (or, with a mission's
+``dqn:``, the Deep Q-learning network's greedy action of that state) gives the gains ->
 ``gcs.swarm.velocity_command`` (Boids eqs 1-3 + leader term eq 11 + obstacle repulsion, speed and
 acceleration limits) -> ``gcs.mission.safety.safety_filter`` (geofence, hard separation, obstacle
 clearance). Vehicles that are not ``active`` (held, landing, dropped) get zero velocity and are
@@ -26,10 +27,11 @@ import numpy as np
 from gcs.config.mission import MissionConfig
 from gcs.mission.safety import safety_filter
 from gcs.record.records import TickRecord
+from gcs.rl.dqn import DQNPolicy, load_dqn, observation
 from gcs.rl.env import leader_heading
 from gcs.rl.geometry import Geometry
 from gcs.rl.qtable import QTable, load_qtable
-from gcs.rl.states import StateParams, classify_state
+from gcs.rl.states import StateParams, features, state_from_features
 from gcs.swarm import (
     LeaderState,
     ObstacleSet,
@@ -51,6 +53,16 @@ def load_mission_qtable(mission: MissionConfig, mission_path: str | Path) -> QTa
         raise ConfigError(f"{mission_path}: qtable: {exc}") from None
 
 
+def load_mission_dqn(mission: MissionConfig, mission_path: str | Path) -> DQNPolicy | None:
+    """The DQN network a mission names (None: none); a bad file names the mission's key too."""
+    if not mission.dqn:
+        return None
+    try:
+        return DQNPolicy(load_dqn(mission.dqn), mission.flight.base_gain)
+    except ValueError as exc:
+        raise ConfigError(f"{mission_path}: dqn: {exc}") from None
+
+
 def fixed_gains(ratio: float, base_gain: float) -> tuple[float, float]:
     """``(k_coh, k_rep)`` with ``k_coh / k_rep = ratio``, the larger of the two at ``base_gain``."""
     if ratio >= 1.0:
@@ -66,6 +78,7 @@ class Controller:
         mission: MissionConfig,
         qtable: QTable | str | Path | None = None,
         state_params: StateParams | None = None,
+        dqn: DQNPolicy | str | Path | None = None,
     ) -> None:
         self.mission = mission
         self.names = list(mission.vehicles)
@@ -81,9 +94,15 @@ class Controller:
         if isinstance(qtable, str | Path):
             qtable = load_qtable(qtable)
         self.qtable = qtable
-        self.state_params = state_params or (
-            qtable.state_params if qtable is not None else StateParams()
-        )
+        if isinstance(dqn, str | Path):
+            dqn = DQNPolicy(load_dqn(dqn), f.base_gain)
+        if qtable is not None and dqn is not None:
+            raise ValueError("Controller: a Q-table or a DQN network, not both")
+        self.dqn = dqn
+        learned = qtable.state_params if qtable is not None else None
+        if dqn is not None:
+            learned = dqn.state_params
+        self.state_params = state_params or learned or StateParams()
         self.nominal_dt = 1.0 / f.rate_hz
         self.leader: LeaderState | None = None
         self.migrating = False
@@ -105,12 +124,23 @@ class Controller:
         # Bounded so that a stalled tick never turns into a jump of the leader or the limits.
         return float(np.clip(t - self.last_t, 0.25 * self.nominal_dt, 4.0 * self.nominal_dt))
 
-    def _decide(self, t: float) -> None:
+    def _decide(self, t: float, flying: np.ndarray) -> None:
         assert self.leader is not None
         heading = leader_heading(self.leader, self.waypoints)
-        self.state = classify_state(self.leader.position, heading, self.geometry, self.state_params)
+        feats = features(self.leader.position, heading, self.geometry, self.state_params)
+        self.state = state_from_features(feats, self.state_params)
         f = self.mission.flight
-        if self.qtable is not None:
+        if self.dqn is not None:
+            x = observation(
+                self.state,
+                feats,
+                flying,
+                self.leader.position,
+                self.params.boids.d0,
+                self.state_params,
+            )
+            self.action, self.k_coh, self.k_rep = self.dqn.choose_observed(self.state, x)
+        elif self.qtable is not None:
             self.action = self.qtable.greedy_action(self.state)
             self.k_coh, self.k_rep = self.qtable.action_gains(self.state, self.action, f.base_gain)
         else:
@@ -153,7 +183,7 @@ class Controller:
             else:
                 self.leader = leader_step(self.leader, self.waypoints, c, dt, self.params.leader)
             if t >= self.next_decision:
-                self._decide(t)
+                self._decide(t, p[act])
             commanded[act] = velocity_command(
                 p[act],
                 self.previous[act],

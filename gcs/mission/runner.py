@@ -53,7 +53,7 @@ from gcs.link.vehicle import Vehicle
 from gcs.mission.abort import Abort, AbortLevel
 from gcs.mission.activity import activity
 from gcs.mission.control_loop import ControlLoop, LoopHooks
-from gcs.mission.controller import Controller, load_mission_qtable
+from gcs.mission.controller import Controller, load_mission_dqn, load_mission_qtable
 from gcs.mission.failsafe import FailsafeMonitor, Status
 from gcs.mission.loop_stats import LoopFigures
 from gcs.mission.preflight import (
@@ -207,7 +207,9 @@ class MissionRunner:
         self.opts = options or RunOptions()
         self.names = list(mission.vehicles)
         self.qtable: QTable | None = load_mission_qtable(mission, mission_path)
-        self.controller = Controller(mission, self.qtable)
+        self.controller = Controller(
+            mission, self.qtable, dqn=load_mission_dqn(mission, mission_path)
+        )
         self.monitor = FailsafeMonitor(self.names, mission.safety)
         self.watch = TakeoverWatch()
         self._after_takeover: str | None = None  # "hold" / "land": what the others now do
@@ -277,6 +279,7 @@ class MissionRunner:
             self.names,
             root=self.opts.flight_root,
             qtable_path=self.mission.qtable,
+            dqn_path=self.mission.dqn,
             clock_offset_s=self._clock_offset_s,
         )
         self._folder = folder

@@ -38,12 +38,14 @@ def controller_factory(
         )
     if qtable is not None and not Path(qtable).is_file():
         raise RecordingError(f"{qtable}: no such Q-table file")
-    # Replay points the mission's qtable at the folder's copy (None: the flight used fixed gains).
+    # Replay points the mission's qtable (or dqn) at the folder's copy (None: none was flown);
+    # a --qtable given replaces whichever policy the flight flew.
     table = Path(qtable) if qtable is not None else fl.mission.qtable
+    network = None if qtable is not None else fl.mission.dqn
     mission = fl.mission
 
     def make() -> StepController:
-        controller: StepController = ctl_mod.Controller(mission, table, None)
+        controller: StepController = ctl_mod.Controller(mission, table, None, dqn=network)
         return controller
 
     return make

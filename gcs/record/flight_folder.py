@@ -1,8 +1,8 @@
 """The flight folder: one directory per flight holding every record of it, and preflight checks.
 
 ``flights/<UTC timestamp>-<mission>/`` holds ``mavlink.tlog``, ``controller.log``, ``mission.yaml``
-(the mission used, signing secrets redacted), ``qtable.yaml`` (the table used, if any),
-``events.log`` (one line per failsafe or STATUSTEXT, flushed per line) and, at the end,
+(the mission used, signing secrets redacted), ``qtable.yaml`` (the table used, if any) or
+``dqn.json`` (the Deep Q-learning network used, if any), ``events.log`` (one line per failsafe or STATUSTEXT, flushed per line) and, at the end,
 ``summary.json`` and ``summary.txt``. ``check_writable`` fails before takeoff, not after.
 """
 
@@ -25,6 +25,7 @@ from gcs.record.controller_log import ControllerLogWriter
 from gcs.record.errors import RecordingError
 from gcs.record.folder_layout import (
     CONTROLLER_LOG_NAME,
+    DQN_NAME,
     EVENTS_NAME,
     MISSION_NAME,
     QTABLE_NAME,
@@ -177,6 +178,7 @@ class FlightFolder:
         *,
         root: str | Path = DEFAULT_ROOT,
         qtable_path: str | Path | None = None,
+        dqn_path: str | Path | None = None,
         min_free_bytes: int = DEFAULT_MIN_FREE_BYTES,
         t_wall: float | None = None,
         clock_offset_s: float | None = None,
@@ -191,6 +193,8 @@ class FlightFolder:
             folder.copy_mission(mission_path)
             if qtable_path is not None:
                 folder.copy_qtable(qtable_path)
+            if dqn_path is not None:
+                folder.copy_policy(dqn_path, DQN_NAME, "DQN network")
             folder.open_tlog()
             folder.open_controller_log(vehicle_names, clock_offset_s)
         except BaseException:
@@ -281,13 +285,15 @@ class FlightFolder:
 
     def copy_qtable(self, qtable_path: str | Path) -> Path:
         """Copy the Q-table file byte for byte."""
-        dst = self.path / QTABLE_NAME
+        return self.copy_policy(qtable_path, QTABLE_NAME, "Q-table")
+
+    def copy_policy(self, src: str | Path, name: str, what: str) -> Path:
+        """Copy the flight's policy file (Q-table or DQN network) byte for byte as ``name``."""
+        dst = self.path / name
         try:
-            shutil.copyfile(qtable_path, dst)
+            shutil.copyfile(src, dst)
         except OSError as exc:
-            raise RecordingError(
-                f"{qtable_path}: cannot copy the Q-table ({exc.strerror or exc})"
-            ) from exc
+            raise RecordingError(f"{src}: cannot copy the {what} ({exc.strerror or exc})") from exc
         return dst
 
     def write_summary(self, summary: Mapping[str, Any]) -> None:

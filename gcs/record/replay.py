@@ -124,7 +124,12 @@ def _load_mission(fl: Flight, path: Path) -> None:
     # The Q-table named in the mission lives beside the original mission file; the flight
     # folder holds its copy.
     qt = path.parent / layout.QTABLE_NAME
-    data = {**data, "qtable": str(qt.resolve()) if qt.is_file() else None}
+    dq = path.parent / layout.DQN_NAME
+    data = {
+        **data,
+        "qtable": str(qt.resolve()) if qt.is_file() else None,
+        "dqn": str(dq.resolve()) if dq.is_file() else None,
+    }
     # The copy's signing secrets are redacted, and replay has no use for signing anyway.
     data.pop("signing", None)
     try:
