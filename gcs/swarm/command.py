@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike
 
 from gcs.swarm._arrays import FloatArray, points, positive, vector
 from gcs.swarm.boids import _gains, pairs
-from gcs.swarm.formation import formation_radius, slot_pull
+from gcs.swarm.formation import formation_radius, leader_free_space, slot_pull
 from gcs.swarm.obstacles import ObstacleSet, _obstacle_velocity
 from gcs.swarm.params import ControllerParams, LimitParams
 
@@ -121,10 +121,11 @@ def velocity_command(
         return np.zeros((0, 3))
     boids, leader = params.boids, params.leader
     d0 = boids.d0
+    free = leader_free_space(lp, obstacles, params.formation) if params.formation.enabled else 0.0
     if params.formation.enabled and n > 1:
         # The circle's desired inter-agent distance is the Boids balance distance, so Boids
         # and the slot pull agree on the spacing instead of fighting over it.
-        d0 = 2 * formation_radius(kc, kr, params.formation) * float(np.sin(np.pi / n))
+        d0 = 2 * formation_radius(kc, kr, params.formation, free) * float(np.sin(np.pi / n))
     pr = pairs(p, boids, d0)
     d = pr.dist
     # Eqs 1-2 (gain along e_ij) plus eq 9's R_n = -e_ij / d, weighted as in eq 11.
@@ -132,7 +133,7 @@ def velocity_command(
     f -= (params.leader_gain * leader.w2) / np.maximum(d, leader.repulsion_floor)
     u = pr.sum(f)
     if params.formation.enabled:  # Section 5: hold a slot on the circle around the leader
-        u += slot_pull(p, lp, kc, kr, params.formation, params.leader_max_speed)
+        u += slot_pull(p, lp, kc, kr, params.formation, params.leader_max_speed, free)
     else:
         u += _leader_pull(p, lp, params)
     u += _obstacle_velocity(p, obstacles, params.obstacles)

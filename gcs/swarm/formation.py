@@ -7,7 +7,9 @@ distance ``R`` from the leader; ``R`` follows the learned gains (``FormationPara
 Q-table's contraction and expansion actions shrink and widen the circle. With the formation on,
 ``velocity_command`` replaces the pull towards the leader with the pull towards the slot (the
 slot moves with the leader); the Boids and obstacle terms stay, so the circle bends around
-obstacles and agents still keep apart.
+obstacles and agents still keep apart. With ``fit_clearance_m`` the radius is also capped by the
+free space around the leader (``free_m``, its clearance from obstacles and walls), so the circle
+contracts through a passage narrower than itself and widens again after it.
 """
 
 from __future__ import annotations
@@ -17,17 +19,39 @@ import math
 import numpy as np
 
 from gcs.swarm._arrays import FloatArray
+from gcs.swarm.obstacles import ObstacleSet, clearance
 from gcs.swarm.params import FormationParams
 
 _TINY = 1e-12
 
 
-def formation_radius(k_coh: float, k_rep: float, params: FormationParams) -> float:
-    """The desired distance ``R`` from the leader for the gains ``k_coh``, ``k_rep``, m."""
+def formation_radius(
+    k_coh: float, k_rep: float, params: FormationParams, free_m: float = math.inf
+) -> float:
+    """The desired distance ``R`` from the leader for the gains ``k_coh``, ``k_rep``, m.
+
+    ``free_m`` is the leader's clearance from obstacles and walls (``leader_free_space``); with
+    ``params.fit_clearance_m`` it caps ``R`` at ``free_m - fit_clearance_m``, never below
+    ``min_scale * radius_m``.
+    """
     x = math.log(max(k_rep, _TINY) / max(k_coh, _TINY)) / math.log(params.ratio_span)
     x = min(1.0, max(-1.0, x))
     scale = 1 + x * (params.max_scale - 1) if x > 0 else 1 + x * (1 - params.min_scale)
-    return params.radius_m * scale
+    r = params.radius_m * scale
+    if params.fit_clearance_m > 0:
+        fit = free_m - params.fit_clearance_m
+        r = max(params.min_scale * params.radius_m, min(r, fit))
+    return r
+
+
+def leader_free_space(
+    leader_pos: FloatArray, obstacles: ObstacleSet, params: FormationParams
+) -> float:
+    """The leader's clearance from the nearest obstacle surface or wall, m (``inf``: none, or
+    the fit is off, so nothing is computed)."""
+    if params.fit_clearance_m <= 0:
+        return math.inf
+    return float(clearance(np.asarray(leader_pos, dtype=float)[None, :], obstacles)[0])
 
 
 def slot_angles_rad(n: int, params: FormationParams) -> FloatArray:
@@ -54,9 +78,11 @@ def slot_pull(
     k_rep: float,
     params: FormationParams,
     max_speed: float,
+    free_m: float = math.inf,
 ) -> FloatArray:
     """``(N, 3)`` velocity towards each agent's slot, ``gain_per_s`` per metre, at most ``max_speed``."""
-    slots = circle_slots(leader_pos, len(p), formation_radius(k_coh, k_rep, params), params)
+    radius = formation_radius(k_coh, k_rep, params, free_m)
+    slots = circle_slots(leader_pos, len(p), radius, params)
     v = params.gain_per_s * (slots - p)
     n = np.sqrt(np.einsum("nc,nc->n", v, v))
     return np.asarray(v * (max_speed / np.maximum(n, max_speed))[:, None])

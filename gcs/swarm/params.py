@@ -153,6 +153,12 @@ class FormationParams:
         max_scale: radius factor at the strongest expansion (>= 1).
         ratio_span: the gain ratio at which the factor saturates (> 1).
         westward: slots follow mission order from north towards west instead of east.
+        fit_clearance_m: when > 0, the circle contracts to fit the free space around the leader
+            (Section 5's drones adjust "their positions relative to the virtual leader and
+            obstacles"): ``R`` is at most the leader's clearance (distance to the nearest
+            obstacle surface or wall) less this margin, and at least ``min_scale * radius_m``,
+            so a passage narrower than the circle contracts it and it widens again after;
+            0 = off (the radius follows the gains alone).
     """
 
     radius_m: float = 0.0
@@ -162,6 +168,7 @@ class FormationParams:
     max_scale: float = 1.5
     ratio_span: float = 50.0
     westward: bool = False
+    fit_clearance_m: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.westward, bool):
@@ -176,6 +183,7 @@ class FormationParams:
             raise ValueError(f"FormationParams.min_scale must be <= 1, got {self.min_scale!r}")
         _check("FormationParams", "max_scale", self.max_scale, lo=1.0, strict=False)
         _check("FormationParams", "ratio_span", self.ratio_span, lo=1.0)
+        _check("FormationParams", "fit_clearance_m", self.fit_clearance_m, strict=False)
 
     @property
     def enabled(self) -> bool:
