@@ -18,12 +18,11 @@ from gcs.rl.baselines import (
     genetic_algorithm,
     particle_swarm,
 )
-from gcs.rl.dqn import DQNParams
+from gcs.rl.dqn import load_dqn
 from gcs.rl.evaluation import Report, Row, evaluate, results_markdown
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.qtable import load_qtable
 from gcs.rl.scenario import ScenarioConfig
-from gcs.rl.training import train_dqn_scenario
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 SCENARIOS, QTABLES = ROOT / "scenarios", ROOT / "qtables"
@@ -112,8 +111,11 @@ def test_evaluate_end_to_end_on_cut_down_scenarios() -> None:
     train, held = _short("paper-32", 3.0), _short("forest-32", 3.0)
     paper = load_qtable(QTABLES / "paper-table-a1.yaml")
     trained = load_qtable(QTABLES / "trained-paper-32.yaml")
-    reproduction = load_qtable(QTABLES / "reproduce-table-a1.yaml")
-    dqn = train_dqn_scenario(train, DQNParams(sessions=1, batch=2), seed=0).file
+    reproduction = [
+        load_qtable(QTABLES / f"{n}.yaml")
+        for n in ("reproduce-table-a1", "reproduce-table-a1-per-state")
+    ]
+    dqn = load_dqn(QTABLES / "dqn-paper-32.json")  # flying it needs no PyTorch
     report = evaluate(
         train, [held], trained, paper, eval_seeds=[5], tuning_seeds=[0], seed=1,
         ga={"population": 2, "generations": 1, "elite": 1}, pso={"particles": 2, "iterations": 1},
@@ -129,4 +131,5 @@ def test_evaluate_end_to_end_on_cut_down_scenarios() -> None:
     assert md.count("| RL-Boids, paper Table A1 |") == 2
     assert md.count("| ACO-tuned gains |") == 2 and md.count("| Deep Q-learning (ours) |") == 2
     assert "### reproduce-table-a1 (column order 3b)" in md
+    assert "### reproduce-table-a1-per-state (column order 3b)" in md
     assert "### trained-paper-32 (column order 3a)" in md

@@ -63,7 +63,6 @@ def test_gcs_train_writes_a_3b_table_and_a_dqn_that_load(
 ) -> None:
     from gcs.cli import main
     from gcs.rl.actions import ACTION_TABLE_3B
-    from gcs.rl.dqn import load_dqn
 
     sc = tmp_path / "short.yaml"
     sc.write_text(yaml.safe_dump(short_paper.model_dump(mode="json")))
@@ -74,7 +73,34 @@ def test_gcs_train_writes_a_3b_table_and_a_dqn_that_load(
     assert t.file.provenance.column_order == "3b" and t.file.provenance.failure_ends
     assert "--column-order 3b --failure-ends" in table.read_text().splitlines()[0]
     assert [a.rule for a in t.file.actions["S1"]] == [a.rule() for a in ACTION_TABLE_3B[0]]
+
+
+def test_gcs_train_writes_a_dqn_that_loads(short_paper: ScenarioConfig, tmp_path: Path) -> None:
+    pytest.importorskip("torch", reason="the [dqn] extra (PyTorch) is not installed")
+    from gcs.cli import main
+    from gcs.rl.dqn import load_dqn
+
+    sc = tmp_path / "short.yaml"
+    sc.write_text(yaml.safe_dump(short_paper.model_dump(mode="json")))
     net = tmp_path / "d.json"
     assert main(["train", str(sc), "--out", str(net), "--sessions", "2", "--method", "dqn"]) == 0
     f = load_dqn(net)
     assert f.provenance["sessions"] == 2 and f.net["sizes"][-1] == 11
+
+
+def test_gcs_train_with_five_scenarios_trains_row_k_on_the_kth(tmp_path: Path) -> None:
+    from gcs.cli import main
+
+    names = ("s1-open", "s2-narrow", "s3-field", "s4-wall", "s5-single")
+    paths = []
+    for n in names:
+        data = yaml.safe_load((SCENARIOS / f"table-a1-{n}.yaml").read_text())
+        data["duration"] = 3.0
+        paths.append(tmp_path / f"{n}.yaml")
+        paths[-1].write_text(yaml.safe_dump(data))
+    out = tmp_path / "t.yaml"
+    argv = ["train", *map(str, paths), "--out", str(out), "--sessions", "2", "--alpha", "1"]
+    assert main([*argv, "--gamma", "0", "--failure-ends", "--column-order", "3b"]) == 0
+    t = load_qtable(out)
+    assert t.file.provenance.scenario == " ".join(f"table-a1-{n}" for n in names)
+    assert "Row k of the table was trained on the k-th scenario" in out.read_text()

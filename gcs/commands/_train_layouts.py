@@ -23,7 +23,7 @@ def train_layouts_to_file(
     args: argparse.Namespace, console: Console, summary: Callable[[QTable, float], Table]
 ) -> TaskTrainingResult:
     """What ``gcs train TEMPLATE --layouts N --out T`` runs: train, write, summarise."""
-    template = load_scenario(args.scenario)
+    template = load_scenario(args.scenario[0])
     params = TaskTrainingParams(
         episodes=args.episodes, alpha=args.alpha, gamma=args.gamma, batch=args.batch,
         workers=args.workers, field=args.field, layout_scale=args.layout_scale,
@@ -35,7 +35,7 @@ def train_layouts_to_file(
     name = args.name or f"trained-layouts-{template.name}"
     f = table_file(template, result, params, args.seed, layouts, name)
     header = (
-        f"Trained by: gcs train {args.scenario} --layouts {args.layouts} --episodes "
+        f"Trained by: gcs train {args.scenario[0]} --layouts {args.layouts} --episodes "
         f"{args.episodes} --field {args.field} --alpha {args.alpha:g} --gamma {args.gamma:g} "
         f"--batch {args.batch} --seed {args.seed} --out {args.out}"
         + (f" --layout-scale {args.layout_scale:g}" if args.layout_scale != 1 else "")

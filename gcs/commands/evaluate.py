@@ -48,8 +48,13 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--paper", default=str(CONFIGS / "qtables" / "paper-table-a1.yaml"))
     p.add_argument(
         "--reproduction",
-        default=str(CONFIGS / "qtables" / "reproduce-table-a1.yaml"),
-        help="table trained under the Table A1 reading, compared with Table A1 cell by cell",
+        nargs="*",
+        default=[
+            str(CONFIGS / "qtables" / "reproduce-table-a1.yaml"),
+            str(CONFIGS / "qtables" / "reproduce-table-a1-per-state.yaml"),
+        ],
+        help="tables trained under Table A1 readings (one scenario; five, one per state), "
+        "compared with Table A1 cell by cell (none given: left out)",
     )
     p.add_argument(
         "--dqn",
@@ -116,7 +121,7 @@ def evaluate_command(args: argparse.Namespace, console: Console, argv: list[str]
     train = load_scenario(args.scenario)
     held = [load_scenario(p) for p in args.held_out]
     trained, paper = load_qtable(args.trained), load_qtable(args.paper)
-    reproduction = load_qtable(args.reproduction) if args.reproduction else None
+    reproduction = [load_qtable(p) for p in args.reproduction or [] if p]
     dqn = load_dqn(args.dqn) if args.dqn else None
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     with console.status("evaluating") as status:

@@ -22,6 +22,7 @@ from gcs.commands._train_layouts import train_layouts_to_file
 from gcs.rl.actions import COLUMN_ORDERS, ORDER_3A, ColumnOrder
 from gcs.rl.dqn import DQNParams
 from gcs.rl.dqn_torch import require_torch
+from gcs.rl.per_state import check_per_state, train_per_state
 from gcs.rl.qlearning import QLearningParams, epsilon
 from gcs.rl.qtable import QTable, save_qtable
 from gcs.rl.scenario import load_scenario
@@ -34,7 +35,12 @@ from spacetime.loader import ConfigError
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     defaults = QLearningParams()
     p = subparsers.add_parser("train", help="train an RL-Boids Q-table on a scenario")
-    p.add_argument("scenario", help="scenario YAML (mission_configs/scenarios/)")
+    p.add_argument(
+        "scenario",
+        nargs="+",
+        help="scenario YAML (mission_configs/scenarios/); five of them (S1..S5 in order) train "
+        "row k of the table on the k-th, the per-state reading of Appendix A",
+    )
     p.add_argument("--out", required=True, help="Q-table YAML to write")
     p.add_argument(
         "--sessions", type=positive_int, default=defaults.sessions, help="training sessions"
@@ -187,15 +193,69 @@ def train_dqn_to_file(
     return trained
 
 
+def train_per_state_to_file(
+    scenario_paths: list[str],
+    out: str | Path,
+    params: QLearningParams,
+    seed: int,
+    console: Console,
+    name: str | None = None,
+    order: ColumnOrder = ORDER_3A,
+) -> Trained:
+    """Five scenarios, one per state; row k of the written table comes from the k-th."""
+    scenarios = [load_scenario(p) for p in scenario_paths]
+    check_per_state(scenarios)
+    t0 = time.perf_counter()
+    with Progress(
+        TextColumn("[bold]training[/] {task.fields[scenario]}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+    ) as progress:
+        task = progress.add_task("train", total=5 * params.sessions, scenario=scenarios[0].name)
+
+        def on_session(k: int, num: int, total: float) -> None:
+            progress.update(task, advance=1, scenario=scenarios[k].name)
+
+        trained, _ = train_per_state(
+            scenarios, params, seed, on_session, name=name or "trained-per-state", order=order
+        )
+    header = (
+        f"Trained by: gcs train {' '.join(scenario_paths)} --out {out} --sessions "
+        f"{params.sessions} --alpha {params.alpha:g} --gamma {params.gamma:g} --seed {seed}"
+        + (f" --column-order {order}" if order != ORDER_3A else "")
+        + (" --failure-ends" if params.failure_ends else "")
+        + (f" --name {name}" if name else "")
+        + "\nRow k of the table was trained on the k-th scenario (S1..S5), the other rows dropped."
+    )
+    path = save_qtable(trained.table, out, header=header)
+    console.print(summary_table(QTable.from_file(trained.table), scenarios[0].base_gain))
+    console.print(
+        f"5 x {params.sessions} sessions, {trained.result.decisions} decisions in "
+        f"{time.perf_counter() - t0:.1f} s"
+    )
+    console.print(f"wrote {path}")
+    return trained
+
+
 def run(args: argparse.Namespace) -> int:
     console = Console()
     try:
+        if len(args.scenario) not in (1, 5):
+            raise ValueError(
+                f"scenario: give one scenario, or five (S1..S5), got {len(args.scenario)}"
+            )
         if args.layouts is not None:
             if args.method != "table":
                 raise ValueError("--layouts trains a table (--method table)")
+            if len(args.scenario) != 1:
+                raise ValueError("--layouts: give one template scenario")
             writable_folder(Path(args.out).parent, f"--out {args.out}")
             train_layouts_to_file(args, console, summary_table)
             return 0
+        if args.method == "dqn" and len(args.scenario) != 1:
+            raise ValueError("--method dqn: trains on one scenario")
         if args.method == "dqn":
             require_torch()  # before any work: one line saying how to install it
             dparams = DQNParams(
@@ -203,7 +263,13 @@ def run(args: argparse.Namespace) -> int:
             )
             writable_folder(Path(args.out).parent, f"--out {args.out}")
             train_dqn_to_file(
-                args.scenario, args.out, dparams, args.seed, console, args.name, args.column_order
+                args.scenario[0],
+                args.out,
+                dparams,
+                args.seed,
+                console,
+                args.name,
+                args.column_order,
             )
             return 0
         params = QLearningParams(
@@ -213,8 +279,13 @@ def run(args: argparse.Namespace) -> int:
             failure_ends=args.failure_ends,
         )
         writable_folder(Path(args.out).parent, f"--out {args.out}")
+        if len(args.scenario) == 5:
+            train_per_state_to_file(
+                args.scenario, args.out, params, args.seed, console, args.name, args.column_order
+            )
+            return 0
         train_to_file(
-            args.scenario,
+            args.scenario[0],
             args.out,
             params,
             args.seed,

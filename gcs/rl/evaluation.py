@@ -116,7 +116,7 @@ def evaluate(
     aco: dict[str, int] | None = None,
     on_step: Callable[[str], None] | None = None,
     dqn: DQNFile | None = None,
-    reproduction: QTable | None = None,
+    reproduction: QTable | Sequence[QTable] | None = None,
 ) -> Report:
     """Tune the baselines, fly every method on every scenario and seed, and tabulate."""
     t0 = time.perf_counter()
@@ -183,10 +183,9 @@ def evaluate(
             )
             _fly(sc, policy, eval_seeds, row)
             rows.append(row)
-    a1 = [
-        (t.name, table_order(t), compare(t.values))
-        for t in (trained, *([reproduction] if reproduction is not None else []))
-    ]
+    # Table A1 against the trained table and each reproduction (one table, or several readings).
+    extra = [reproduction] if isinstance(reproduction, QTable) else list(reproduction or [])
+    a1 = [(t.name, table_order(t), compare(t.values)) for t in (trained, *extra)]
     return Report(
         table_a1=a1,
         rows=rows,
