@@ -20,12 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.rl.scenario import ScenarioConfig, load_scenario
 from gcs.rl.actions import ORDER_3A, ORDER_3B, ColumnOrder
 from gcs.rl.appendix_a import TABLE_A1, compare, probe
 from gcs.rl.env import SwarmEnv
 from gcs.rl.per_state import assemble_rows, train_per_state
 from gcs.rl.qlearning import QLearningParams
+from gcs.rl.scenario import ScenarioConfig, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs" / "scenarios"
 NAMES = ("s1-open", "s2-narrow", "s3-field", "s4-wall", "s5-single")

@@ -90,9 +90,9 @@ def test_the_circle_fits_the_free_space_and_never_collapses(
 
 
 def test_leader_free_space_is_the_clearance_from_the_nearest_column() -> None:
-    from gcs.config.world import World
     from gcs.swarm.formation import leader_free_space
     from gcs.swarm.obstacles import ObstacleSet
+    from spacetime.world import World
 
     world = World.model_validate(
         {

@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 import pytest
 
-from gcs.config import ConfigError
 from gcs.config.mission import load_mission
 from gcs.mission.controller import Controller, load_mission_dqn
 from gcs.mission.runner import RunOptions
@@ -24,6 +23,7 @@ from gcs.rl.actions import gains
 from gcs.rl.dqn import load_dqn, observation
 from gcs.rl.env import leader_heading
 from gcs.rl.states import features
+from spacetime.loader import ConfigError
 from tests.flight_helpers import ROOT as MISSIONS
 from tests.flight_helpers import dry_run_on_a_busy_machine as dry_run
 from tests.flight_helpers import mission_variant

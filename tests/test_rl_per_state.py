@@ -13,11 +13,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from gcs.rl.scenario import ScenarioConfig, load_scenario
 from gcs.rl.env import SwarmEnv
 from gcs.rl.per_state import assemble_rows, check_per_state, train_per_state
 from gcs.rl.qlearning import QLearningParams
 from gcs.rl.qtable import load_qtable
+from gcs.rl.scenario import ScenarioConfig, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 NAMES = ("s1-open", "s2-narrow", "s3-field", "s4-wall", "s5-single")

@@ -16,10 +16,10 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.actions import ORDER_3A, ColumnOrder
 from gcs.rl.qlearning import QLearningParams, TrainingResult
 from gcs.rl.qtable import Provenance, build_table_file
+from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.states import N_STATES
 from gcs.rl.training import Trained, train_scenario
 
