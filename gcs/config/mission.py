@@ -117,7 +117,8 @@ class MissionConfig(FrozenModel):
     dqn: str | None = Field(
         default=None,
         description="Deep Q-learning network JSON (gcs train --method dqn), relative to the "
-        "mission file, flown instead of a Q-table; at most one of qtable and dqn",
+        "mission file, flown instead of a Q-table (the network's greedy action of the classified "
+        "state); at most one of qtable and dqn; flying it needs no PyTorch",
     )
     flight: FlightConfig = FlightConfig()
     swarm: dict[str, Any] = Field(
