@@ -3,7 +3,6 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-comma  := ,
 
 .PHONY: install test check lint types imports pytest dry-run bench mutation clean
 
@@ -17,9 +16,10 @@ $(BIN)/python:
 # `make install TORCH=` leaves PyTorch out.
 TORCH ?= torch==2.13.0
 
+# A failed PyTorch install is reported and the rest goes on: only DQN training needs it.
 $(STAMP): $(BIN)/python pyproject.toml
-	$(if $(TORCH),$(BIN)/python -m pip install --quiet '$(TORCH)')
-	$(BIN)/python -m pip install --quiet -e '.[test$(if $(TORCH),$(comma)dqn)]'
+	$(if $(TORCH),$(BIN)/python -m pip install --quiet '$(TORCH)' || echo "make install: PyTorch ($(TORCH)) not installed; the DQN training tests will skip")
+	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
 install: $(STAMP)
