@@ -13,6 +13,9 @@ from dataclasses import dataclass
 
 from pymavlink import mavutil
 
+from sitl import reference
+from sitl.reference.overrides import OVERRIDES
+
 _M = mavutil.mavlink
 REAL32 = _M.MAV_PARAM_TYPE_REAL32
 INT32 = _M.MAV_PARAM_TYPE_INT32
@@ -29,92 +32,22 @@ class ParamSpec:
     type: int
 
 
-PX4_PARAMS: tuple[ParamSpec, ...] = (
-    # Offboard loss: after COM_OF_LOSS_T s without setpoints, COM_OBL_RC_ACT
-    # (0 Position, 1 Altitude, 2 Manual, 3 Return, 4 Land, 5 Hold, 6 Terminate, 7 Disarm).
-    ParamSpec("COM_OF_LOSS_T", 1.0, REAL32),
-    ParamSpec("COM_OBL_RC_ACT", 0, INT32),
-    ParamSpec("COM_RC_IN_MODE", 0, INT32),
-    ParamSpec("COM_RCL_EXCEPT", 0, INT32),
-    ParamSpec("COM_RC_LOSS_T", 0.5, REAL32),
-    # bit 0: sticks take over in auto modes, bit 1: in Offboard (1 as PX4 1.16 SITL reports)
-    ParamSpec("COM_RC_OVERRIDE", 1, INT32),
-    ParamSpec("RC_MAP_KILL_SW", 0, INT32),
-    ParamSpec("COM_DL_LOSS_T", 10.0, REAL32),
-    ParamSpec("COM_DISARM_LAND", 2.0, REAL32),
-    ParamSpec("COM_DISARM_PRFLT", 10.0, REAL32),
-    ParamSpec("COM_ARM_WO_GPS", 1, INT32),
-    # 3 as PX4 1.16 SITL reports it (the firmware's own default is 0, Warning).
-    ParamSpec("COM_LOW_BAT_ACT", 3, INT32),
-    ParamSpec("COM_POS_FS_DELAY", 1.0, REAL32),
-    ParamSpec("NAV_DLL_ACT", 0, INT32),
-    ParamSpec("NAV_RCL_ACT", 2, INT32),
-    ParamSpec("EKF2_EV_CTRL", 0, INT32),
-    ParamSpec("EKF2_HGT_REF", 1, INT32),
-    ParamSpec("EKF2_GPS_CTRL", 7, INT32),
-    ParamSpec("EKF2_EV_DELAY", 0.0, REAL32),
-    ParamSpec("MAV_SYS_ID", 1, INT32),
-    ParamSpec("MAV_COMP_ID", 1, INT32),
-    ParamSpec("MIS_TAKEOFF_ALT", 2.5, REAL32),
-    ParamSpec("GF_ACTION", 2, INT32),
-    ParamSpec("GF_MAX_HOR_DIST", 0.0, REAL32),
-    ParamSpec("GF_MAX_VER_DIST", 0.0, REAL32),
-    ParamSpec("RTL_RETURN_ALT", 60.0, REAL32),
-    ParamSpec("RTL_DESCEND_ALT", 30.0, REAL32),
-    ParamSpec("MPC_XY_VEL_MAX", 12.0, REAL32),
-    ParamSpec("MPC_Z_VEL_MAX_UP", 3.0, REAL32),
-    ParamSpec("MPC_Z_VEL_MAX_DN", 1.5, REAL32),
-    ParamSpec("MPC_TKO_SPEED", 1.5, REAL32),
-    ParamSpec("MPC_LAND_SPEED", 0.7, REAL32),
-    ParamSpec("BAT_LOW_THR", 0.15, REAL32),
-    ParamSpec("BAT_CRIT_THR", 0.07, REAL32),
-    ParamSpec("BAT_EMERGEN_THR", 0.05, REAL32),
-    ParamSpec("BAT1_N_CELLS", 4, INT32),
-    ParamSpec("BAT1_CAPACITY", -1.0, REAL32),
-    ParamSpec("SYS_AUTOSTART", 4001, INT32),
-)
+def _reference_table(firmware: str) -> tuple[ParamSpec, ...]:
+    """The recorded factory parameters of ``firmware`` with the simulator's overrides applied."""
+    specs = {n: ParamSpec(n, v, t) for n, v, t in reference.params(firmware)}
+    for o in OVERRIDES[firmware]:
+        if o.type is None and o.name not in specs:
+            raise KeyError(f"{firmware} override {o.name}: not in the recording, give its type")
+        ptype = o.type if o.type is not None else specs[o.name].type
+        specs[o.name] = ParamSpec(o.name, o.value, ptype)
+    return tuple(sorted(specs.values(), key=lambda s: s.name))
 
-ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec("SYSID_THISMAV", 1, INT8),
-    ParamSpec("SYSID_MYGCS", 255, INT16),
-    # GUIDED velocity/acceleration targets are dropped after GUID_TIMEOUT s.
-    ParamSpec("GUID_TIMEOUT", 3.0, REAL32),
-    ParamSpec("VISO_TYPE", 0, INT8),
-    ParamSpec("EK3_SRC1_POSXY", 3, INT8),
-    ParamSpec("EK3_SRC1_VELXY", 3, INT8),
-    ParamSpec("EK3_SRC1_POSZ", 1, INT8),
-    ParamSpec("EK3_SRC1_VELZ", 3, INT8),
-    ParamSpec("EK3_SRC1_YAW", 1, INT8),
-    ParamSpec("FS_GCS_ENABLE", 0, INT8),
-    ParamSpec("FS_GCS_TIMEOUT", 5.0, REAL32),
-    # RC failsafe: 0 off, 1 RTL, 3 Land, 4 SmartRTL or RTL, 5 SmartRTL or Land, 7 Brake or Land
-    ParamSpec("FS_THR_ENABLE", 1, INT8),
-    # bit 2 (4): continue in Guided on an RC failsafe (16, bit 4, as Copter 4.7 SITL reports)
-    ParamSpec("FS_OPTIONS", 16, INT32),
-    ParamSpec("FS_EKF_ACTION", 1, INT8),
-    ParamSpec("ARMING_CHECK", 1, INT32),
-    ParamSpec("DISARM_DELAY", 10, INT8),
-    ParamSpec("FENCE_ENABLE", 0, INT8),
-    ParamSpec("FENCE_TYPE", 7, INT8),
-    ParamSpec("FENCE_ACTION", 1, INT8),
-    ParamSpec("FENCE_ALT_MAX", 100.0, REAL32),
-    ParamSpec("FENCE_RADIUS", 300.0, REAL32),
-    ParamSpec("BATT_MONITOR", 4, INT8),
-    ParamSpec("BATT_CAPACITY", 3300, INT32),
-    ParamSpec("BATT_LOW_VOLT", 10.5, REAL32),
-    ParamSpec("BATT_CRT_VOLT", 0.0, REAL32),
-    ParamSpec("BATT_LOW_MAH", 0.0, REAL32),
-    ParamSpec("BATT_CRT_MAH", 0.0, REAL32),
-    ParamSpec("BATT_FS_LOW_ACT", 0, INT8),
-    ParamSpec("BATT_FS_CRT_ACT", 0, INT8),
-    ParamSpec("RTL_ALT", 1500, INT16),
-    ParamSpec("LAND_SPEED", 50, INT16),
-    ParamSpec("WPNAV_SPEED", 1000.0, REAL32),
-    ParamSpec("WPNAV_SPEED_UP", 250.0, REAL32),
-    ParamSpec("WPNAV_SPEED_DN", 150.0, REAL32),
-    ParamSpec("PILOT_TKOFF_ALT", 0.0, REAL32),
-    ParamSpec("FRAME_CLASS", 1, INT8),
-)
+
+# Every parameter real PX4 v1.16 SIH and ArduCopter 4.7 SITL served (904 and 1349), with their
+# factory values and types: ``sitl.reference`` (built from ../shared/golden), overridden where
+# ``sitl.reference.overrides`` says why.
+PX4_PARAMS: tuple[ParamSpec, ...] = _reference_table("px4")
+ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = _reference_table("ardupilot")
 
 _INT_RANGES = {INT8: (-128, 127), INT16: (-32768, 32767), INT32: (-(2**31), 2**31 - 1)}
 
@@ -139,14 +72,33 @@ def decode_bytewise(wire: float, ptype: int) -> float:
     return float(result)
 
 
-class ParamStore:
-    """Values of one vehicle's parameters, indexed as the firmware would serve them."""
+def _float32(value: float) -> float:
+    """``value`` as the float32 a firmware stores (an overflow becomes an infinity)."""
+    try:
+        result: float = struct.unpack("<f", struct.pack("<f", value))[0]
+    except OverflowError:
+        result = math.copysign(math.inf, value)
+    return result
 
-    def __init__(self, table: tuple[ParamSpec, ...], bytewise: bool) -> None:
+
+class ParamStore:
+    """Values of one vehicle's parameters, indexed as the firmware would serve them.
+
+    ``stores_nonfinite``: whether a float parameter takes NaN and infinities (PX4 v1.16 stores
+    and echoes them, recorded; ArduPilot's handle_param_set drops them). Integers follow the
+    firmware's conversion: exact for PX4 (byte-wise), ArduPilot's ``AP_Param::set_float``
+    otherwise (add 0.01 away from zero, clamp to the type, truncate).
+    """
+
+    def __init__(
+        self, table: tuple[ParamSpec, ...], bytewise: bool, stores_nonfinite: bool = False
+    ) -> None:
         self._specs = {s.name: s for s in sorted(table, key=lambda s: s.name)}
         self._names = list(self._specs)
+        self._index = {n: i for i, n in enumerate(self._names)}
         self._values = {s.name: float(s.default) for s in table}
         self.bytewise = bytewise
+        self.stores_nonfinite = stores_nonfinite
 
     def __contains__(self, name: str) -> bool:
         return name in self._specs
@@ -164,21 +116,28 @@ class ParamStore:
         return self._specs[name]
 
     def index(self, name: str) -> int:
-        return self._names.index(name)
+        return self._index[name]
 
     def name_at(self, index: int) -> str | None:
         return self._names[index] if 0 <= index < len(self._names) else None
 
     def set(self, name: str, value: float) -> float:
-        """Set ``name`` (already decoded); integers are rounded and range-checked."""
+        """Set ``name`` (already decoded) as the firmware would; ValueError if it refuses."""
         if name not in self._specs:
             raise KeyError(f"no parameter {name!r}")
-        if not math.isfinite(value):
-            raise ValueError(f"{name}: value must be finite, got {value!r}")
         spec = self._specs[name]
         if spec.type in _INT_RANGES:
+            if not math.isfinite(value):
+                raise ValueError(f"{name}: an integer parameter cannot be {value!r}")
             lo, hi = _INT_RANGES[spec.type]
-            value = float(min(hi, max(lo, round(value))))
+            if self.bytewise:
+                value = float(min(hi, max(lo, round(value))))
+            else:
+                value = float(math.trunc(min(hi, max(lo, value + math.copysign(0.01, value)))))
+        elif not math.isfinite(value) and not self.stores_nonfinite:
+            raise ValueError(f"{name}: value must be finite, got {value!r}")
+        else:
+            value = _float32(value)
         self._values[name] = float(value)
         return self._values[name]
 

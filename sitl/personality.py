@@ -57,6 +57,9 @@ class Personality(ABC):
     autopilot: int
     params: tuple[ParamSpec, ...]
     params_bytewise: bool
+    # Whether PARAM_SET stores NaN and infinities in a float parameter (PX4 v1.16 does, recorded;
+    # ArduPilot's GCS_MAVLINK::handle_param_set drops the message, with no PARAM_VALUE answer).
+    params_store_nonfinite: bool
     sysid_param: str
     # ACK for a refused arm or mode change.
     refuse_result: int

@@ -57,7 +57,9 @@ class ArduPilotPersonality(Personality):
     autopilot = _M.MAV_AUTOPILOT_ARDUPILOTMEGA
     params = ARDUPILOT_PARAMS
     params_bytewise = False
-    sysid_param = "SYSID_THISMAV"
+    params_store_nonfinite = False
+    # SYSID_THISMAV until 4.6; ArduCopter 4.7 (the recording) serves MAV_SYSID.
+    sysid_param = "MAV_SYSID"
     refuse_result = _M.MAV_RESULT_FAILED
     # SITL's udpclient: port is a connect()ed socket (UARTDriver::_udp_start_client); a
     # UDP_SERVER port (AP_Networking) answers the last sender after 3 s of silence.

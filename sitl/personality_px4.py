@@ -83,6 +83,7 @@ class PX4Personality(Personality):
     autopilot = _M.MAV_AUTOPILOT_PX4
     params = PX4_PARAMS
     params_bytewise = True
+    params_store_nonfinite = True
     sysid_param = "MAV_SYS_ID"
     refuse_result = _M.MAV_RESULT_TEMPORARILY_REJECTED
     # mavlink_receiver.cpp: the first datagram's sender becomes the partner for good (the

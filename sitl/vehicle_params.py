@@ -35,7 +35,9 @@ class VehicleParams(ABC):
     """A vehicle's parameter table and the parameter protocol on the wire."""
 
     def __init__(self, name: str, sysid: int, personality: Personality, sim: VehicleSim) -> None:
-        self.params = ParamStore(personality.params, personality.params_bytewise)
+        self.params = ParamStore(
+            personality.params, personality.params_bytewise, personality.params_store_nonfinite
+        )
         self.params.set(personality.sysid_param, sysid)
         for pname, value in sim.params.items():
             if pname not in self.params:
@@ -87,5 +89,6 @@ class VehicleParams(ABC):
             value = self.params.from_wire(name, msg.param_value, msg.param_type)
             self.params.set(name, value)
         except ValueError:
-            pass
+            # refused (ArduPilot: NaN or inf): dropped without an answer, as the firmware does
+            return
         self.send(self._param_value(name))

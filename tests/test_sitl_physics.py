@@ -249,7 +249,7 @@ vehicles:
     path.write_text(text)
     fleet = mission_fleet(load_mission(path), clock=ManualClock(), network=False)
     h = fleet["alpha"]
-    assert h.param("GUID_TIMEOUT") == 1.5 and h.param("SYSID_THISMAV") == 3
+    assert h.param("GUID_TIMEOUT") == 1.5 and h.param("MAV_SYSID") == 3
     assert h.link_stats.loss_pct == 10
     assert fleet.sim.physics_hz == 100 and fleet.sim.seed == 7
     assert not h.state().position_valid, "indoor without vision yet"

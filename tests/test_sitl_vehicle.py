@@ -217,7 +217,7 @@ def test_params_list_read_set_with_real_types_and_encoding(autopilot: str) -> No
     values = [m for m in f.take_sent("v") if m.get_type() == "PARAM_VALUE"]
     assert values, "PARAM_VALUE stream"
     count = values[0].param_count
-    assert len(values) == count
+    assert len(values) == count == {"px4": 904, "ardupilot": 1349}[autopilot]  # as recorded
     assert sorted(m.param_index for m in values) == list(range(count))
     by_name = {m.param_id: m for m in values}
     if autopilot == "px4":
@@ -234,8 +234,9 @@ def test_params_list_read_set_with_real_types_and_encoding(autopilot: str) -> No
         ptype = M.MAV_PARAM_TYPE_INT32
     else:
         assert by_name["GUID_TIMEOUT"].param_value == 3.0
-        assert by_name["SYSID_THISMAV"].param_value == 1.0
-        assert by_name["SYSID_THISMAV"].param_type == M.MAV_PARAM_TYPE_INT8
+        # ArduCopter 4.7 (the recording) calls SYSID_THISMAV MAV_SYSID, an INT16
+        assert by_name["MAV_SYSID"].param_value == 1.0
+        assert by_name["MAV_SYSID"].param_type == M.MAV_PARAM_TYPE_INT16
         assert by_name["VISO_TYPE"].param_value == 0.0
         name, wire, ptype = "FS_GCS_ENABLE", 1.0, M.MAV_PARAM_TYPE_INT8
     f.deliver("v", as_received(M.MAVLink_param_set_message(1, 1, name.encode(), wire, ptype)))
