@@ -9,10 +9,15 @@ applies to setpoints and what happens when it expires.
 from __future__ import annotations
 
 import enum
+import functools
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+from pymavlink import mavutil
+
+from sitl import reference
 from sitl.params import ParamSpec
+from sitl.reference.overrides import CAPABILITIES_NOT_SERVED
 from sitl.transport import PeerPolicy
 
 
@@ -63,9 +68,9 @@ class Personality(ABC):
     sysid_param: str
     # ACK for a refused arm or mode change.
     refuse_result: int
-    # Firmware version reported in AUTOPILOT_VERSION (major, minor, patch).
+    # Firmware version reported in AUTOPILOT_VERSION (major, minor, patch); the other fields
+    # come from the recording (``sitl.reference``), whose firmware is newer.
     version: tuple[int, int, int]
-    capabilities: int
     # Whom a UDP port talks to when the vehicle sends first (udp_send) or listens (udp_listen).
     udp_send_peer: PeerPolicy
     udp_listen_peer: PeerPolicy
@@ -111,6 +116,13 @@ class Personality(ABC):
     @abstractmethod
     def setpoint_timeout(self, params: dict[str, float]) -> float:
         """Seconds without a setpoint before ``setpoint_loss_action`` runs."""
+
+    def setpoint_fresh(self, sent_s: float, now_s: float, params: dict[str, float]) -> bool:
+        """Whether a setpoint sent at ``sent_s`` still counts at ``now_s`` (seconds since boot).
+
+        The firmware's own comparison: PX4 overrides it with the exact arithmetic of its
+        offboard check (what a NaN or out-of-range COM_OF_LOSS_T then does)."""
+        return now_s - sent_s <= self.setpoint_timeout(params)
 
     @abstractmethod
     def setpoint_loss_action(self, params: dict[str, float]) -> Failsafe: ...
@@ -163,7 +175,53 @@ class Personality(ABC):
             return self.rtl_mode()
         return None
 
+    # ---- what the recordings say (sitl.reference: the table of this firmware)
+    @functools.cached_property
+    def capabilities(self) -> int:
+        """AUTOPILOT_VERSION.capabilities: the recorded flags less those the simulator does not
+        serve (``sitl.reference.overrides.CAPABILITIES_NOT_SERVED``, each with its reason)."""
+        recorded = int(reference.autopilot_version(self.name)["fields"]["capabilities"])
+        enum_ = mavutil.mavlink.enums["MAV_PROTOCOL_CAPABILITY"]
+        unserved = sum(v for v, e in enum_.items() if e.name in CAPABILITIES_NOT_SERVED)
+        return recorded & ~unserved
+
+    @functools.cached_property
+    def version_fields(self) -> dict[str, int]:
+        """The recorded AUTOPILOT_VERSION integer fields (board, OS, vendor, product...)."""
+        fields = reference.autopilot_version(self.name)["fields"]
+        return {k: int(v) for k, v in fields.items() if isinstance(v, int)}
+
+    @functools.cached_property
+    def recorded_base_modes(self) -> dict[int, int]:
+        """custom_mode -> the HEARTBEAT base_mode flags (SAFETY_ARMED aside) recorded in it.
+
+        PX4 v1.16: 29 (custom, stabilize, guided, auto) in its auto modes, 17 in OFFBOARD;
+        ArduCopter 4.7: 81 (custom, stabilize, manual input) in STABILIZE, 89 (+ guided) in
+        GUIDED and LAND."""
+        armed = mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        out: dict[int, int] = {}
+        for h in reference.heartbeat_states(self.name):
+            out.setdefault(int(h["custom_mode"]), int(h["base_mode"]) & ~armed)
+        return out
+
+    @functools.cached_property
+    def sensor_masks(self) -> tuple[int, int, int]:
+        """SYS_STATUS (present, enabled, health) as recorded on the ground, disarmed.
+
+        ArduCopter reports the geofence present and healthy (enabled with FENCE_ENABLE): a
+        client such as MAVProxy reads a missing health bit as a fence breach."""
+        first = reference.table(self.name)["sys_status"]["sensors"][0]
+        return (int(first["present"]), int(first["enabled"]), int(first["health"]))
+
     # ---- capabilities: what differs, named (each firmware's class overrides the ones it changes)
+    @property
+    def standby_until_airborne(self) -> bool:
+        """Whether HEARTBEAT.system_status stays STANDBY on the ground even when armed.
+
+        ArduCopter's vehicle_system_status is STANDBY while land_complete (the recording:
+        ACTIVE only once it flies); PX4 reports ACTIVE from the moment it arms."""
+        return False
+
     @property
     def external_can_takeoff(self) -> bool:
         """Whether a setpoint in the external mode lifts a landed vehicle off the ground.

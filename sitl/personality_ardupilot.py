@@ -69,17 +69,6 @@ class ArduPilotPersonality(Personality):
     # channel" (USB on a flight controller; SITL's TCP 5760, the port simulated here).
     unsigned_ok_on_serial0 = True
     version = (4, 5, 7)
-    capabilities = (
-        _M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
-        | _M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
-        | _M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-        | _M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-        | _M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
-        | _M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-        | _M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
-        | _M.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
-        | _M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-    )
 
     def modes(self) -> tuple[Mode, ...]:
         return MODES
@@ -125,7 +114,8 @@ class ArduPilotPersonality(Personality):
         return param7
 
     def setpoint_timeout(self, params: dict[str, float]) -> float:
-        return params["GUID_TIMEOUT"]
+        # ModeGuided::get_timeout_ms: MAX(GUID_TIMEOUT, 0.1) s (zero or negative: 0.1 s)
+        return max(params["GUID_TIMEOUT"], 0.1)
 
     def setpoint_loss_action(self, params: dict[str, float]) -> Failsafe:
         return Failsafe.STOP
@@ -136,6 +126,10 @@ class ArduPilotPersonality(Personality):
     @property
     def external_can_takeoff(self) -> bool:
         return False
+
+    @property
+    def standby_until_airborne(self) -> bool:
+        return True
 
     @property
     def answer_before_ack(self) -> bool:

@@ -7,6 +7,7 @@ mode numbers below are PX4's own (px4_custom_mode.h), kept in this one file.
 from __future__ import annotations
 
 import math
+import struct
 
 from pymavlink import mavutil
 
@@ -42,6 +43,43 @@ _OBL_ACTIONS = {
     6: Failsafe.TERMINATE,
     7: Failsafe.DISARM,
 }
+
+
+_U64 = 1 << 64
+_I64_MIN = -(1 << 63)
+
+
+def _cvttss2si64(x: float) -> int:
+    """x86-64's float -> int64 truncation: out of range, NaN or infinite gives INT64_MIN."""
+    if not math.isfinite(x) or not _I64_MIN <= x < -_I64_MIN:
+        return _I64_MIN
+    return math.trunc(x)
+
+
+def px4_loss_window_us(com_of_loss_t: float) -> int:
+    """``static_cast<hrt_abstime>(COM_OF_LOSS_T * 1_s)`` as PX4 SITL (gcc, x86-64) computes it.
+
+    The product is a float32 (1e38 * 1e6 overflows to an infinity); gcc converts a float to
+    uint64 with one signed conversion below 2^63 and a subtract-and-flip above it. So a NaN,
+    -1e38 (-inf) or any negative huge value gives 2^63 us (the setpoint never goes stale: no
+    offboard loss, ever), +1e38 or inf gives 0 and a small negative value wraps to just under
+    2^64 (the setpoint is stale at once: OFFBOARD refused). The C++ cast is undefined
+    behaviour there, so hardware (ARM, which saturates) may differ: ``gcs check`` fails such
+    values before a flight.
+    """
+    x = _float32(_float32(com_of_loss_t) * 1e6)
+    two63 = float(1 << 63)
+    if x >= two63:  # comiss/jnb: taken only for ordered values >= 2^63
+        return (_cvttss2si64(_float32(x - two63)) % _U64) ^ (1 << 63)
+    return _cvttss2si64(x) % _U64
+
+
+def _float32(x: float) -> float:
+    try:
+        result: float = struct.unpack("<f", struct.pack("<f", x))[0]
+    except OverflowError:
+        result = math.copysign(math.inf, x)
+    return result
 
 
 def px4_custom_mode(main: int, sub: int = 0) -> int:
@@ -91,16 +129,6 @@ class PX4Personality(Personality):
     udp_send_peer = PeerPolicy.PIN_FIRST
     udp_listen_peer = PeerPolicy.PIN_FIRST
     version = (1, 14, 3)
-    capabilities = (
-        _M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
-        | _M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
-        | _M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-        | _M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-        | _M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
-        | _M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-        | _M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
-        | _M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-    )
 
     @property
     def broadcast_commands(self) -> frozenset[int] | None:
@@ -186,6 +214,13 @@ class PX4Personality(Personality):
 
     def setpoint_timeout(self, params: dict[str, float]) -> float:
         return params["COM_OF_LOSS_T"]
+
+    def setpoint_fresh(self, sent_s: float, now_s: float, params: dict[str, float]) -> bool:
+        # offboardCheck.cpp: now < timestamp + static_cast<hrt_abstime>(COM_OF_LOSS_T * 1_s),
+        # in microseconds since boot, unsigned 64-bit (so a huge window wraps round).
+        window = px4_loss_window_us(params["COM_OF_LOSS_T"])
+        sent_us, now_us = int(sent_s * 1e6), int(now_s * 1e6)
+        return now_us < (sent_us + window) % _U64
 
     def setpoint_loss_action(self, params: dict[str, float]) -> Failsafe:
         return _OBL_ACTIONS.get(int(params["COM_OBL_RC_ACT"]), Failsafe.POSITION)

@@ -68,6 +68,8 @@ class TelemetrySource(Protocol):
 
     def extra_base_mode(self) -> int: ...
 
+    def fence_state(self) -> tuple[bool, bool]: ...
+
 
 _RATE_FIELDS = {
     _M.MAVLINK_MSG_ID_HEARTBEAT: "heartbeat",
@@ -144,39 +146,32 @@ def heartbeat(v: TelemetrySource) -> Message:
     )
 
 
-_SENSORS = (
-    _M.MAV_SYS_STATUS_SENSOR_3D_GYRO
-    | _M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-    | _M.MAV_SYS_STATUS_SENSOR_3D_MAG
-    | _M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-    | _M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
-    | _M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
-    | _M.MAV_SYS_STATUS_SENSOR_YAW_POSITION
-    | _M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
-    | _M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
-    | _M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-    | _M.MAV_SYS_STATUS_AHRS
-    | _M.MAV_SYS_STATUS_SENSOR_BATTERY
-    | _M.MAV_SYS_STATUS_PREARM_CHECK
-)
+_GPS = _M.MAV_SYS_STATUS_SENSOR_GPS
+_VISION = _M.MAV_SYS_STATUS_SENSOR_VISION_POSITION
+_FENCE = _M.MAV_SYS_STATUS_GEOFENCE
 
 
 def sys_status(v: TelemetrySource) -> Message:
-    present = _SENSORS
-    present |= (
-        _M.MAV_SYS_STATUS_SENSOR_VISION_POSITION if v.sim.indoor else _M.MAV_SYS_STATUS_SENSOR_GPS
-    )
-    health = present
+    """The recorded sensor masks of the firmware (``Personality.sensor_masks``), with the bits
+    this vehicle's state changes: position source and its health, pre-arm checks, battery and
+    the geofence (enabled when configured, unhealthy while breached, as ArduCopter reports)."""
+    present, enabled, health = v.personality.sensor_masks
+    if v.sim.indoor:  # external vision instead of GPS
+        present, enabled, health = ((m & ~_GPS) | _VISION for m in (present, enabled, health))
     if not v.position_valid():
-        health &= ~(_M.MAV_SYS_STATUS_SENSOR_VISION_POSITION | _M.MAV_SYS_STATUS_SENSOR_GPS)
+        health &= ~(_VISION | _GPS)
     if v.prearm_failure() is not None:
         health &= ~_M.MAV_SYS_STATUS_PREARM_CHECK
     if v.battery.low:
         health &= ~_M.MAV_SYS_STATUS_SENSOR_BATTERY
+    fence_on, breached = v.fence_state()
+    if present & _FENCE:
+        enabled = enabled | _FENCE if fence_on else enabled & ~_FENCE
+        health = health & ~_FENCE if breached else health | _FENCE
     b = v.battery
     return _M.MAVLink_sys_status_message(
         present,
-        present,
+        enabled,
         health,
         250,
         round(b.voltage * 1000),
@@ -327,20 +322,24 @@ def gps_global_origin(v: TelemetrySource) -> Message | None:
 
 
 def autopilot_version(v: TelemetrySource) -> Message:
+    """The claimed version (``Personality.version``) in the firmware's encoding, the
+    capabilities it serves, and the recorded board, OS, vendor and product fields."""
     major, minor, patch = v.personality.version
     sw = (major << 24) | (minor << 16) | (patch << 8) | _M.FIRMWARE_VERSION_TYPE_OFFICIAL
-    uid = 0x5349544C0000 + v.sysid
+    rec = v.personality.version_fields
+    middleware = sw if int(rec["middleware_sw_version"]) else 0  # PX4 repeats it, ArduPilot 0
+    uid = 0x5349544C0000 + v.sysid  # one per vehicle ("SITL" + system id)
     return _M.MAVLink_autopilot_version_message(
         v.personality.capabilities,
         sw,
-        0,
-        0,
-        0,
+        middleware,
+        int(rec["os_sw_version"]),
+        int(rec["board_version"]),
+        [0] * 8,  # no git hash: this is no build of the firmware
         [0] * 8,
         [0] * 8,
-        [0] * 8,
-        0x26AC,
-        0x0011,
+        int(rec["vendor_id"]),
+        int(rec["product_id"]),
         uid,
         [0] * 18,
     )

@@ -258,9 +258,20 @@ class VehicleCore(VehicleParams):
             return _M.MAV_STATE_BOOT
         if self._failsafe is not None:
             return _M.MAV_STATE_CRITICAL
+        if self.personality.standby_until_airborne and self.landed():
+            return _M.MAV_STATE_STANDBY
         return _M.MAV_STATE_ACTIVE if self.armed else _M.MAV_STATE_STANDBY
 
+    def fence_state(self) -> tuple[bool, bool]:
+        """(geofence configured, breached now), as SYS_STATUS reports them."""
+        max_hor, max_ver, _ = self.personality.geofence(self._pdict())
+        return (max_hor > 0 or max_ver > 0, self._fence_breached)
+
     def extra_base_mode(self) -> int:
+        """HEARTBEAT base_mode flags of the mode: as recorded where the recording has the mode."""
+        recorded = self.personality.recorded_base_modes.get(self.mode.custom_mode)
+        if recorded is not None:
+            return recorded & ~_M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         flags = _M.MAV_MODE_FLAG_STABILIZE_ENABLED | _M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
         if self.mode.behaviour is Behaviour.EXTERNAL:
             flags |= _M.MAV_MODE_FLAG_GUIDED_ENABLED

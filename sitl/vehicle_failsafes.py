@@ -84,10 +84,10 @@ class VehicleFailsafes(VehicleGuidance):
             return
         if self._setpoint_lost:
             return
-        timeout = self.personality.setpoint_timeout(pd)
         if self.personality.setpoint_timeout_needs_motion and not self.setpoint.has_motion:
             return
-        if now - self.setpoint.time > timeout:
+        sent, now_s = self.setpoint.time - self.boot_time, now - self.boot_time
+        if not self.personality.setpoint_fresh(sent, now_s, pd):
             self._setpoint_lost = True
             action = self.personality.setpoint_loss_action(pd)
             self.failsafe(action, now, "setpoint stream lost")

@@ -65,8 +65,12 @@ class VehicleModes(VehicleCore):
         younger than one period of a 2 Hz stream (and than COM_OF_LOSS_T). A client that sets
         one setpoint and switches at once (MAVSDK) passes; a stale one does not.
         """
-        timeout = min(_OFFBOARD_MIN_PERIOD, self.personality.setpoint_timeout(self._pdict()))
-        return now - self.last_setpoint_time <= timeout
+        last = self.last_setpoint_time
+        if now - last > _OFFBOARD_MIN_PERIOD:
+            return False
+        return self.personality.setpoint_fresh(
+            last - self.boot_time, now - self.boot_time, self._pdict()
+        )
 
     def prearm_failure(self) -> str | None:
         """Why arming would be refused now, or None."""

@@ -17,7 +17,7 @@ import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20.ardupilotmega import MAVLink_message as Message
 
-from sitl import telemetry
+from sitl import ground_services, telemetry
 from sitl.geo import geodetic_to_ned
 from sitl.vehicle_failsafes import VehicleFailsafes
 from sitl.vehicle_guidance import infinite
@@ -86,6 +86,8 @@ class VehicleWire(VehicleFailsafes):
             "VISION_POSITION_ESTIMATE": self._on_vision,
             "ODOMETRY": self._on_vision,
             "SET_GPS_GLOBAL_ORIGIN": self._on_set_gps_global_origin,
+            "MISSION_REQUEST_LIST": self._on_mission_request_list,
+            "FILE_TRANSFER_PROTOCOL": self._on_ftp,
         }
 
     @functools.cached_property
@@ -364,6 +366,13 @@ class VehicleWire(VehicleFailsafes):
             self.event("origin_refused", "EKF origin not changed: GPS in use", 4)
             return
         self.set_origin(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0, now)
+
+    def _on_mission_request_list(self, msg: Any, now: float) -> None:
+        if msg.target_component in (0, 1):
+            self.send(ground_services.mission_count(msg))
+
+    def _on_ftp(self, msg: Any, now: float) -> None:
+        self.send(ground_services.ftp_nak(msg, self.sysid))
 
     def _on_vision(self, msg: Any, now: float) -> None:
         if self.personality.ev_in_use(self._pdict()):

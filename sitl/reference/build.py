@@ -15,6 +15,8 @@ provenance (folder, files and their SHA-256, firmware name and version):
   flags named;
 - ``heartbeats``: each distinct HEARTBEAT (type, autopilot, base_mode, custom_mode,
   system_status) of the one-vehicle flight, in the order they first appeared;
+- ``sys_status``: each distinct set of SYS_STATUS sensor masks (present, enabled, health) of
+  that flight, in order (the first one: on the ground, disarmed);
 - ``sequence``: the commands the ground station sent in that flight and every COMMAND_ACK and
   STATUSTEXT of the vehicle, in order (arm, takeoff, mode changes, land, disarm).
 
@@ -164,6 +166,22 @@ def _heartbeats(msgs: list[Any], sysid: int) -> list[dict[str, Any]]:
     return states
 
 
+def _sys_status(msgs: list[Any], sysid: int) -> list[dict[str, Any]]:
+    """Each distinct (present, enabled, health) of SYS_STATUS's sensor masks, in order."""
+    out: list[dict[str, Any]] = []
+    for m in msgs:
+        if m.get_type() != "SYS_STATUS" or not _from_vehicle(m, sysid):
+            continue
+        masks = {
+            "present": m.onboard_control_sensors_present,
+            "enabled": m.onboard_control_sensors_enabled,
+            "health": m.onboard_control_sensors_health,
+        }
+        if masks not in out:
+            out.append(masks)
+    return out
+
+
 def _sequence(msgs: list[Any], sysid: int) -> list[dict[str, Any]]:
     """Orders from the GCS to the vehicle and the vehicle's ACKs and STATUSTEXTs, in order."""
     out: list[dict[str, Any]] = []
@@ -237,6 +255,7 @@ def build_table(folder: Path, firmware: str) -> dict[str, Any]:
         "telemetry": {"source": connect[0].name, **_telemetry(first, 1)},
         "autopilot_version": {"source": connect[0].name, **version},
         "heartbeats": {"source": flight.name, "states": _heartbeats(flight_msgs, 1)},
+        "sys_status": {"source": flight.name, "sensors": _sys_status(flight_msgs, 1)},
         "sequence": {"source": flight.name, "events": _sequence(flight_msgs, 1)},
     }
 

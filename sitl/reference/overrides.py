@@ -25,3 +25,15 @@ PX4: tuple[Override, ...] = ()
 ARDUPILOT: tuple[Override, ...] = ()
 
 OVERRIDES: dict[str, tuple[Override, ...]] = {"px4": PX4, "ardupilot": ARDUPILOT}
+
+# AUTOPILOT_VERSION capability flags the real firmware claims (recorded) and the simulated one
+# does not, because it does not serve them; a client that trusted them would wait in vain.
+CAPABILITIES_NOT_SERVED: dict[str, str] = {
+    "MAV_PROTOCOL_CAPABILITY_FTP": "MAVLink FTP is answered with a NAK only (no files)",
+    "MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET": "SET_ATTITUDE_TARGET is ignored",
+    "MAV_PROTOCOL_CAPABILITY_MISSION_FENCE": "no fence upload: every mission list is empty",
+    "MAV_PROTOCOL_CAPABILITY_MISSION_RALLY": "no rally upload: every mission list is empty",
+    "MAV_PROTOCOL_CAPABILITY_TERRAIN": "no terrain data",
+    "MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION": "MAV_CMD_DO_FLIGHTTERMINATION is unsupported",
+    "MAV_PROTOCOL_CAPABILITY_COMPASS_CALIBRATION": "no compass to calibrate",
+}
