@@ -186,6 +186,12 @@ class Personality(ABC):
         return recorded & ~unserved
 
     @functools.cached_property
+    def param_list_rate_per_s(self) -> float:
+        """How fast PARAM_REQUEST_LIST is answered (recorded: PX4 ~1000/s, ArduCopter ~2200/s
+        over loopback): the list is paced, not one burst of a thousand datagrams."""
+        return reference.param_list_rate(self.name)
+
+    @functools.cached_property
     def version_fields(self) -> dict[str, int]:
         """The recorded AUTOPILOT_VERSION integer fields (board, OS, vendor, product...)."""
         fields = reference.autopilot_version(self.name)["fields"]

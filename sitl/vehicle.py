@@ -51,5 +51,6 @@ class SimVehicle(VehicleWire):
             self._check_fence(now, pd)
             self._check_landed(now, pd)
         self._control(now, pd)
+        self._send_queued_params(dt)
         for msg_id in self.streams.due(now):
             self.send(telemetry.BUILDERS[msg_id](self))

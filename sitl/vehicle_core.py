@@ -147,6 +147,7 @@ class VehicleCore(VehicleParams):
         self.streams = telemetry.StreamSchedule(self.rates, now)
         self._last_update = now
         self._failsafe: str | None = None
+        self._param_queue.clear()  # a reboot forgets a list it was sending
 
     @property
     def gps(self) -> bool:

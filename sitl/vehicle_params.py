@@ -1,5 +1,6 @@
 """The vehicle's parameters: its firmware's table with this vehicle's overrides, and the
-PARAM_* protocol (PARAM_REQUEST_LIST / PARAM_REQUEST_READ / PARAM_SET answered by PARAM_VALUE).
+PARAM_* protocol (PARAM_REQUEST_LIST / PARAM_REQUEST_READ / PARAM_SET answered by PARAM_VALUE;
+the list at the pace the firmware was recorded sending it).
 
 ``VehicleParams`` is the root of the simulated vehicle's layers (``sitl.vehicle``): it owns the
 ``ParamStore`` and the read-only ``ParamView`` a personality reads its rules from.
@@ -8,6 +9,7 @@ PARAM_* protocol (PARAM_REQUEST_LIST / PARAM_REQUEST_READ / PARAM_SET answered b
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections import deque
 from typing import Any
 
 from pymavlink import mavutil
@@ -46,6 +48,9 @@ class VehicleParams(ABC):
                     "parameter in the simulator's table"
                 )
             self.params.set(pname, value)
+        self._param_queue: deque[str] = deque()
+        self._param_budget = 0.0
+        self._param_rate = personality.param_list_rate_per_s
 
     @abstractmethod
     def send(self, msg: Message | None) -> None:
@@ -70,8 +75,18 @@ class VehicleParams(ABC):
     def _on_param_request_list(self, msg: Any, now: float) -> None:
         if msg.target_component not in (0, 1):
             return
-        for name in self.params.names():
-            self.send(self._param_value(name))
+        # a new request starts the list again (both firmwares); sent at the recorded pace
+        self._param_queue = deque(self.params.names())
+
+    def _send_queued_params(self, dt: float) -> None:
+        """Send this tick's share of a requested parameter list."""
+        if not self._param_queue:
+            self._param_budget = 0.0
+            return
+        self._param_budget += self._param_rate * dt
+        while self._param_queue and self._param_budget >= 1.0:
+            self._param_budget -= 1.0
+            self.send(self._param_value(self._param_queue.popleft()))
 
     def _on_param_request_read(self, msg: Any, now: float) -> None:
         if msg.target_component not in (0, 1):

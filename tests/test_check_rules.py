@@ -200,7 +200,7 @@ def test_ardupilot_defaults_fail_on_mocap_sources() -> None:
         v.parameter: v
         for v in evaluate(RULES, _defaults(ARDUPILOT_PARAMS), _info(), _ctx("ardupilot"))
     }
-    for name in ("VISO_TYPE", "EK3_SRC1_POSXY", "EK3_SRC1_YAW", "FENCE_ACTION", "SYSID_THISMAV"):
+    for name in ("VISO_TYPE", "EK3_SRC1_POSXY", "EK3_SRC1_YAW", "FENCE_ACTION", "MAV_SYSID"):
         assert verdicts[name].verdict == "fail", verdicts[name]
     assert verdicts["EK3_SRC1_POSXY"].fix == 6
     assert verdicts["GUID_TIMEOUT"].verdict == "warn"  # 3 s passes the hard limit, not indoors
@@ -232,11 +232,11 @@ def test_rc_bound_drops_the_no_rc_rules() -> None:
 
 
 def test_a_missing_parameter_warns_and_an_alias_is_accepted() -> None:
-    params = _defaults(ARDUPILOT_PARAMS)
-    params["MAV_SYSID"] = params.pop("SYSID_THISMAV")
+    params = _defaults(ARDUPILOT_PARAMS)  # ArduCopter 4.7: MAV_SYSID
+    params["SYSID_THISMAV"] = params.pop("MAV_SYSID")  # as a 4.5 firmware names it
     params.pop("GUID_TIMEOUT")
     verdicts = {v.parameter: v for v in evaluate(RULES, params, _info(), _ctx("ardupilot"))}
-    assert verdicts["MAV_SYSID"].verdict == "fail"  # 1, the mission says 3
+    assert verdicts["SYSID_THISMAV"].verdict == "fail"  # 1, the mission says 3
     assert verdicts["GUID_TIMEOUT"].verdict == "warn" and verdicts["GUID_TIMEOUT"].value is None
 
 

@@ -114,3 +114,25 @@ def test_ardupilot_integers_convert_as_ap_param_set_float() -> None:
     assert ap.set("FS_GCS_ENABLE", 1e38) == 127.0  # INT8
     with pytest.raises(ValueError):
         ap.set("FS_GCS_ENABLE", math.nan)
+
+
+@pytest.mark.parametrize("autopilot", reference.FIRMWARES)
+def test_parameter_list_goes_at_the_recorded_pace(autopilot: str) -> None:
+    from sitl.config import VehicleSim
+    from sitl.fleet import Fleet, VehicleSpec
+    from sitl.testing import as_received, run_for
+    from spacetime.clock import ManualClock
+
+    spec = VehicleSpec("v", autopilot, 1, "udpin:127.0.0.1:1", sim=VehicleSim())
+    f = Fleet([spec], clock=ManualClock(), network=False)
+    run_for(f, 0.5)
+    f.take_sent("v")
+    rate = reference.param_list_rate(autopilot)
+    f.deliver("v", as_received(M.MAVLink_param_request_list_message(1, 1)))
+    run_for(f, 0.2)
+    first = [m for m in f.take_sent("v") if m.get_type() == "PARAM_VALUE"]
+    assert abs(len(first) - 0.2 * rate) <= 0.02 * rate + 1  # within one physics step
+    run_for(f, 3.0)
+    rest = [m for m in f.take_sent("v") if m.get_type() == "PARAM_VALUE"]
+    indices = [m.param_index for m in first + rest]
+    assert indices == list(range(len(reference.params(autopilot))))  # all, once, in order

@@ -214,6 +214,7 @@ def test_body_ned_velocity_is_rotated_by_heading() -> None:
 def test_params_list_read_set_with_real_types_and_encoding(autopilot: str) -> None:
     f = lockstep(autopilot)
     f.deliver("v", as_received(M.MAVLink_param_request_list_message(1, 1)))
+    run_for(f, 3.0)  # paced as the firmware sends it: 1349 at ~2200/s, 904 at ~1000/s
     values = [m for m in f.take_sent("v") if m.get_type() == "PARAM_VALUE"]
     assert values, "PARAM_VALUE stream"
     count = values[0].param_count

@@ -161,6 +161,15 @@ def _fixed(group: Sequence[Rule], value: float, refs: Mapping[str, float]) -> fl
     return None
 
 
+def _fixed_nonfinite(group: Sequence[Rule], refs: Mapping[str, float]) -> float | None:
+    """The fix for a NaN or infinite value: derived as for an unknown one, and finite."""
+    try:
+        v = _fixed(group, math.nan, refs)
+    except ValueError:  # a none_of rule alone names no value to write
+        return None
+    return v if v is not None and math.isfinite(v) else None
+
+
 def evaluate(
     rules: Sequence[Rule],
     params: Mapping[str, float],
@@ -198,6 +207,23 @@ def evaluate(
             )
             continue
         name, value = found
+        if not math.isfinite(value):
+            # PX4 stores a NaN or an infinity sent by PARAM_SET, and its code then does what
+            # C++ leaves undefined (COM_OF_LOSS_T NaN: the offboard loss never fires): never
+            # acceptable, whatever the rules on the parameter would otherwise allow.
+            out.append(
+                Verdict(
+                    vehicle=plan.name,
+                    parameter=name,
+                    value=value,
+                    needed=combined_needed(group, refs),
+                    verdict="fail",
+                    why=f"{value} is not a number the firmware can act on",
+                    fix=_fixed_nonfinite(group, refs),
+                    reboot=any(r.reboot for r in group),
+                )
+            )
+            continue
         broken = [r for r in group if not holds(r, value, refs)]
         if not broken:
             out.append(

@@ -53,3 +53,8 @@ def autopilot_version(firmware: str) -> dict[str, Any]:
 def heartbeat_states(firmware: str) -> list[dict[str, Any]]:
     """Each distinct HEARTBEAT of the recorded one-vehicle flight, in order of appearance."""
     return list(table(firmware)["heartbeats"]["states"])
+
+
+def param_list_rate(firmware: str) -> float:
+    """PARAM_VALUEs per second the firmware sent answering PARAM_REQUEST_LIST."""
+    return float(table(firmware)["params"]["list_rate_per_s"])

@@ -7,8 +7,8 @@ gzip-compressed JSON table per firmware (``px4.json.gz``, ``ardupilot.json.gz``)
 provenance (folder, files and their SHA-256, firmware name and version):
 
 - ``params``: every parameter of ``connect-vehicle-1.tlog`` with its factory value and MAVLink
-  type (PX4 integers decoded from their byte-wise form), and the names whose value differs
-  between the three connected vehicles (the system id);
+  type (PX4 integers decoded from their byte-wise form), the names whose value differs
+  between the three connected vehicles (the system id) and how fast the list came;
 - ``telemetry``: each message type the vehicle sent unasked and its mean rate over the
   connect recording;
 - ``autopilot_version``: the AUTOPILOT_VERSION fields, the version decoded and the capability
@@ -105,6 +105,16 @@ def _params(msgs: list[Any], sysid: int, bytewise: bool) -> dict[str, tuple[floa
     if len(counts) != 1 or len(out) != counts.pop():
         raise BuildError(f"{len(out)} parameters received, PARAM_VALUE.param_count disagrees")
     return out
+
+
+def _list_rate(msgs: list[Any], sysid: int) -> float:
+    """PARAM_VALUEs per second while the vehicle answered PARAM_REQUEST_LIST."""
+    times = [
+        m._timestamp
+        for m in msgs
+        if m.get_type() == "PARAM_VALUE" and _from_vehicle(m, sysid) and m.param_index != 65535
+    ]
+    return round((len(times) - 1) / (times[-1] - times[0]), -1)
 
 
 def _version(msgs: list[Any], sysid: int) -> dict[str, Any]:
@@ -249,6 +259,7 @@ def build_table(folder: Path, firmware: str) -> dict[str, Any]:
             "source": connect[0].name,
             "count": len(params),
             "encoding": "bytewise" if bytewise else "c_cast",
+            "list_rate_per_s": _list_rate(first, 1),
             "vary_by_vehicle": varying,
             "table": [[n, _json_number(v), t] for n, (v, t) in sorted(params.items())],
         },
