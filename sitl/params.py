@@ -72,7 +72,7 @@ def decode_bytewise(wire: float, ptype: int) -> float:
     return float(result)
 
 
-def _float32(value: float) -> float:
+def float32(value: float) -> float:
     """``value`` as the float32 a firmware stores (an overflow becomes an infinity)."""
     try:
         result: float = struct.unpack("<f", struct.pack("<f", value))[0]
@@ -137,7 +137,7 @@ class ParamStore:
         elif not math.isfinite(value) and not self.stores_nonfinite:
             raise ValueError(f"{name}: value must be finite, got {value!r}")
         else:
-            value = _float32(value)
+            value = float32(value)
         self._values[name] = float(value)
         return self._values[name]
 

@@ -7,11 +7,10 @@ mode numbers below are PX4's own (px4_custom_mode.h), kept in this one file.
 from __future__ import annotations
 
 import math
-import struct
 
 from pymavlink import mavutil
 
-from sitl.params import PX4_PARAMS
+from sitl.params import PX4_PARAMS, float32
 from sitl.personality import Behaviour, Failsafe, Mode, Personality
 from sitl.transport import PeerPolicy
 
@@ -67,19 +66,11 @@ def px4_loss_window_us(com_of_loss_t: float) -> int:
     behaviour there, so hardware (ARM, which saturates) may differ: ``gcs check`` fails such
     values before a flight.
     """
-    x = _float32(_float32(com_of_loss_t) * 1e6)
+    x = float32(float32(com_of_loss_t) * 1e6)
     two63 = float(1 << 63)
     if x >= two63:  # comiss/jnb: taken only for ordered values >= 2^63
-        return (_cvttss2si64(_float32(x - two63)) % _U64) ^ (1 << 63)
+        return (_cvttss2si64(float32(x - two63)) % _U64) ^ (1 << 63)
     return _cvttss2si64(x) % _U64
-
-
-def _float32(x: float) -> float:
-    try:
-        result: float = struct.unpack("<f", struct.pack("<f", x))[0]
-    except OverflowError:
-        result = math.copysign(math.inf, x)
-    return result
 
 
 def px4_custom_mode(main: int, sub: int = 0) -> int:
