@@ -1,0 +1,445 @@
+"""Round trip seen by the vehicle: pose out, answering setpoint in, GCS against pymavlink and MAVSDK.
+
+A probe process (``bench/px4_probe.py``) plays N PX4 vehicles in OFFBOARD with the full message
+mix of a real PX4 v1.16 (``../shared/golden/``), each on its own UDP port, and stamps every
+LOCAL_POSITION_NED it sends; a pose's round trip ends when the first new setpoint to that
+vehicle arrives after it. Against the same probe, one after the other in one run, each in a
+process of its own and with the same control law (``Controller.step`` of the same mission):
+
+- ``gcs``: the real ``MissionRunner`` (links with pinning, the tlog, the controller log, the pose
+  source, failsafes, takeover watch, the control loop), with only the steps a real autopilot
+  is needed for left out (preflight, takeoff, the OFFBOARD switch, landing): the probe's
+  vehicles are in the air and in OFFBOARD already. Figures over the formation phase.
+- ``pymavlink``: a plain script, one ``mavlink_connection`` per vehicle, epoll, every datagram
+  decoded; after each wake-up, one ``controller.step`` with the newest poses and one
+  SET_POSITION_TARGET_LOCAL_NED to every vehicle whose pose was new.
+- ``mavsdk``: MAVSDK-Python (libmavsdk in-process), one ``udpin`` connection per vehicle,
+  ``Telemetry.subscribe_position_velocity_ned``; after each wake-up one ``controller.step`` and
+  ``Offboard.set_velocity_ned`` for every vehicle whose pose was new (MAVSDK sends it at once,
+  and re-sends the last one at 20 Hz by itself; the probe counts no repeat as an answer).
+
+Prints, per fleet size: median, p99 and max round trip, the poses answered, the slowest
+vehicle's rate of answers, the client's CPU, and the ratios gcs/pymavlink and gcs/mavsdk.
+
+    .venv/bin/python bench/bench_roundtrip.py [--vehicles 3 32 100] [--rate 50] [--seconds 15]
+        [--only gcs pymavlink mavsdk] [--profile]
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import cProfile
+import io
+import json
+import multiprocessing as mp
+import os
+import pstats
+import select
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("MAVLINK20", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np
+import yaml
+from px4_probe import run_probe
+from pymavlink import mavutil
+
+from gcs.clock import ScaledClock
+from gcs.config.mission import load_mission
+from gcs.mission.controller import Controller, load_mission_qtable
+from gcs.mission.runner import MissionRunner, RunOptions
+from sitl.testing import free_udp_ports
+
+M = mavutil.mavlink
+ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
+SPACING_M = 2.0
+WARMUP_S = 1.0  # the first second of each loop (pinning, rate requests) is not measured
+VELOCITY_MASK = 3527
+CLIENTS = ("gcs", "pymavlink", "mavsdk")
+
+
+# -- the mission ---------------------------------------------------------------------------------
+def grid(n: int) -> list[tuple[float, float]]:
+    cols = max(1, int(np.ceil(np.sqrt(n))))
+    w = (cols - 1) * SPACING_M
+    return [((i // cols) * SPACING_M, (i % cols) * SPACING_M - w / 2) for i in range(n)]
+
+
+def write_mission(folder: Path, n: int, rate_hz: float, seconds: float, ports: list[int]) -> Path:
+    """``n`` PX4 vehicles on a 2 m grid in an empty room, one udpin port each, at ``rate_hz``."""
+    base = yaml.safe_load((ROOT / "missions" / "indoor-px4.yaml").read_text())
+    data: dict[str, Any] = json.loads(json.dumps(base))
+    starts = grid(n)
+    depth = max(s[0] for s in starts)
+    half = max(abs(s[1]) for s in starts)
+    data["world"] = {
+        "arena": {
+            "north": [-4.0, depth + 60.0],
+            "east": [-half - 6.0, half + 6.0],
+            "ceiling": 3.0,
+        },
+        "obstacles": [],
+        "path": {"waypoints": [[depth / 2, 0.0], [depth + 50.0, 0.0]], "speed": 0.5},
+    }
+    data["vehicles"] = {
+        f"v{i + 1:03d}": {
+            "autopilot": "px4",
+            "sysid": i + 1,
+            "link": f"udpin:127.0.0.1:{ports[i]}",
+            "start": list(starts[i]),
+        }
+        for i in range(n)
+    }
+    data["qtable"] = str(ROOT / "qtables" / "trained-paper-32.yaml")
+    data["name"] = f"bench-roundtrip-{n}"
+    data["flight"]["rate_hz"] = rate_hz
+    data["flight"]["mission_timeout_s"] = seconds + WARMUP_S
+    out = folder / f"bench-roundtrip-{n}-{ports[0]}.yaml"
+    out.write_text(yaml.safe_dump(data, sort_keys=False))
+    return out
+
+
+# -- (a) the GCS ---------------------------------------------------------------------------------
+class ProbeRunner(MissionRunner):
+    """The real runner; what needs a real autopilot is left out (the probe flies already)."""
+
+    window: tuple[float, float] = (0.0, 0.0)
+
+    async def _preflight(self) -> None:
+        return None
+
+    async def _takeoff_all(self) -> None:
+        return None
+
+    async def _offboard_all(self) -> None:
+        self.phase = "offboard"
+        self.streaming = set(self.monitor.flying())
+
+    async def _formation_flight(self) -> None:
+        t0 = time.monotonic()
+        try:
+            await super()._formation_flight()
+        finally:
+            self.window = (t0 + WARMUP_S, time.monotonic())
+
+    async def _land_all(self) -> None:
+        self.phase = "landing"
+        self.formation = False
+
+
+def gcs_client(path: str, seconds: float, profile: bool, out: Any) -> None:
+    mission = load_mission(path)
+    notes: list[str] = []
+    prof = cProfile.Profile() if profile else None
+    with tempfile.TemporaryDirectory(prefix="bench-roundtrip-") as tmp:
+        opts = RunOptions(
+            flight_root=Path(tmp), notify=notes.append, install_signals=False, audit="off"
+        )
+        runner = ProbeRunner(mission, path, ScaledClock(1.0), opts)
+        cpu0 = time.process_time()
+        if prof is not None:
+            prof.enable()
+        report = asyncio.run(runner.run())
+        if prof is not None:
+            prof.disable()
+        cpu = time.process_time() - cpu0
+    text = ""
+    if prof is not None:
+        s = io.StringIO()
+        pstats.Stats(prof, stream=s).sort_stats("tottime").print_stats(25)
+        text = s.getvalue()
+    failsafes = [e for e in report.failsafes if "formed up" not in e]
+    out.put(
+        {
+            "window": runner.window,
+            "cpu_s": cpu,
+            "note": f"{report.outcome}; failsafes: {failsafes[:3] or 'none'}",
+            "profile": text,
+        }
+    )
+
+
+# -- (b) a plain pymavlink script ---------------------------------------------------------------
+def pymavlink_client(path: str, seconds: float, profile: bool, out: Any) -> None:
+    mission = load_mission(path)
+    controller = Controller(mission, load_mission_qtable(mission, path))
+    names = list(mission.vehicles)
+    n = len(names)
+    conns = [
+        mavutil.mavlink_connection(
+            mission.vehicles[nm].link, source_system=255, source_component=190
+        )
+        for nm in names
+    ]
+    sysids = [mission.vehicles[nm].sysid for nm in names]
+    by_fd = {c.fd: (i, c) for i, c in enumerate(conns)}
+    poller = select.epoll()
+    for fd in by_fd:
+        poller.register(fd, select.EPOLLIN)
+    pos = np.full((n, 3), np.nan)
+    vel = np.zeros((n, 3))
+    fresh = np.zeros(n, dtype=bool)
+    heard = np.zeros(n, dtype=bool)
+    period = 1.0 / mission.flight.rate_hz
+    prof = cProfile.Profile() if profile else None
+    t_connect = time.monotonic() + 20.0
+    window = (0.0, 0.0)
+    next_hb = 0.0
+    cpu0 = time.process_time()
+    t_end = float("inf")
+    while (now := time.monotonic()) < t_end:
+        if now >= next_hb:
+            next_hb = now + 1.0
+            for c in conns:
+                c.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        if t_end == float("inf") and heard.all():
+            window = (now + WARMUP_S, now + WARMUP_S + seconds)
+            t_end = window[1]
+            if prof is not None:
+                prof.enable()
+        if not heard.all() and now > t_connect:
+            raise SystemExit("pymavlink: not every vehicle was heard within 20 s")
+        for fd, _ in poller.poll(period):
+            i, c = by_fd[fd]
+            for _ in range(64):
+                data = c.recv()
+                if not data:
+                    break
+                for msg in c.mav.parse_buffer(data) or ():
+                    if msg.get_msgId() == M.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+                        pos[i] = (msg.x, msg.y, msg.z)
+                        vel[i] = (msg.vx, msg.vy, msg.vz)
+                        fresh[i] = True
+                    elif msg.get_msgId() == M.MAVLINK_MSG_ID_HEARTBEAT:
+                        heard[i] = True
+        if fresh.any() and heard.all():
+            rec = controller.step(time.monotonic(), pos, vel, np.isfinite(pos).all(axis=1))
+            for i in np.flatnonzero(fresh):
+                vn, ve, vd = (float(x) for x in rec.sent[i])
+                conns[i].mav.set_position_target_local_ned_send(
+                    0, sysids[i], 1, M.MAV_FRAME_LOCAL_NED, VELOCITY_MASK,
+                    0.0, 0.0, 0.0, vn, ve, vd, 0.0, 0.0, 0.0, 0.0, 0.0,
+                )  # fmt: skip
+            fresh[:] = False
+    cpu = time.process_time() - cpu0
+    text = ""
+    if prof is not None:
+        prof.disable()
+        s = io.StringIO()
+        pstats.Stats(prof, stream=s).sort_stats("tottime").print_stats(15)
+        text = s.getvalue()
+    for c in conns:
+        c.close()
+    out.put({"window": window, "cpu_s": cpu, "note": "", "profile": text})
+
+
+# -- (c) MAVSDK-Python ---------------------------------------------------------------------------
+def mavsdk_client(path: str, seconds: float, profile: bool, out: Any) -> None:
+    from mavsdk import ComponentType, Configuration, Mavsdk
+    from mavsdk.logging import LogLevel, log_subscribe
+    from mavsdk.plugins.offboard import Offboard, VelocityNedYaw
+    from mavsdk.plugins.telemetry import Telemetry
+
+    # its discovery chatter off the bench's output; warnings and errors stay
+    log_subscribe(lambda level, *_: level < LogLevel.WARN)
+    mission = load_mission(path)
+    controller = Controller(mission, load_mission_qtable(mission, path))
+    names = list(mission.vehicles)
+    n = len(names)
+    index = {mission.vehicles[nm].sysid: i for i, nm in enumerate(names)}
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    for nm in names:
+        port = mission.vehicles[nm].link.rsplit(":", 1)[1]
+        sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
+    t_wait = time.monotonic() + 30.0
+    while sdk.system_count() < n and time.monotonic() < t_wait:
+        time.sleep(0.05)
+    systems = sdk.get_systems()
+    if len(systems) < n:
+        sdk.destroy()
+        raise SystemExit(f"mavsdk: {len(systems)} of {n} vehicles discovered in 30 s")
+    lock = threading.Lock()
+    wake = threading.Event()
+    pos = np.full((n, 3), np.nan)
+    vel = np.zeros((n, 3))
+    fresh = np.zeros(n, dtype=bool)
+
+    def on_pv(pv: Any, i: int) -> None:
+        with lock:
+            p, v = pv.position, pv.velocity
+            pos[i] = (p.north_m, p.east_m, p.down_m)
+            vel[i] = (v.north_m_s, v.east_m_s, v.down_m_s)
+            fresh[i] = True
+        wake.set()
+
+    offboard: list[Any] = [None] * n
+    keep = []
+    for s in systems:
+        i = index[s.get_system_id()]
+        tel = Telemetry(s)
+        tel.subscribe_position_velocity_ned(on_pv, i)
+        keep.append(tel)
+        offboard[i] = Offboard(s)
+    period = 1.0 / mission.flight.rate_hz
+    prof = cProfile.Profile() if profile else None
+    now = time.monotonic()
+    window = (now + WARMUP_S, now + WARMUP_S + seconds)
+    cpu0 = time.process_time()
+    if prof is not None:
+        prof.enable()
+    while time.monotonic() < window[1]:
+        wake.wait(period)
+        wake.clear()
+        with lock:
+            if not fresh.any():
+                continue
+            p, v, f = pos.copy(), vel.copy(), fresh.copy()
+            fresh[:] = False
+        rec = controller.step(time.monotonic(), p, v, np.isfinite(p).all(axis=1))
+        for i in np.flatnonzero(f):
+            vn, ve, vd = (float(x) for x in rec.sent[i])
+            offboard[i].set_velocity_ned(VelocityNedYaw(vn, ve, vd, 0.0))
+    cpu = time.process_time() - cpu0
+    text = ""
+    if prof is not None:
+        prof.disable()
+        s_ = io.StringIO()
+        pstats.Stats(prof, stream=s_).sort_stats("tottime").print_stats(15)
+        text = s_.getvalue()
+    sdk.destroy()
+    out.put({"window": window, "cpu_s": cpu, "note": "", "profile": text})
+
+
+# -- one case ------------------------------------------------------------------------------------
+@dataclass
+class Row:
+    client: str
+    vehicles: int
+    median_ms: float
+    p99_ms: float
+    max_ms: float
+    answered: int
+    sent: int
+    slowest_hz: float
+    cpu_pct: float
+    probe_late: int
+    note: str
+
+
+def run_case(client: str, n: int, rate: float, seconds: float, profile: bool) -> tuple[Row, str]:
+    ctx = mp.get_context("spawn")
+    with tempfile.TemporaryDirectory(prefix="bench-roundtrip-m-") as tmp:
+        ports = free_udp_ports(n)
+        path = write_mission(Path(tmp), n, rate, seconds, ports)
+        starts = [(s[0], s[1], -load_mission(path).flight.altitude) for s in grid(n)]
+        ready, stop, probe_out = ctx.Event(), ctx.Event(), ctx.Queue()
+        targets = [("127.0.0.1", p) for p in ports]
+        probe = ctx.Process(
+            target=run_probe, args=(targets, starts, rate, ready, stop, probe_out), daemon=True
+        )
+        probe.start()
+        if not ready.wait(60):
+            raise RuntimeError("the probe did not start")
+        fn = {"gcs": gcs_client, "pymavlink": pymavlink_client, "mavsdk": mavsdk_client}[client]
+        cl_out = ctx.Queue()
+        proc = ctx.Process(target=fn, args=(str(path), seconds, profile, cl_out), daemon=True)
+        proc.start()
+        try:
+            res = cl_out.get(timeout=seconds + 120)
+        finally:
+            proc.join(30)
+            if proc.is_alive():
+                proc.terminate()
+            stop.set()
+        pr = probe_out.get(timeout=60)
+        probe.join(10)
+    t0, t1 = res["window"]
+    s = pr["samples"]
+    inside = s[(s[:, 0] >= t0) & (s[:, 0] <= t1)] if s.size else s
+    lat = inside[:, 1] * 1e3 if inside.size else np.array([np.nan])
+    span = max(t1 - t0, 1e-9)
+    per_vehicle = np.bincount(inside[:, 2].astype(int), minlength=n) / span if inside.size else [0]
+    # poses the probe sent inside the window (for the answered share)
+    expected = n * rate * span
+    row = Row(
+        client,
+        n,
+        float(np.median(lat)),
+        float(np.percentile(lat, 99)),
+        float(np.max(lat)),
+        int(inside.shape[0]),
+        round(expected),
+        float(np.min(per_vehicle)),
+        100.0 * res["cpu_s"] / max(pr["wall_s"], 1e-9),
+        int(pr["late_ticks"]),
+        res["note"],
+    )
+    return row, res["profile"]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--vehicles", type=int, nargs="+", default=[3, 32, 100])
+    ap.add_argument("--rate", type=float, default=50.0, help="loop rate and pose rate, Hz")
+    ap.add_argument("--seconds", type=float, default=15.0, help="measured time per case, s")
+    ap.add_argument("--only", nargs="+", choices=CLIENTS, default=list(CLIENTS))
+    ap.add_argument("--profile", action="store_true", help="cProfile each client (top functions)")
+    args = ap.parse_args()
+    print(
+        f"round-trip bench: PX4 message mix of {Path('../shared/golden/px4-1.16.0-sih')}, "
+        f"pose and loop at {args.rate:g} Hz, {args.seconds:g} s per case, "
+        f"{os.cpu_count()} cores, load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg()),
+        flush=True,
+    )
+    rows: dict[tuple[str, int], Row] = {}
+    for n in args.vehicles:
+        for client in args.only:
+            t0 = time.monotonic()
+            row, prof = run_case(client, n, args.rate, args.seconds, args.profile)
+            rows[(client, n)] = row
+            print(
+                f"  {client:9s} {n:3d} vehicles: median {row.median_ms:.2f} p99 {row.p99_ms:.2f} "
+                f"max {row.max_ms:.1f} ms, {row.answered}/{row.sent} poses answered, slowest "
+                f"{row.slowest_hz:.1f}/s, client CPU {row.cpu_pct:.0f}%, probe late ticks "
+                f"{row.probe_late}; {time.monotonic() - t0:.0f} s; load "
+                f"{os.getloadavg()[0]:.1f} {row.note}",
+                flush=True,
+            )
+            if prof:
+                print(prof.split("\n   ncalls", 1)[-1].rstrip()[:6000])
+    print()
+    print(
+        "| client | vehicles | median ms | p99 ms | max ms | poses answered | slowest vehicle "
+        "answers/s | client CPU % |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for (_, _), r in sorted(rows.items(), key=lambda kv: (kv[0][1], CLIENTS.index(kv[0][0]))):
+        print(
+            f"| {r.client} | {r.vehicles} | {r.median_ms:.2f} | {r.p99_ms:.2f} | {r.max_ms:.1f} "
+            f"| {r.answered}/{r.sent} | {r.slowest_hz:.1f} | {r.cpu_pct:.0f} |"
+        )
+    print()
+    for n in args.vehicles:
+        g = rows.get(("gcs", n))
+        for other in ("pymavlink", "mavsdk"):
+            o = rows.get((other, n))
+            if g is None or o is None:
+                continue
+            print(
+                f"{n:3d} vehicles: gcs/{other} median {g.median_ms / o.median_ms:.2f}x, "
+                f"p99 {g.p99_ms / o.p99_ms:.2f}x, max {g.max_ms / o.max_ms:.2f}x"
+            )
+    print("load average at the end: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
