@@ -84,6 +84,22 @@ def parse_header(buf: Bytes, offset: int = 0) -> FrameHeader | None:
     return None
 
 
+def single_frame_msgid(buf: Bytes) -> int | None:
+    """The message id when ``buf`` is exactly one whole MAVLink 1 or 2 frame, else None.
+
+    The common case of a link's tap (one packet) without building a ``FrameHeader``.
+    """
+    n = len(buf)
+    if n >= _ML.HEADER_LEN_V2 + _CRC_LEN and buf[0] == MARKER_V2:
+        size = _ML.HEADER_LEN_V2 + buf[1] + _CRC_LEN
+        if buf[2] & _ML.MAVLINK_IFLAG_SIGNED:
+            size += _ML.MAVLINK_SIGNATURE_BLOCK_LEN
+        return buf[7] | (buf[8] << 8) | (buf[9] << 16) if size == n else None
+    if n >= _ML.HEADER_LEN_V1 + _CRC_LEN and buf[0] == MARKER_V1:
+        return buf[5] if _ML.HEADER_LEN_V1 + buf[1] + _CRC_LEN == n else None
+    return None
+
+
 def split_frames(buf: Bytes) -> list[FrameHeader] | None:
     """Headers of the frames that exactly tile ``buf``, or None if it is not whole frames."""
     out: list[FrameHeader] = []

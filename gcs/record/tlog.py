@@ -30,6 +30,7 @@ from gcs.record.mavframe import (
     Bytes,
     FrameHeader,
     parse_header,
+    single_frame_msgid,
     split_frames,
 )
 
@@ -70,22 +71,36 @@ class TlogWriter(DurableWriter):
         Returns False, and writes nothing, for SETUP_SIGNING, bytes that are not whole MAVLink
         frames, or once the disk is failing (``error``). Time defaults to the system wall clock.
         """
-        frames = split_frames(raw)
+        data = bytes(raw)
+        # one whole frame is the usual case (a link's tap): its id without a header object
+        single = single_frame_msgid(data)
+        frames = None if single is not None else split_frames(data)
         with self._lock:
-            if frames is None:
+            if single is None and frames is None:
                 self.refused_malformed += 1
                 return False
-            if any(f.msgid == _SETUP_SIGNING for f in frames):
+            if (
+                single == _SETUP_SIGNING
+                if single is not None
+                else any(f.msgid == _SETUP_SIGNING for f in frames or ())
+            ):
                 self.refused_signing += 1
                 return False
             if self._out.failing and not self._out.closed:
                 self.dropped += 1
                 return False
             t = time.time() if t_wall is None else t_wall
-            data = bytes(raw)
             self._out.append(_STAMP.pack(max(0, round(t * 1e6))) + data)
             self.records += 1
-        if self._listeners:
+        if self._listeners and single is not None:
+            listener = self._listeners.get(single)
+            header = parse_header(data) if listener is not None else None
+            if listener is not None and header is not None:
+                try:
+                    listener(header, data, t)
+                except Exception:  # the packet is logged; a side channel must not break that
+                    self.listener_errors += 1
+        elif self._listeners and frames is not None:
             off = 0
             for f in frames:
                 listener = self._listeners.get(f.msgid)
