@@ -34,11 +34,12 @@ from pymavlink import mavutil
 from gcs.config.link_guard import LinkGuardConfig
 from gcs.config.signing import unsigned_allowance
 from gcs.link.errors import LinkOpenError, VehicleNotFound
+from gcs.link.frame_routing import ID_BY_NAME, Frame, crc_ok, whole_v2_frames
 from gcs.link.peers import DEFAULT_GUARD, Addr, Offer, PeerTable, RateAlarm
 from gcs.link.peers import OTHERS as _OTHERS
 from gcs.link.peers import heartbeat_sysids as _heartbeat_sysids
 from gcs.link.signing import SignatureVerifier, Verdict, signing_timestamp
-from gcs.link.vehicle_state import VehicleState
+from gcs.link.vehicle_state import HANDLERS, SANE, VehicleState
 from spacetime.clock import Clock
 
 if TYPE_CHECKING:
@@ -72,6 +73,11 @@ _NEVER_TAPPED = frozenset({"SETUP_SIGNING"})
 _FRAME_STARTS = (0xFD, 0xFE)
 """The first byte of a MAVLink 2 and a MAVLink 1 frame."""
 _MAVLINK2_MAGIC = 0xFD
+_ALWAYS_READ = frozenset(
+    ID_BY_NAME[t] for t in {*HANDLERS, *SANE, "HEARTBEAT", *_NEVER_TAPPED} if t in ID_BY_NAME
+)
+"""Message ids every link decodes: what the vehicle state reads or checks, and the frames the
+pinning and the taps decide on by type. Other ids are decoded only while someone subscribes."""
 
 
 def normalize_url(url: str) -> str:
@@ -167,6 +173,8 @@ class Link:
         self._lock = threading.RLock()
         self._vehicles: dict[int, VehicleState] = {}
         self._subs: dict[str, list[tuple[int | None, Subscriber]]] = {}
+        self._read_ids: frozenset[int] = _ALWAYS_READ
+        self._read_all = False  # a subscriber to every type ("*") or to a name we cannot route
         self._taps: list[Tap] = []
         self._tasks: list[asyncio.Task[None]] = []
         self._reader_fd: int | None = None
@@ -322,13 +330,21 @@ class Link:
         function that ends the subscription."""
         entry = (sysid, handler)
         self._subs.setdefault(msg_type, []).append(entry)
+        self._update_read_ids()
 
         def unsubscribe() -> None:
             lst = self._subs.get(msg_type, [])
             if entry in lst:
                 lst.remove(entry)
+                self._update_read_ids()
 
         return unsubscribe
+
+    def _update_read_ids(self) -> None:
+        """Which message ids are decoded: the vehicle state's, and every subscribed type's."""
+        wanted = [t for t, lst in self._subs.items() if lst]
+        self._read_all = any(t not in ID_BY_NAME for t in wanted)  # "*", or no such type
+        self._read_ids = _ALWAYS_READ | {ID_BY_NAME[t] for t in wanted if t in ID_BY_NAME}
 
     def add_tap(self, tap: Tap) -> Callable[[], None]:
         """``tap(direction, raw, t_wall)`` for every packet in and out (never SETUP_SIGNING).
@@ -544,6 +560,9 @@ class Link:
         self.reads += 1
         if self._udpout and _drop_partial_frame(self._parser):
             self.bad_packets += 1
+        # a stream chunk is routed frame by frame only when no frame of the last chunk is open
+        if self._parser.buf_len() == 0 and self._route(self._parser, bytes(data), None):
+            return
         for m in self._parser.parse_buffer(data) or ():
             self._dispatch(m, None)
 
@@ -599,8 +618,54 @@ class Link:
             parser.robust_parsing = True
         elif _drop_partial_frame(parser):
             self.bad_packets += 1
+        if self._route(parser, data, addr):
+            return
         for m in parser.parse_buffer(data) or ():
             self._dispatch(m, addr)
+
+    def _route(self, parser: Any, data: bytes, addr: Addr | None) -> bool:
+        """Decode only the frames someone reads (``gcs.link.frame_routing``); False, with nothing
+        done, when ``data`` is not whole unsigned MAVLink 2 frames or this link must see every
+        packet decoded (signing checks every one; a ``"*"`` subscriber reads every one)."""
+        if self._verifier is not None or self._read_all:
+            return False
+        frames = whole_v2_frames(data)
+        if frames is None:
+            return False
+        read = self._read_ids
+        for fr in frames:
+            off, size, msgid = fr
+            if msgid in read:
+                try:
+                    msg = parser.decode(bytearray(data[off : off + size]))
+                except _mav.MAVError:  # its checksum (or length) is wrong
+                    self.bad_packets += 1
+                    continue
+                self._dispatch(msg, addr)
+            elif crc_ok(data, fr):
+                self._dispatch_unread(data, fr, addr)
+            else:
+                self.bad_packets += 1
+        return True
+
+    def _dispatch_unread(self, data: bytes, frame: Frame, addr: Addr | None) -> None:
+        """A checked frame of a type nobody reads: ``_dispatch`` without the decode. It is
+        admitted (or dropped) the same way, counted for its vehicle and tapped as it came."""
+        off, size, _ = frame
+        sysid = data[off + 5]
+        state = self._vehicles.get(sysid)
+        if state is None:
+            if addr is not None and self.peers is not None and self.peers.sysids_at(addr) is None:
+                return
+            if sysid != self.source_system:
+                self.unknown_systems[sysid] = self.unknown_systems.get(sysid, 0) + 1
+            return
+        # never a HEARTBEAT (always read), so ``_admit`` needs no message
+        if addr is not None and self.peers is not None and not self._admit(None, "", sysid, addr):
+            return
+        if self._taps:
+            self._tap("in", data[off : off + size])
+        state.stats.on_packet(data[off + 6], data[off + 4], self.clock.now())
 
     def _from_unpinned(self, addr: Addr, data: bytes | memoryview, now: float) -> None:
         """A datagram from an address no vehicle is pinned at: dropped unread, unless it may
@@ -671,7 +736,9 @@ class Link:
         return False
 
     def _admit(self, msg: Any, mtype: str, sysid: int, addr: Addr) -> bool:
-        """udpin: whether a packet of attached ``sysid`` from ``addr`` is that vehicle's."""
+        """udpin: whether a packet of attached ``sysid`` from ``addr`` is that vehicle's.
+
+        ``msg`` is read for a HEARTBEAT only (an undecoded frame passes None)."""
         peers = self.peers
         assert peers is not None
         pinned = peers.address.get(sysid)

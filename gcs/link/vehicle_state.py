@@ -518,7 +518,8 @@ HANDLERS: dict[str, Handler] = {
     "AUTOPILOT_VERSION": _on_autopilot_version,
     "PARAM_VALUE": _on_param_value,
 }
-"""Which telemetry updates which part of the state; anything else only lands in ``last``."""
+"""Which telemetry updates which part of the state; anything else decoded only lands in ``last``
+(a link decodes these types, ``SANE``'s and the subscribed ones: ``gcs.link.frame_routing``)."""
 
 
 _REAL_PARAMS = frozenset({_mav.MAV_PARAM_TYPE_REAL32, _mav.MAV_PARAM_TYPE_REAL64})
