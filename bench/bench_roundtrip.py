@@ -11,10 +11,10 @@ process of its own and with the same control law (``Controller.step`` of the sam
   is needed for left out (preflight, takeoff, the OFFBOARD switch, landing): the probe's
   vehicles are in the air and in OFFBOARD already. Figures over the formation phase.
 - ``pymavlink``: a plain script, one ``mavlink_connection`` per vehicle, epoll, every datagram
-  decoded; after each wake-up, one ``controller.step`` with the newest poses and one
+  decoded, the same telemetry rates requested as the GCS requests; after each wake-up, one ``controller.step`` with the newest poses and one
   SET_POSITION_TARGET_LOCAL_NED to every vehicle whose pose was new.
 - ``mavsdk``: MAVSDK-Python (libmavsdk in-process), one ``udpin`` connection per vehicle,
-  ``Telemetry.subscribe_position_velocity_ned``; after each wake-up one ``controller.step`` and
+  ``Telemetry.subscribe_position_velocity_ned`` at the loop rate (``set_rate_...``); after each wake-up one ``controller.step`` and
   ``Offboard.set_velocity_ned`` for every vehicle whose pose was new (MAVSDK sends it at once,
   and re-sends the last one at 20 Hz by itself; the probe counts no repeat as an answer).
 
@@ -55,7 +55,7 @@ from pymavlink import mavutil
 from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
 from gcs.mission.controller import Controller, load_mission_qtable
-from gcs.mission.runner import MissionRunner, RunOptions
+from gcs.mission.runner import TELEMETRY_RATES_HZ, MissionRunner, RunOptions
 from sitl.testing import free_udp_ports
 
 M = mavutil.mavlink
@@ -140,8 +140,12 @@ def gcs_client(path: str, seconds: float, profile: bool, out: Any) -> None:
     notes: list[str] = []
     prof = cProfile.Profile() if profile else None
     with tempfile.TemporaryDirectory(prefix="bench-roundtrip-") as tmp:
+        verbose = bool(os.environ.get("BENCH_VERBOSE"))
         opts = RunOptions(
-            flight_root=Path(tmp), notify=notes.append, install_signals=False, audit="off"
+            flight_root=Path(tmp),
+            notify=print if verbose else notes.append,
+            install_signals=False,
+            audit="off",
         )
         runner = ProbeRunner(mission, path, ScaledClock(1.0), opts)
         cpu0 = time.process_time()
@@ -201,6 +205,13 @@ def pymavlink_client(path: str, seconds: float, profile: bool, out: Any) -> None
             for c in conns:
                 c.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
         if t_end == float("inf") and heard.all():
+            # the telemetry rates the GCS asks for, so that both read the same traffic
+            rates = {M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 1.0 / period, **TELEMETRY_RATES_HZ}
+            for c, sid in zip(conns, sysids, strict=True):
+                for msg_id, hz in rates.items():
+                    c.mav.command_long_send(
+                        sid, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / hz, 0, 0, 0, 0, 0
+                    )
             window = (now + WARMUP_S, now + WARMUP_S + seconds)
             t_end = window[1]
             if prof is not None:
@@ -285,6 +296,7 @@ def mavsdk_client(path: str, seconds: float, profile: bool, out: Any) -> None:
     for s in systems:
         i = index[s.get_system_id()]
         tel = Telemetry(s)
+        tel.set_rate_position_velocity_ned(mission.flight.rate_hz)
         tel.subscribe_position_velocity_ned(on_pv, i)
         keep.append(tel)
         offboard[i] = Offboard(s)

@@ -22,7 +22,8 @@ setpoint at 20 Hz by itself, and a re-send is no answer to a pose. The vehicle f
 velocity it was last given (first-order lag, 0.2 s), so poses change and so do the answers.
 
 COMMAND_LONG gets COMMAND_ACK accepted (rate requests, message requests); nothing else is
-answered (the rates stay the recorded ones).
+answered; SET_MESSAGE_INTERVAL changes that vehicle's rate of
+the message, as on PX4.
 """
 
 from __future__ import annotations
@@ -114,6 +115,17 @@ class FrameMaker:
     def __init__(self, sysid: int) -> None:
         self.sysid = sysid
         self.seq = 0
+        self._cache: dict[tuple[int, int], bytes] = {}
+
+    def fixed(self, msgid: int, payload: bytes) -> bytes:
+        """``frame`` for a payload that never changes: each (id, sequence number) packed once."""
+        key = (msgid, self.seq)
+        out = self._cache.get(key)
+        if out is None:
+            out = self._cache[key] = self.frame(msgid, payload)
+        else:
+            self.seq = (self.seq + 1) & 0xFF
+        return out
 
     def frame(self, msgid: int, payload: bytes) -> bytes:
         # MAVLink 2 drops trailing zero bytes of the payload (at least one byte stays)
@@ -146,6 +158,7 @@ class ProbeVehicle:
         self.pending: list[float] = []  # send times of poses not yet answered
         self.ticks = 0
         self.boot_ms = random.randrange(10_000, 20_000)
+        self.periods: dict[int, int] = {}  # message id -> period in ticks (0: off)
 
 
 def _setpoint_velocity(payload: bytes) -> tuple[int, tuple[float, float, float]]:
@@ -172,12 +185,18 @@ def run_probe(
     """
     random.seed(1)
     mix = recorded_mix()
-    pose_ticks = max(1, round(1.0 / (pose_hz * TICK_S)))
     vehicles = [ProbeVehicle(i, t, s) for i, (t, s) in enumerate(zip(targets, starts, strict=True))]
+    payloads = {e.msgid: e.payload for e in mix}
+    payloads[M.MAVLINK_MSG_ID_HEARTBEAT] = struct.pack("<IBBBBB", PX4_OFFBOARD_ARMED[1], 2,
+        M.MAV_AUTOPILOT_PX4, PX4_OFFBOARD_ARMED[0], M.MAV_STATE_ACTIVE, 3)  # fmt: skip
+    payloads[M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE] = struct.pack("<BB", 0, 2)  # in the air
+    defaults = {e.msgid: e.period_ticks for e in mix}
+    defaults[M.MAVLINK_MSG_ID_HEARTBEAT] = 100
+    defaults[M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE] = 20
+    defaults[M.MAVLINK_MSG_ID_LOCAL_POSITION_NED] = max(1, round(1.0 / (pose_hz * TICK_S)))
+    for v in vehicles:
+        v.periods = dict(defaults)
     by_fd = {v.sock.fileno(): v for v in vehicles}
-    hb = struct.pack("<IBBBBB", PX4_OFFBOARD_ARMED[1], 2, M.MAV_AUTOPILOT_PX4,
-                     PX4_OFFBOARD_ARMED[0], M.MAV_STATE_ACTIVE, 3)  # fmt: skip
-    ess = struct.pack("<BB", 0, M.MAV_LANDED_STATE_IN_AIR)
     samples: list[tuple[float, float, int]] = []
     superseded = 0
     repeats = 0
@@ -225,6 +244,18 @@ def run_probe(
                     elif mid == M.MAVLINK_MSG_ID_COMMAND_LONG:
                         p = payload.ljust(33, b"\0")
                         command = struct.unpack_from("<H", p, 28)[0]
+                        if command == M.MAV_CMD_SET_MESSAGE_INTERVAL:
+                            # as PX4 does: param1 the id, param2 the interval in us
+                            mid_req, interval = struct.unpack_from("<2f", p, 0)
+                            if int(mid_req) in v.periods or int(mid_req) in payloads:
+                                us = interval
+                                v.periods[int(mid_req)] = (
+                                    0
+                                    if us < 0
+                                    else defaults.get(int(mid_req), 100)
+                                    if us == 0
+                                    else max(1, round(us * 1e-6 / TICK_S))
+                                )
                         ack = struct.pack("<HBBiBB", command, M.MAV_RESULT_ACCEPTED, 0, 0, *src)
                         v.sock.sendto(v.maker.frame(M.MAVLINK_MSG_ID_COMMAND_ACK, ack), v.target)
         now = time.monotonic()
@@ -244,14 +275,14 @@ def run_probe(
             v.pos += v.vel * TICK_S
             v.boot_ms += 10
             parts = []
-            if k % 100 == 0:
-                parts.append(v.maker.frame(M.MAVLINK_MSG_ID_HEARTBEAT, hb))
-            if k % 20 == 0:
-                parts.append(v.maker.frame(M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, ess))
-            for e in mix:
-                if (k + i) % e.period_ticks == 0:
-                    parts.append(v.maker.frame(e.msgid, e.payload))
-            pose = (k + i) % pose_ticks == 0
+            pose = False
+            for mid, period in v.periods.items():
+                if not period or (k + i) % period:
+                    continue
+                if mid == M.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+                    pose = True
+                else:
+                    parts.append(v.maker.fixed(mid, payloads[mid]))
             if pose:
                 lp = _LPN.pack(v.boot_ms, *v.pos, *v.vel)
                 parts.append(v.maker.frame(M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, lp))
