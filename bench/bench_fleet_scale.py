@@ -189,6 +189,8 @@ def run_case(n: int, rate: float, seconds: float, profile: bool) -> tuple[Case, 
             runner = MissionRunner(mission, path, ScaledClock(1.0), opts)
             stats = FormationStats(lambda: runner.phase)
             runner.stats = stats
+            if hasattr(runner, "loop"):  # the ControlLoop keeps the figures it ticks
+                runner.loop.stats = stats
             holder["stats"] = stats
             opened = runner.opts.on_start
 

@@ -61,7 +61,9 @@ from sitl.testing import free_udp_ports
 M = mavutil.mavlink
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 SPACING_M = 2.0
-WARMUP_S = 1.0  # the first second of each loop (pinning, rate requests) is not measured
+WARMUP_S = (
+    3.0  # the first seconds of each loop (pinning, rate requests, a backlog) are not measured
+)
 VELOCITY_MASK = 3527
 CLIENTS = ("gcs", "pymavlink", "mavsdk")
 
@@ -121,7 +123,11 @@ class ProbeRunner(MissionRunner):
 
     async def _offboard_all(self) -> None:
         self.phase = "offboard"
-        self.streaming = set(self.monitor.flying())
+        loop = getattr(self, "loop", None)  # the ControlLoop, where the stream has its owner
+        if loop is not None:
+            loop.hover(self.monitor.flying())
+        else:
+            self.streaming = set(self.monitor.flying())
 
     async def _formation_flight(self) -> None:
         t0 = time.monotonic()
@@ -133,6 +139,9 @@ class ProbeRunner(MissionRunner):
     async def _land_all(self) -> None:
         self.phase = "landing"
         self.formation = False
+        loop = getattr(self, "loop", None)
+        if loop is not None:
+            await loop.stop(0.0)
 
 
 def gcs_client(path: str, seconds: float, profile: bool, out: Any) -> None:
