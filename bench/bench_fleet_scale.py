@@ -1,7 +1,7 @@
 """The whole closed loop at scale: the real mission runner flies N simulated vehicles, start to end.
 
 For each case the real ``MissionRunner`` (as ``gcs fly`` runs it, the parameter audit off)
-flies N simulated PX4 vehicles (``sitl.Fleet`` in a process of its own, as real vehicles are:
+flies N simulated PX4 vehicles (``sitl.fleet.Fleet`` in a process of its own, as real vehicles are:
 no shared interpreter lock) on a 2 m grid in an empty room through connect, preflight, arm,
 takeoff, the OFFBOARD switch, form-up, a 6 m path and the landing. The loop and
 LOCAL_POSITION_NED run at ``--rate`` (``sim.physics_hz`` and the simulator's position stream at
@@ -44,12 +44,12 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 import yaml
 
-from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
+from gcs.mission.dry_run_fleet import mission_fleet
 from gcs.mission.loop_stats import LoopStats
 from gcs.mission.runner import MissionRunner, RunOptions
-from sitl.fleet import Fleet
 from sitl.testing import free_udp_ports
+from spacetime.clock import ScaledClock
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
 SPACING_M = 2.0
@@ -104,7 +104,7 @@ def write_mission(folder: Path, n: int, rate_hz: float, seconds: float) -> Path:
 # -- the simulator, in its own process ----------------------------------------------------------
 def _serve_fleet(path: str, ready: Any, stop: Any, out: Any) -> None:
     lags: list[float] = []
-    with Fleet.from_mission(load_mission(path), clock=ScaledClock(1.0)) as fleet:
+    with mission_fleet(load_mission(path), clock=ScaledClock(1.0)) as fleet:
         ready.set()
         t_end = time.monotonic() + FLEET_MAX_S
         while not stop.wait(0.1) and time.monotonic() < t_end:

@@ -31,9 +31,9 @@ import numpy as np
 from pymavlink import mavutil
 
 import gcs
-from gcs.clock import ManualClock
 from gcs.link import LinkManager
 from gcs.record.tlog import TlogWriter
+from spacetime.clock import ManualClock
 
 M = mavutil.mavlink
 RECORDING = (

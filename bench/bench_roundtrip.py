@@ -52,11 +52,11 @@ import yaml
 from px4_probe import run_probe
 from pymavlink import mavutil
 
-from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
 from gcs.mission.controller import Controller, load_mission_qtable
 from gcs.mission.runner import TELEMETRY_RATES_HZ, MissionRunner, RunOptions
 from sitl.testing import free_udp_ports
+from spacetime.clock import ScaledClock
 
 M = mavutil.mavlink
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"

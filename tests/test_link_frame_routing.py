@@ -21,13 +21,13 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from pymavlink import mavutil
 
-from gcs.clock import ManualClock
 from gcs.link.connection import Link
 from gcs.link.frame_routing import MAX_FRAMES, crc_ok, whole_v2_frames
 from gcs.link.vehicle_state import VehicleState
 from gcs.record.mavframe import single_frame_msgid, split_frames
 from sitl.fuzz import HostileFrames
 from sitl.testing import free_udp_ports
+from spacetime.clock import ManualClock
 
 M = mavutil.mavlink
 GOLDEN = Path(__file__).resolve().parents[2] / "shared" / "golden" / "px4-1.16.0-sih"
