@@ -19,9 +19,33 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from gcs.config.safety import SafetyParams
 from gcs.swarm import ObstacleSet, clearance
+
+DENSE_MAX = 48
+"""Up to this many vehicles the close pairs come from the full distance matrix; above it from
+one ``cKDTree`` pair query (O(N log N) instead of N^2 distances every tick)."""
+
+
+def close_pairs(
+    p: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Index pairs ``i < j`` (in row order) of the points ``p`` (N, 3) closer than ``radius``,
+    ``p_j - p_i`` and its length for each. Both paths compute the same values the same way."""
+    n = p.shape[0]
+    if n <= DENSE_MAX:
+        iu, ju = np.triu_indices(n, k=1)
+    else:
+        found = cKDTree(p).query_pairs(radius, output_type="ndarray")  # distance <= radius
+        found = found[np.lexsort((found[:, 1], found[:, 0]))] if len(found) else found
+        iu = found[:, 0].astype(np.intp) if len(found) else np.zeros(0, dtype=np.intp)
+        ju = found[:, 1].astype(np.intp) if len(found) else np.zeros(0, dtype=np.intp)
+    diff = p[ju] - p[iu]
+    dist = np.linalg.norm(diff, axis=1)
+    close = dist < radius
+    return iu[close], ju[close], diff[close], dist[close]
 
 
 @dataclass(frozen=True)
@@ -88,15 +112,11 @@ def safety_filter(
 
     pairs: list[tuple[int, int]] = []
     if n > 1:
-        diff = p[None, :, :] - p[:, None, :]  # diff[i, j] = p_j - p_i
-        dist = np.linalg.norm(diff, axis=2)
-        iu, ju = np.triu_indices(n, k=1)
-        close = dist[iu, ju] < params.min_separation
-        for i, j in zip(iu[close], ju[close], strict=True):
+        iu, ju, diffs, dists = close_pairs(p, params.min_separation)
+        for i, j, dij, d in zip(iu, ju, diffs, dists, strict=True):
             pairs.append((int(i), int(j)))
-            d = dist[i, j]
             # Coincident vehicles have no direction between them: pick one, deterministically.
-            u = diff[i, j] / d if d > 1e-9 else np.array([1.0, 0.0, 0.0])
+            u = dij / d if d > 1e-9 else np.array([1.0, 0.0, 0.0])
             normals[i].append(u)
             normals[j].append(-u)
 
