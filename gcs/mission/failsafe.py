@@ -31,7 +31,11 @@ class Status(enum.Enum):
 
     @property
     def final(self) -> bool:
-        return self in (Status.LANDING, Status.DROPPED, Status.TAKEN_OVER)
+        return self in _FINAL
+
+
+# asked for every vehicle several times a tick: one set lookup
+_FINAL = frozenset({Status.LANDING, Status.DROPPED, Status.TAKEN_OVER})
 
 
 class Action(enum.Enum):
