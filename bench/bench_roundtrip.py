@@ -35,6 +35,7 @@ import json
 import multiprocessing as mp
 import os
 import pstats
+import queue
 import select
 import sys
 import tempfile
@@ -66,6 +67,7 @@ WARMUP_S = (
 )
 VELOCITY_MASK = 3527
 CLIENTS = ("gcs", "pymavlink", "mavsdk")
+CLIENT_SLACK_S = 150.0  # what a client may take beyond its measured seconds (connecting)
 
 
 # -- the mission ---------------------------------------------------------------------------------
@@ -373,12 +375,19 @@ def run_case(client: str, n: int, rate: float, seconds: float, profile: bool) ->
         cl_out = ctx.Queue()
         proc = ctx.Process(target=fn, args=(str(path), seconds, profile, cl_out), daemon=True)
         proc.start()
+        limit = seconds + CLIENT_SLACK_S
         try:
-            res = cl_out.get(timeout=seconds + 120)
+            res = cl_out.get(timeout=limit)
+        except queue.Empty:
+            # swamped (the connect phase's rate requests queue behind the backlog): a row
+            # that says so, and the next case
+            res = {"window": (0.0, 0.0), "cpu_s": 0.0, "profile": "",
+                   "note": f"NO RESULT: the client did not finish within {limit:.0f} s"}  # fmt: skip
         finally:
-            proc.join(30)
+            proc.join(5 if proc.is_alive() and cl_out.empty() else 30)
             if proc.is_alive():
                 proc.terminate()
+                proc.join(10)
             stop.set()
         pr = probe_out.get(timeout=60)
         probe.join(10)
