@@ -15,10 +15,16 @@ lost: its own offboard-loss failsafe takes over) and when someone takes it over;
 stays in the stream at zero velocity. ``hold()`` keeps the controller running (and logged) but
 sends every vehicle zero (``rc.on_takeover: hold``).
 
-Timing: a tick runs when every vehicle it waits for has a new pose (low latency; vehicles
-report in bursts, so one tick answers the whole burst), but never sooner than ``period / 1.5``
-after the previous one, and at the latest one period after it: the setpoint rate stays within
-``[rate_hz, 1.5 rate_hz]`` whatever the poses do. Every wait is on the injected clock.
+Timing: a fresh pose is answered at once. A tick runs as soon as every vehicle it waits for
+has a new pose (vehicles that report in bursts get one tick for the whole burst), or when the
+first unanswered pose has waited ``period / ANSWER_SPLIT`` for the rest of its burst (vehicles
+that report out of phase, as independent autopilots do, are not held for the slowest one);
+pose-driven ticks come at most every ``period / ANSWER_SPLIT``. A tick sends to each vehicle
+whose new pose it answers, and to each vehicle whose last setpoint is about a period old (the
+stream goes on without poses, and those sends fall into shared ticks); no vehicle gets two
+setpoints less than ``period / FAST_BOUND`` apart. So every vehicle's setpoint rate stays
+within ``[rate_hz, FAST_BOUND rate_hz]`` whatever the poses do, and the controller steps at
+most ``ANSWER_SPLIT`` times a period. Every wait is on the injected clock.
 
 One tick reads one snapshot of the pose source: positions and velocities in the mission frame
 (``PoseSample``); setpoints are mission-frame velocities, turned into each vehicle's local NED
@@ -28,6 +34,7 @@ at the moment of sending (``MissionFrames.velocity_to_local``).
 from __future__ import annotations
 
 import asyncio
+import math
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -48,7 +55,11 @@ from gcs.record.controller_log import ControllerLogWriter
 from spacetime.clock import Clock
 
 FAST_BOUND = 1.5
-"""Ticks come at most this many times the stream rate (a tick waits ``period / FAST_BOUND``)."""
+"""A vehicle's setpoints come at most this many times the stream rate."""
+ANSWER_SPLIT = 3.0
+"""A fresh pose waits at most ``period / ANSWER_SPLIT`` for the rest of its burst, and
+pose-driven ticks come at most that often (the controller steps at most this many times a
+period)."""
 
 
 class StreamedVehicle(Protocol):
@@ -122,10 +133,12 @@ class ControlLoop:
         self._active_events: set[str] = set()
         # Wake-ups
         self._wake = asyncio.Event()
-        self._pose_pending = False
         self._newest_pose_wall = 0.0
-        self._seen: set[str] = set()  # vehicles with a new pose since the last tick
         self._expected: set[str] = set(self.names)  # whose new poses a tick waits for
+        # Per vehicle (clock s): its first unanswered pose's arrival, and its last setpoint.
+        self._pending: dict[str, float] = {}
+        self._expected_in = 0  # how many of ``_expected`` are pending (the burst is in when all)
+        self._sent_at: dict[str, float] = dict.fromkeys(self.names, -math.inf)
 
     # -- what the phases call ----------------------------------------------------------------
     def attach(self, poses: PoseSource, controller_log: ControllerLogWriter | None = None) -> None:
@@ -187,50 +200,72 @@ class ControlLoop:
 
     # -- the loop ------------------------------------------------------------------------------
     def _on_pose(self, vehicle: str, sample: PoseSample) -> None:
-        self._seen.add(vehicle)
         self._newest_pose_wall = time.perf_counter()
-        if self._seen >= self._expected:
-            self._pose_pending = True
+        pending = self._pending
+        if vehicle in pending:
+            return  # a newer pose of a vehicle still waiting: the same answer covers it
+        pending[vehicle] = self.clock.now()
+        if vehicle in self._expected:
+            self._expected_in += 1
+        # wake the loop to schedule the answer: at the first pose, and when the burst is in
+        if len(pending) == 1 or self._expected_in >= len(self._expected):
             self._wake.set()
 
     async def _alarm(self, wait_s: float) -> None:
         await self.clock.sleep(wait_s)
         self._wake.set()
 
+    def _next_tick(self, last: float) -> float:
+        """Clock time of the next tick: an answer to pending poses, or a setpoint falling due."""
+        period = self.period_s
+        split = period / ANSWER_SPLIT
+        due = last + period  # the checks run at least every period
+        for name in self._streaming:
+            due = min(due, self._sent_at[name] + period)
+        pending = self._pending
+        if not pending:
+            return due
+        # a burst not complete yet: its first poses wait a moment (from their arrival) for the rest
+        wait = 0.0 if self._expected_in >= len(self._expected) else split
+        answer = math.inf
+        for name, t in pending.items():
+            bound = self._sent_at[name] + period / FAST_BOUND if name in self._streaming else t
+            answer = min(answer, max(t + wait, bound))
+        return min(due, max(answer, last + split))
+
     async def run(self) -> None:
         """Tick until cancelled (see the module docstring for when)."""
         period = self.period_s
-        min_gap = period / FAST_BOUND
         last = self.clock.now() - period
         while True:
-            wait = last + period - self.clock.now()
-            if wait > 0 and not self._pose_pending:
+            wait = self._next_tick(last) - self.clock.now()
+            if wait > 0:
                 # A timer task and a plain await, not asyncio.wait_for: in Python 3.11 wait_for
                 # can swallow the cancellation that ends this loop when its wait completes too.
-                # The timer sleeps on the injected clock, so a test's clock drives it.
+                # The timer sleeps on the injected clock, so a test's clock drives it. A pose
+                # that arrives meanwhile wakes the loop to schedule its answer.
                 timer = asyncio.ensure_future(self._alarm(wait))
                 try:
                     await self._wake.wait()
                 finally:
                     timer.cancel()
+                self._wake.clear()
+                continue
             self._wake.clear()
             now = self.clock.now()
-            gap = now - last
-            if gap < min_gap:
-                await self.clock.sleep(min_gap - gap)
-                now = self.clock.now()
-            pose_wall = self._newest_pose_wall if self._pose_pending else None
-            self._pose_pending = False
-            self._seen.clear()
+            pose_wall = self._newest_pose_wall if self._pending else None
             overrun = now - last > 2.0 * period
             last = now
-            self.tick(now)
-            latency = time.perf_counter() - pose_wall if pose_wall is not None else None
+            answered = self.tick(now)
+            latency = (
+                time.perf_counter() - pose_wall if pose_wall is not None and answered else None
+            )
             self.stats.tick(now, latency, overrun)
             self.hooks.on_tick(now)
 
-    def tick(self, now: float) -> None:
-        """One tick at clock time ``now``: read the poses, check, step, send."""
+    def tick(self, now: float) -> bool:
+        """One tick at clock time ``now``: read the poses, check, step, send; True if it
+        answered a new pose with a setpoint."""
         poses = self._poses
         assert poses is not None, "attach a pose source before the loop runs"
         n = len(self.names)
@@ -240,22 +275,44 @@ class ControlLoop:
             sample = poses.latest(name)
             if sample is not None:
                 positions[i] = sample.position_ned
-                # an unknown velocity (NaN) is taken as still, as a missing one always was
-                velocities[i] = np.nan_to_num(sample.velocity_ned_m_s, nan=0.0)
+                velocities[i] = sample.velocity_ned_m_s
+        # an unknown velocity (NaN) is taken as still, as a missing one always was
+        np.nan_to_num(velocities, copy=False, nan=0.0)
         if self._checking:
             self._takeovers(now)
             self._failsafes(now)
         if self._driving:
             self._step(now, positions, velocities)
-        for name in list(self._streaming):
+        period = self.period_s
+        eps = 1e-9
+        fast = period / FAST_BOUND - eps
+        pending = self._pending
+        since = {name: now - self._sent_at[name] for name in self._streaming}
+        # When one vehicle's setpoint falls due (no new pose for a period), every vehicle that
+        # would fall due before the next answer goes along: the stream's ticks are shared.
+        due_tick = any(s >= period - eps for s in since.values())
+        align = period - period / ANSWER_SPLIT - eps
+        answered = False
+        for name, age in since.items():
+            fresh = name in pending and age >= fast
+            if not fresh and not (age >= period - eps or (due_tick and age >= align)):
+                continue
+            pending.pop(name, None)
+            answered |= fresh
+            self._sent_at[name] = now
             try:
                 local = self.frames.velocity_to_local(name, self._last_sent[name])
                 self._vehicle(name).send_velocity(local)
             except LinkError as exc:
                 self.hooks.note(f"{name}: setpoint not sent: {exc}", False)
+        for name in list(pending):
+            if name not in self._streaming:
+                del pending[name]  # nothing to answer it with: the tick has read it
         hold = self.stale_pose_hold_s
-        fresh = {nm for nm in self.monitor.flying() if poses.is_fresh(nm, now, hold)}
-        self._expected = fresh or set(self.names)
+        fresh_poses = {nm for nm in self.monitor.flying() if poses.is_fresh(nm, now, hold)}
+        self._expected = fresh_poses or set(self.names)
+        self._expected_in = sum(1 for nm in pending if nm in self._expected)
+        return answered
 
     def _step(self, now: float, positions: np.ndarray, velocities: np.ndarray) -> None:
         assert self.controller is not None and self._poses is not None

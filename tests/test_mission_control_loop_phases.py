@@ -1,0 +1,75 @@
+"""ControlLoop with vehicles that report out of phase, as independent autopilots do: each fresh
+pose is answered within ``period / ANSWER_SPLIT``, the stream stays within its rate bounds and
+the controller steps at most ``ANSWER_SPLIT`` times a period (lock-step clock, no sockets)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gcs.mission.control_loop import ANSWER_SPLIT
+from gcs.pose.mock import Script, ScriptPose
+from tests.test_mission_control_loop import EPS, Rig, gaps_within_bounds
+
+SLOTS = 4  # the pose source publishes at 4x the vehicles' rate; each vehicle owns one slot
+
+
+def _phased(rig_names: list[str], pose_hz: float, starts: Mapping[str, np.ndarray]) -> Script:
+    """Each vehicle at ``pose_hz`` in its own slot of the period (out of phase)."""
+
+    def script(t: float) -> Mapping[str, ScriptPose]:
+        slot = round(t * pose_hz * SLOTS) % SLOTS
+        return {n: (starts[n], None) for i, n in enumerate(rig_names) if i % SLOTS == slot}
+
+    return script
+
+
+@pytest.mark.parametrize("with_controller", [False, True])
+def test_out_of_phase_poses_are_answered_within_the_split(with_controller: bool) -> None:
+    probe = Rig()
+    names = probe.names
+    rate = probe.mission.flight.rate_hz
+    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
+    rig = Rig(
+        pose_hz=rate * SLOTS,
+        poses=_phased(names, rate, starts),
+        with_controller=with_controller,
+    )
+    steps: list[float] = []
+    if rig.loop.controller is not None:
+        step = rig.loop.controller.step
+
+        def counted(t: float, *a: Any, **kw: Any) -> Any:
+            steps.append(t)
+            return step(t, *a, **kw)
+
+        rig.loop.controller.step = counted  # type: ignore[method-assign]
+    pose_times: dict[str, list[float]] = {n: [] for n in names}
+    rig.poses.on_pose(lambda name, s: pose_times[name].append(s.t_received))
+
+    async def run(r: Rig) -> None:
+        await r.clock.run_until(0.5)  # every vehicle heard before the stream starts
+        r.loop.hover(r.names)
+        if with_controller:
+            r.loop.start()
+        await r.clock.run_until(4.0)
+
+    rig.fly(run)
+    period = rig.period
+    for name, veh in rig.vehicles.items():
+        sent = veh.times()
+        gaps_within_bounds(sent, period)
+        waits = []
+        for p in pose_times[name]:
+            if p < 1.0 or p > 3.9:
+                continue  # the start of the stream and the last pose
+            after = sent[sent >= p - EPS]
+            waits.append(after[0] - p)
+        assert waits, name
+        assert max(waits) <= period / ANSWER_SPLIT + EPS, (name, max(waits))
+    if with_controller:
+        per_period = np.histogram(steps, bins=np.arange(1.0, 3.9, period))[0]
+        assert per_period.max() <= ANSWER_SPLIT, per_period.max()
