@@ -20,8 +20,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
-
 from gcs.link import LinkManager
 from gcs.link.vehicle_state import VehicleState
 from gcs.pose.mission_frames import MissionFrames
@@ -58,8 +56,12 @@ class MavlinkPoseSource(BufferedPoseSource):
     def _handler(self, name: str) -> Callable[[VehicleState, Any], None]:
         def on_position(state: VehicleState, msg: Any) -> None:
             now = self.clock.now()
-            pos = np.array([msg.x, msg.y, msg.z], dtype=np.float64)
-            vel = np.array([msg.vx, msg.vy, msg.vz], dtype=np.float64)
+            # one decode per message: the vehicle state has just turned this very message into
+            # arrays (subscribers run after it), and a new message gets new arrays there
+            lp = state.position
+            if lp is None:
+                return
+            pos, vel = lp.position, lp.velocity
             if self.frames is not None:
                 self.frames.watch(name, state, now)
                 frame = self.frames.frame(name)
