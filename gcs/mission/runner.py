@@ -419,13 +419,18 @@ class MissionRunner:
         rates.update(TELEMETRY_RATES_HZ)
         if self.frames.outdoor:
             rates.update(GPS_TELEMETRY_RATES_HZ)
-        for name in self.names:
+
+        async def one(name: str) -> None:
+            # one request at a time per vehicle (an ACK names only the command), the vehicles
+            # side by side: 250 vehicles in sequence were 1250 round trips before takeoff
             veh = self.vehicle(name)
             for msg_id, hz in rates.items():
                 try:
                     await veh.set_message_interval(msg_id, hz)
                 except LinkError as exc:
                     self.note(f"{name}: could not set the rate of message {msg_id}: {exc}")
+
+        await asyncio.gather(*(one(n) for n in self.names))
 
     async def _learn_origins(self) -> None:
         """Outdoors: ask every vehicle where its local frame starts, and place it."""
