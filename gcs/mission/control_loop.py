@@ -17,7 +17,7 @@ sends every vehicle zero (``rc.on_takeover: hold``).
 
 Timing: a fresh pose is answered at once. A tick runs as soon as every vehicle it waits for
 has a new pose (vehicles that report in bursts get one tick for the whole burst), or when the
-first unanswered pose has waited ``period / ANSWER_SPLIT`` for the rest of its burst (vehicles
+first unanswered pose has waited ``period / BURST_SPLIT`` for the rest of its burst (vehicles
 that report out of phase, as independent autopilots do, are not held for the slowest one);
 pose-driven ticks come at most every ``period / ANSWER_SPLIT``. A tick sends to each vehicle
 whose new pose it answers, and to each vehicle whose last setpoint is about a period old (the
@@ -57,9 +57,11 @@ from spacetime.clock import Clock
 FAST_BOUND = 1.5
 """A vehicle's setpoints come at most this many times the stream rate."""
 ANSWER_SPLIT = 3.0
-"""A fresh pose waits at most ``period / ANSWER_SPLIT`` for the rest of its burst, and
-pose-driven ticks come at most that often (the controller steps at most this many times a
-period)."""
+"""Pose-driven ticks come at most every ``period / ANSWER_SPLIT`` (the controller steps at most
+this many times a period), so a fresh pose waits at most that long."""
+BURST_SPLIT = 10.0
+"""The first pose of an incomplete burst waits ``period / BURST_SPLIT`` for the rest of it
+(vehicles in phase, a simulator's fleet, arrive within a few milliseconds)."""
 
 
 class StreamedVehicle(Protocol):
@@ -138,6 +140,7 @@ class ControlLoop:
         # Per vehicle (clock s): its first unanswered pose's arrival, and its last setpoint.
         self._pending: dict[str, float] = {}
         self._expected_in = 0  # how many of ``_expected`` are pending (the burst is in when all)
+        self._fresh: set[str] = set()  # flying vehicles whose poses were fresh at the last tick
         self._sent_at: dict[str, float] = dict.fromkeys(self.names, -math.inf)
 
     # -- what the phases call ----------------------------------------------------------------
@@ -226,7 +229,7 @@ class ControlLoop:
         if not pending:
             return due
         # a burst not complete yet: its first poses wait a moment (from their arrival) for the rest
-        wait = 0.0 if self._expected_in >= len(self._expected) else split
+        wait = 0.0 if self._expected_in >= len(self._expected) else period / BURST_SPLIT
         answer = math.inf
         for name, t in pending.items():
             bound = self._sent_at[name] + period / FAST_BOUND if name in self._streaming else t
@@ -288,14 +291,16 @@ class ControlLoop:
         fast = period / FAST_BOUND - eps
         pending = self._pending
         since = {name: now - self._sent_at[name] for name in self._streaming}
-        # When one vehicle's setpoint falls due (no new pose for a period), every vehicle that
-        # would fall due before the next answer goes along: the stream's ticks are shared.
+        # When one vehicle's setpoint falls due (no new pose for a period), every vehicle without
+        # fresh poses that would fall due before the next answer goes along: their ticks are
+        # shared. (One with fresh poses is not sent early: its next pose would have to wait.)
         due_tick = any(s >= period - eps for s in since.values())
         align = period - period / ANSWER_SPLIT - eps
         answered = False
         for name, age in since.items():
             fresh = name in pending and age >= fast
-            if not fresh and not (age >= period - eps or (due_tick and age >= align)):
+            along = due_tick and age >= align and name not in self._fresh
+            if not fresh and not along and age < period - eps:
                 continue
             pending.pop(name, None)
             answered |= fresh
@@ -310,6 +315,7 @@ class ControlLoop:
                 del pending[name]  # nothing to answer it with: the tick has read it
         hold = self.stale_pose_hold_s
         fresh_poses = {nm for nm in self.monitor.flying() if poses.is_fresh(nm, now, hold)}
+        self._fresh = fresh_poses
         self._expected = fresh_poses or set(self.names)
         self._expected_in = sum(1 for nm in pending if nm in self._expected)
         return answered
