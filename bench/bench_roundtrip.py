@@ -360,13 +360,16 @@ class Row:
 def run_case(client: str, n: int, rate: float, seconds: float, profile: bool) -> tuple[Row, str]:
     ctx = mp.get_context("spawn")
     with tempfile.TemporaryDirectory(prefix="bench-roundtrip-m-") as tmp:
-        ports = free_udp_ports(n)
+        both = free_udp_ports(2 * n)  # the station's n, then the probe's n: all distinct
+        ports, probe_ports = both[:n], both[n:]
         path = write_mission(Path(tmp), n, rate, seconds, ports)
         starts = [(s[0], s[1], -load_mission(path).flight.altitude) for s in grid(n)]
         ready, stop, probe_out = ctx.Event(), ctx.Event(), ctx.Queue()
         targets = [("127.0.0.1", p) for p in ports]
         probe = ctx.Process(
-            target=run_probe, args=(targets, starts, rate, ready, stop, probe_out), daemon=True
+            target=run_probe,
+            args=(targets, starts, rate, probe_ports, ready, stop, probe_out),
+            daemon=True,
         )
         probe.start()
         if not ready.wait(60):

@@ -142,12 +142,12 @@ class ProbeVehicle:
     """One simulated PX4 vehicle of the probe."""
 
     def __init__(
-        self, index: int, target: tuple[str, int], start: tuple[float, float, float]
+        self, index: int, target: tuple[str, int], start: tuple[float, float, float], port: int
     ) -> None:
         self.index = index
         self.sysid = index + 1
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", 0))
+        self.sock.bind(("127.0.0.1", port))
         self.sock.setblocking(False)
         self.target = target
         self.maker = FrameMaker(self.sysid)
@@ -171,12 +171,14 @@ def run_probe(
     targets: list[tuple[str, int]],
     starts: list[tuple[float, float, float]],
     pose_hz: float,
+    ports: list[int],
     ready: Any,
     stop: Any,
     out: Any,
     max_s: float = 600.0,
 ) -> None:
-    """Play ``len(targets)`` vehicles until ``stop`` is set; put the results on ``out``.
+    """Play ``len(targets)`` vehicles (sending from ``ports``) until ``stop`` is set; put the
+    results on ``out``.
 
     Results: ``samples`` (K, 3) array of (pose send time, round trip s, vehicle index),
     ``superseded`` poses never answered, ``sent`` poses, ``setpoints`` received (by vehicle),
@@ -185,7 +187,12 @@ def run_probe(
     """
     random.seed(1)
     mix = recorded_mix()
-    vehicles = [ProbeVehicle(i, t, s) for i, (t, s) in enumerate(zip(targets, starts, strict=True))]
+    # its own ports come from the caller, with the station's: an ephemeral port of the probe's
+    # once took a port the station was about to open
+    vehicles = [
+        ProbeVehicle(i, t, s, p)
+        for i, (t, s, p) in enumerate(zip(targets, starts, ports, strict=True))
+    ]
     payloads = {e.msgid: e.payload for e in mix}
     payloads[M.MAVLINK_MSG_ID_HEARTBEAT] = struct.pack("<IBBBBB", PX4_OFFBOARD_ARMED[1], 2,
         M.MAV_AUTOPILOT_PX4, PX4_OFFBOARD_ARMED[0], M.MAV_STATE_ACTIVE, 3)  # fmt: skip
