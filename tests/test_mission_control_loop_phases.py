@@ -73,3 +73,44 @@ def test_out_of_phase_poses_are_answered_within_the_split(with_controller: bool)
     if with_controller:
         per_period = np.histogram(steps, bins=np.arange(1.0, 3.9, period))[0]
         assert per_period.max() <= ANSWER_SPLIT, per_period.max()
+
+
+def test_a_slow_tick_spaces_the_answers_out_to_about_one_a_period(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import time
+
+    from tests.test_mission_control_loop import LockStepClock
+
+    # a clock that runs at wall speed for the loop's arithmetic (still lock-step for the test)
+    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    probe = Rig()
+    names = probe.names
+    rate = probe.mission.flight.rate_hz
+    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
+    rig = Rig(pose_hz=rate * SLOTS, poses=_phased(names, rate, starts), with_controller=True)
+    assert rig.loop.controller is not None
+    step = rig.loop.controller.step
+    steps: list[float] = []
+    slow_s = 0.3 * rig.period  # each tick takes this long on the wall: a starved GCS
+
+    def slow(t: float, *a: Any, **kw: Any) -> Any:
+        time.sleep(slow_s)
+        steps.append(t)
+        return step(t, *a, **kw)
+
+    rig.loop.controller.step = slow  # type: ignore[method-assign]
+
+    async def run(r: Rig) -> None:
+        await r.clock.run_until(0.5)
+        r.loop.hover(r.names)
+        r.loop.start()
+        await r.clock.run_until(2.0)
+
+    rig.fly(run)
+    period = rig.period
+    for veh in rig.vehicles.values():
+        gaps_within_bounds(veh.times(), period)  # the stream keeps its rate bounds
+    per_period = np.histogram(steps, bins=np.arange(1.0, 1.9, period))[0]
+    # three vehicles out of phase would get up to ANSWER_SPLIT steps a period at full speed
+    assert per_period.mean() <= 1.5, per_period

@@ -19,7 +19,8 @@ Timing: a fresh pose is answered at once. A tick runs as soon as every vehicle i
 has a new pose (vehicles that report in bursts get one tick for the whole burst), or when the
 first unanswered pose has waited ``period / BURST_SPLIT`` for the rest of its burst (vehicles
 that report out of phase, as independent autopilots do, are not held for the slowest one);
-pose-driven ticks come at most every ``period / ANSWER_SPLIT``. A tick sends to each vehicle
+pose-driven ticks come at most every ``period / ANSWER_SPLIT``, and never more often than the
+tick's own recent duration over ``TICK_SHARE`` (a starved GCS answers once a period). A tick sends to each vehicle
 whose new pose it answers, and to each vehicle whose last setpoint is about a period old (the
 stream goes on without poses, and those sends fall into shared ticks); no vehicle gets two
 setpoints less than ``period / FAST_BOUND`` apart. So every vehicle's setpoint rate stays
@@ -59,6 +60,9 @@ FAST_BOUND = 1.5
 ANSWER_SPLIT = 3.0
 """Pose-driven ticks come at most every ``period / ANSWER_SPLIT`` (the controller steps at most
 this many times a period), so a fresh pose waits at most that long."""
+TICK_SHARE = 0.25
+"""Pose-driven ticks are also spaced by the tick's own (wall) duration over this share, so a GCS
+that gets too little CPU falls back towards one tick a period by itself."""
 BURST_SPLIT = 10.0
 """The first pose of an incomplete burst waits ``period / BURST_SPLIT`` for the rest of it
 (vehicles in phase, a simulator's fleet, arrive within a few milliseconds)."""
@@ -142,6 +146,7 @@ class ControlLoop:
         self._expected_in = 0  # how many of ``_expected`` are pending (the burst is in when all)
         self._fresh: set[str] = set()  # flying vehicles whose poses were fresh at the last tick
         self._sent_at: dict[str, float] = dict.fromkeys(self.names, -math.inf)
+        self._tick_wall_s = 0.0  # recent wall time of one tick (moving average)
 
     # -- what the phases call ----------------------------------------------------------------
     def attach(self, poses: PoseSource, controller_log: ControllerLogWriter | None = None) -> None:
@@ -222,6 +227,9 @@ class ControlLoop:
         """Clock time of the next tick: an answer to pending poses, or a setpoint falling due."""
         period = self.period_s
         split = period / ANSWER_SPLIT
+        speed = self.clock.speed
+        if math.isfinite(speed) and speed > 0:  # a lock-step clock's ticks take no time
+            split = min(period, max(split, self._tick_wall_s * speed / TICK_SHARE))
         due = last + period  # the checks run at least every period
         for name in self._streaming:
             due = min(due, self._sent_at[name] + period)
@@ -259,7 +267,9 @@ class ControlLoop:
             pose_wall = self._newest_pose_wall if self._pending else None
             overrun = now - last > 2.0 * period
             last = now
+            t0 = time.perf_counter()
             answered = self.tick(now)
+            self._tick_wall_s += 0.2 * (time.perf_counter() - t0 - self._tick_wall_s)
             latency = (
                 time.perf_counter() - pose_wall if pose_wall is not None and answered else None
             )
