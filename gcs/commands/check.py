@@ -1,4 +1,4 @@
-"""``gcs check MISSION.yaml [--fix] [--yes] [--json REPORT.json]``: audit the autopilots.
+"""``gcs check MISSION.yaml [--fix] [--yes] [--json REPORT.json] [--from-tlog FILE]``: audit the autopilots.
 
 Prints one table per vehicle (parameter, value, needed, verdict, why). Exit status: 0 when no
 row failed (warnings allowed), 1 when any row failed, 2 when the check itself could not run
@@ -23,12 +23,14 @@ from rich.text import Text
 
 from gcs.check.context import mission_context
 from gcs.check.fix import apply_fix, planned_fixes
+from gcs.check.recorded import check_recorded
 from gcs.check.report import EXIT_ERROR, CheckReport, exit_status
 from gcs.check.run import CheckPolicy, CheckSession, param_progress
 from gcs.commands._args import positive_float
 from gcs.config.mission import load_mission
 from gcs.link import LinkError
 from gcs.mission.controller import load_mission_dqn, load_mission_qtable
+from gcs.record.errors import RecordingError
 from spacetime.clock import RealClock
 from spacetime.loader import ConfigError
 
@@ -61,6 +63,13 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         type=positive_float,
         default=None,
         help="seconds to wait for each vehicle's HEARTBEAT (default: flight.connect_timeout_s)",
+    )
+    p.add_argument(
+        "--from-tlog",
+        metavar="FILE.tlog",
+        action="append",
+        help="audit the parameters recorded in a telemetry log instead of asking the vehicles "
+        "(repeat: later logs override earlier ones; no link is opened)",
     )
     p.set_defaults(func=run)
 
@@ -145,6 +154,12 @@ async def _main(args: argparse.Namespace, console: Console) -> int:
     timeout = args.timeout if args.timeout is not None else mission.flight.connect_timeout_s
     if not timeout > 0:
         raise ConfigError(f"--timeout must be > 0, got {timeout}")
+    if args.from_tlog:
+        if args.fix:
+            raise ConfigError("--fix writes to vehicles: it cannot be used with --from-tlog")
+        report = check_recorded(args.from_tlog, ctx)
+        print_report(report, console, hint_fix=False)
+        return _finish(args, report, console)
     policy = CheckPolicy(heartbeat_timeout=timeout)
     async with CheckSession(mission, RealClock(), context=ctx, policy=policy) as session:
         with param_progress(console, ctx.vehicles) as progress:
@@ -156,6 +171,10 @@ async def _main(args: argparse.Namespace, console: Console) -> int:
             with param_progress(console, ctx.vehicles) as progress:
                 report = await session.check(progress)
             print_report(report, console, hint_fix=False)
+    return _finish(args, report, console)
+
+
+def _finish(args: argparse.Namespace, report: CheckReport, console: Console) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(report.to_json(), indent=2), encoding="utf-8")
         console.print(f"report written to {args.json}")
@@ -166,6 +185,6 @@ def run(args: argparse.Namespace) -> int:
     console = Console()
     try:
         return asyncio.run(_main(args, console))
-    except (ConfigError, LinkError, OSError) as e:
+    except (ConfigError, LinkError, OSError, RecordingError) as e:
         console.print(f"gcs check: {e}", style="bold red", markup=False, soft_wrap=True)
         return EXIT_ERROR
