@@ -134,6 +134,27 @@ class _PinnedWriter:
                 self.errors += 1
 
 
+def _unknown_header(msg: Any) -> None:
+    """Give a frame of a message id pymavlink's dialect lacks the header it came with.
+
+    pymavlink returns such a frame (PX4 v1.16 sends several: EVENT, CURRENT_EVENT_SEQUENCE,
+    CURRENT_MODE...) before it reads the header, so it claims system 0 and sequence 0: the
+    vehicle's own packets would count as a stranger's, and the gaps they leave in its sequence
+    as packet loss that never happened.
+    """
+    raw = bytes(msg.get_msgbuf())
+    if len(raw) >= 10 and raw[0] == _MAVLINK2_MAGIC:
+        msgid = raw[7] | raw[8] << 8 | raw[9] << 16
+        seq, sysid, compid = raw[4], raw[5], raw[6]
+    elif len(raw) >= 6:
+        msgid, seq, sysid, compid = raw[5], raw[2], raw[3], raw[4]
+    else:
+        return
+    msg._header = _mav.MAVLink_header(
+        msgid, mlen=raw[1], seq=seq, srcSystem=sysid, srcComponent=compid
+    )
+
+
 def _drop_partial_frame(mav: Any) -> bool:
     """Forget the start of a frame left over from the previous datagram; True if there was one.
 
@@ -786,6 +807,9 @@ class Link:
         if mtype == "BAD_DATA":
             self.bad_packets += 1
             return False
+        unknown = isinstance(msg, _mav.MAVLink_unknown)
+        if unknown:
+            _unknown_header(msg)
         if self._verifier is not None and not self._signature_ok(msg, mtype, addr):
             return False
         sysid = msg.get_srcSystem()
@@ -807,6 +831,8 @@ class Link:
             stats.signed += 1
         elif msg.get_msgbuf()[0] != _MAVLINK2_MAGIC:
             stats.mavlink1 += 1
+        if unknown:
+            return True  # the vehicle's, counted; nothing in it this GCS can decode
         if not state.handle(msg, now):
             return False  # no autopilot sends such values: it reaches no subscriber
         for key in (mtype, "*"):

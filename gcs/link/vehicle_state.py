@@ -407,13 +407,23 @@ def _on_attitude(s: VehicleState, m: Any, now: float) -> None:
     )
 
 
+def _current_a(current_ca: int) -> float | None:
+    """A pack's current (A) from MAVLink's centiamperes; None when the autopilot does not know.
+
+    MAVLink's "unknown" is -1 cA, but PX4 multiplies its own "unknown" (battery_status.msg:
+    current_a = -1 A) by 100 and sends -100 (the PX4 v1.16 SIH recordings do). A flying
+    quadcopter's pack only discharges, so any negative reading is a sentinel, not a current.
+    """
+    return None if current_ca < 0 else current_ca / 100.0
+
+
 def _on_sys_status(s: VehicleState, m: Any, now: float) -> None:
     # BATTERY_STATUS is richer; SYS_STATUS only fills in when no BATTERY_STATUS was seen
     if s.battery is not None and s.battery.source == "BATTERY_STATUS":
         return
     s.battery = Battery(
         voltage_v=None if m.voltage_battery == 0xFFFF else m.voltage_battery / 1000.0,
-        current_a=None if m.current_battery == -1 else m.current_battery / 100.0,
+        current_a=_current_a(m.current_battery),
         remaining_pct=None if m.battery_remaining == -1 else float(m.battery_remaining),
         source="SYS_STATUS",
         received=now,
@@ -426,7 +436,7 @@ def _on_battery_status(s: VehicleState, m: Any, now: float) -> None:
     cells = [v for v in m.voltages if v != 0xFFFF]
     s.battery = Battery(
         voltage_v=sum(cells) / 1000.0 if cells else None,
-        current_a=None if m.current_battery == -1 else m.current_battery / 100.0,
+        current_a=_current_a(m.current_battery),
         remaining_pct=None if m.battery_remaining == -1 else float(m.battery_remaining),
         source="BATTERY_STATUS",
         received=now,
