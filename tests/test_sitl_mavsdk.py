@@ -43,6 +43,10 @@ def _down_is(tel: Telemetry, pred: Callable[[float], bool]) -> Callable[[], bool
     return lambda: pred(tel.position_velocity_ned().position.down_m)
 
 
+def _east_is(tel: Telemetry, pred: Callable[[float], bool]) -> Callable[[], bool]:
+    return lambda: pred(tel.position_velocity_ned().position.east_m)
+
+
 def _disarmed(tel: Telemetry) -> Callable[[], bool]:
     return lambda: not tel.armed()
 
@@ -166,9 +170,7 @@ def test_mavsdk_addresses_each_field_vehicle_on_one_connection(client: Mavsdk) -
         # each vehicle's local frame is its own (its EKF origin where it stands), though they
         # stand 3.8 m apart: MAVSDK's per-system telemetry comes from the right vehicle
         for _, tel, _ in by_id.values():
-            assert wait_until(
-                lambda t=tel: abs(t.position_velocity_ned().position.east_m) < 0.5, 3.0
-            )
+            assert wait_until(_east_is(tel, lambda e: abs(e) < 0.5), 3.0)
         by_id[2][0].arm()
         assert wait_until(by_id[2][1].armed, 2.0)
         time.sleep(0.5)
