@@ -94,8 +94,8 @@ NAN_REAL_PARAM = packed(
 
 @pytest.mark.parametrize(
     "frame",
-    [NAN_POSE, INF_POSE, NAN_ATTITUDE, NAN_REAL_PARAM],
-    ids=["nan-pose", "inf-pose", "nan-attitude", "nan-real-param"],
+    [NAN_POSE, INF_POSE, NAN_ATTITUDE],
+    ids=["nan-pose", "inf-pose", "nan-attitude"],
 )
 def test_pinned_non_finite_telemetry_is_dropped(frame: bytes) -> None:
     with_link(lambda link: _non_finite_dropped(link, frame))
@@ -109,9 +109,22 @@ async def _non_finite_dropped(link: Link, frame: bytes) -> None:
     link.receive(packed(good), ALPHA_AT)
     link.receive(frame, ALPHA_AT)
     assert alpha.position is not None and alpha.position.position.tolist() == [1.0, 2.0, -1.0]
-    assert alpha.attitude is None and "COM_OF_LOSS_T" not in alpha.params
+    assert alpha.attitude is None
     assert [m.get_type() for m in seen] == ["LOCAL_POSITION_NED"]  # no subscriber saw it
     assert alpha.stats.rejected == 1
+
+
+def test_a_non_finite_real_parameter_is_what_the_vehicle_holds() -> None:
+    """PX4 v1.16 stores and echoes a NaN sent by PARAM_SET (golden README): the state keeps
+    the NaN, so the audit sees it and fails it, instead of a parameter gone missing."""
+
+    async def body(link: Link) -> None:
+        alpha = pin(link, 1, ALPHA_AT)
+        link.receive(NAN_REAL_PARAM, ALPHA_AT)
+        assert math.isnan(alpha.params["COM_OF_LOSS_T"].value)
+        assert alpha.stats.rejected == 0
+
+    with_link(body)
 
 
 # A frame cut off at the end of a datagram, or a corrupt length byte (0xff): pymavlink took the

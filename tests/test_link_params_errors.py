@@ -184,15 +184,15 @@ def test_a_list_ignores_values_answering_reads_by_name() -> None:
     with_vehicle(pv, body)
 
 
-def test_a_nan_float_echoed_back_is_not_a_confirmation() -> None:
-    # a non-finite real PARAM_VALUE is taken for a corrupted packet and dropped, so a write of NaN
-    # is never confirmed, even by a vehicle that stores it
+def test_a_nan_float_echoed_back_is_what_the_vehicle_holds() -> None:
+    # PX4 v1.16 stores a NaN written by PARAM_SET and echoes it (golden README): the echo
+    # confirms the write, and the state holds the NaN the audit must then fail
     pv = PeerVehicle(30, params={"F": (0.0, REAL32)})
 
     async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
-        with pytest.raises(ParamError, match="no PARAM_VALUE after 2 writes"):
-            await veh.param_set("F", math.nan, policy=QUICK)
-        assert len(pv.received_of("PARAM_SET")) == 2
+        got = await veh.param_set("F", math.nan, policy=QUICK)
+        assert math.isnan(got.value)
+        assert len(pv.received_of("PARAM_SET")) == 1
 
     with_vehicle(pv, body)
 

@@ -532,9 +532,6 @@ HANDLERS: dict[str, Handler] = {
 (a link decodes these types, ``SANE``'s and the subscribed ones: ``gcs.link.frame_routing``)."""
 
 
-_REAL_PARAMS = frozenset({_mav.MAV_PARAM_TYPE_REAL32, _mav.MAV_PARAM_TYPE_REAL64})
-
-
 def _finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
 
@@ -543,12 +540,13 @@ SANE: dict[str, Callable[[Any], bool]] = {
     "LOCAL_POSITION_NED": lambda m: _finite(m.x, m.y, m.z, m.vx, m.vy, m.vz),
     "ATTITUDE": lambda m: _finite(m.roll, m.pitch, m.yaw, m.rollspeed, m.pitchspeed, m.yawspeed),
     "HOME_POSITION": lambda m: _finite(m.x, m.y, m.z),
-    # integer parameters may travel as any float bit pattern (bytewise encoding), real ones not
-    "PARAM_VALUE": lambda m: m.param_type not in _REAL_PARAMS or _finite(m.param_value),
 }
 """Checks a packet must pass before it updates the state or reaches a subscriber.
 
 An autopilot without a valid estimate stops sending these rather than send NaN or infinity,
 so a non-finite field means a corrupted or forged packet; as a pose it would poison the
 controller and the failsafes (an infinitely distant neighbour is never too close).
+PARAM_VALUE is not checked: PX4 v1.16 stores a NaN or infinity that a PARAM_SET sent and echoes
+it (``../shared/golden/README.md``), so a non-finite real parameter is what the vehicle holds,
+and ``gcs check`` must see it to fail it.
 """
