@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import all as _ALL
 
 from gcs.check.rules import RULES
 from gcs.geo import Geodetic
@@ -68,6 +69,8 @@ class Stream:
     firmware: str
     received: list[tuple[float, Any]] = field(default_factory=list)
     duration_s: float = 0.0
+    msg_ids: set[int] = field(default_factory=set)
+    """Every message id sent, also those pymavlink's current dialect cannot decode."""
 
     def of(self, mtype: str) -> list[tuple[float, Any]]:
         return [(t, m) for t, m in self.received if m.get_type() == mtype]
@@ -86,8 +89,10 @@ def recorded_flight(firmware: str) -> tuple[Stream, list[tuple[float, bytes]]]:
     for r in records:
         if r.raw[5] == GCS_SYSID:
             sent.append((r.t - t0, r.raw))
-        elif r.msg is not None and r.raw[5] == 1:
-            real.received.append((r.t - t0, r.msg))
+        elif r.raw[5] == 1:
+            real.msg_ids.add(r.raw[7] | r.raw[8] << 8 | r.raw[9] << 16)
+            if r.msg is not None:
+                real.received.append((r.t - t0, r.msg))
     real.duration_s = records[-1].t - t0
     return real, sent
 
@@ -190,6 +195,13 @@ def params(s: Stream) -> dict[str, tuple[float, int]]:
     return out
 
 
+def _msg_name(msg_id: int) -> str:
+    """A message id's name in the complete dialect, whichever dialect pymavlink has loaded (a
+    test that loaded ardupilotmega would otherwise make the report lose CURRENT_MODE)."""
+    known = _ALL.mavlink_map.get(msg_id)
+    return known.msgname if known is not None else f"message {msg_id}"
+
+
 def _enum(enum: str, value: int) -> str:
     entry = _mav.enums.get(enum, {}).get(value)
     return entry.name if entry is not None else f"{enum} {value}"
@@ -214,9 +226,8 @@ class Comparison:
 
     def missing_types(self) -> list[str]:
         """Message types the real vehicle sent and the simulated one never did."""
-        real = {m.get_type() for _, m in self.real.received}
-        sim = {m.get_type() for _, m in self.sim.received}
-        return sorted(real - sim)
+        sim = self.sim.msg_ids | {m.get_msgId() for _, m in self.sim.received}
+        return sorted(_msg_name(i) for i in self.real.msg_ids - sim)
 
     def param_differences(self) -> list[str]:
         real, sim = params(self.real), params(self.sim)
