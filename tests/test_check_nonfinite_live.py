@@ -3,7 +3,7 @@
 Real PX4 v1.16 stores and echoes NaN written by PARAM_SET (``../shared/golden/README.md``).
 The echo must reach the audit through the link (which once dropped non-finite PARAM_VALUEs as
 corrupt, so the live check saw a parameter gone missing: a warning, not a failure) and the
-audit must fail it. Needs the simulated PX4 to store NaN as the real one does.
+audit must fail it. The simulated PX4 stores NaN as the real one does.
 """
 
 from __future__ import annotations
@@ -27,10 +27,6 @@ M = mavutil.mavlink
 pytestmark = pytest.mark.slow
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 17, simulator side: the simulated PX4 does not store a NaN PARAM_SET yet",
-)
 def test_a_parameter_held_as_nan_fails_the_live_check(tmp_path: Path) -> None:
     mission = load_mission(_mission(tmp_path, "px4"))
     ctx = mission_context(mission, pose_source="mocap", site="indoor")

@@ -3,9 +3,9 @@
 MAVProxy (pymavlink's own ground station) names the mode from the HEARTBEAT with pymavlink's
 tables, downloads every parameter, asks for the mission, and tries MAVLink FTP first for the
 parameters. The mode names are held against what pymavlink calls the real firmware's modes in
-the recordings; the parameter download must be whole and consistent. Answers the simulator
-does not give yet (MISSION_COUNT 0, the FTP NAK, the real parameter count) are strict xfails:
-they turn into failures, to be unmarked, the day the simulator gives them.
+the recordings; the parameter download must be whole, consistent and as long as the real
+firmware's; the mission list is an empty mission and FTP is refused with a NAK, so a client
+falls back to the parameter protocol at once.
 """
 
 from __future__ import annotations
@@ -147,11 +147,6 @@ def _recorded_count(firmware: str) -> int:
 
 
 @pytest.mark.skipif(not GOLDEN.is_dir(), reason=f"the recordings are not here ({GOLDEN})")
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 17, simulator side: the personalities do not load the recorded parameter "
-    "tables yet (PX4 904, ArduCopter 1349)",
-)
 @pytest.mark.parametrize("firmware", FIRMWARES)
 def test_parameter_count_is_the_real_firmwares(firmware: str) -> None:
     with connected(firmware) as (_, gcs):
@@ -161,10 +156,6 @@ def test_parameter_count_is_the_real_firmwares(firmware: str) -> None:
     assert m.param_count == _recorded_count(firmware)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 17, simulator side: MISSION_REQUEST_LIST is not answered with MISSION_COUNT 0 yet",
-)
 @pytest.mark.parametrize("firmware", FIRMWARES)
 def test_mission_list_is_an_empty_mission(firmware: str) -> None:
     """MAVProxy's `wp list`: MISSION_REQUEST_LIST gets MISSION_COUNT 0 (no mission loaded)."""
@@ -175,10 +166,6 @@ def test_mission_list_is_an_empty_mission(firmware: str) -> None:
     assert m.count == 0 and m.target_system == 255
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 17, simulator side: MAVLink FTP is not answered with a NAK yet",
-)
 @pytest.mark.parametrize("firmware", FIRMWARES)
 def test_ftp_is_refused_so_clients_fall_back(firmware: str) -> None:
     """MAVProxy asks for @PARAM/param.pck over MAVLink FTP first; a NAK sends it back to the
