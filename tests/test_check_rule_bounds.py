@@ -25,16 +25,19 @@ REFS = {
     "fence_alt_m": 3.5,
     "fence_alt_max_m": 7.0,
     "ceiling_m": 3.0,
-    # the battery rules' references
-    "bat_end_frac": 0.1,
-    "bat_end_mah": 500.0,
-    "bat_gcs_land_frac": 0.2,
-    "bat_reserve_frac": 0.15,
-    "bat_reserve_mah": 700.0,
-    "batt_crt_volt": 13.2,
-    "batt_low_volt": 14.0,
-    "batt_volt_max": 16.8,
-    "batt_volt_min": 12.8,
+    # the battery rules' references: a 4S 5000 mAh pack whose landing needs 12% and which keeps
+    # 40% after the mission; the GCS lands at 25%; volts per cell 3.4 (min) 3.5 (critical)
+    # 3.6 (low) 4.0 (max), as gcs.check.battery reckons them. Each number differs from the
+    # others, so a rule that names the wrong one is caught.
+    "bat_reserve_frac": 0.12,
+    "bat_gcs_land_frac": 0.25,
+    "bat_end_frac": 0.4,
+    "bat_reserve_mah": 600.0,
+    "bat_end_mah": 2000.0,
+    "batt_volt_min": 13.6,
+    "batt_crt_volt": 14.0,
+    "batt_low_volt": 14.4,
+    "batt_volt_max": 16.0,
     "pack_capacity_mah": 5000.0,
     "pack_cells": 4.0,
 }
@@ -148,6 +151,48 @@ SPEC: list[tuple[Autopilot, str, float, dict[str, str | None]]] = [
     ("px4", "GF_MAX_VER_DIST", 3.0, {"*": OK}),
     ("px4", "GF_MAX_VER_DIST", 7.0, {"*": OK}),
     ("px4", "GF_MAX_VER_DIST", 7.1, {"*": WARN}),
+    # safety pilot's transmitter: with one bound, its sticks take over in Offboard (bit 1) and
+    # losing it neither drops the vehicle nor flies it into the ceiling; without one, PX4's
+    # RC-loss action is switched off by COM_RC_IN_MODE / COM_RCL_EXCEPT above
+    ("px4", "COM_RC_OVERRIDE", 0, {"no_rc": None, "rc": WARN}),
+    ("px4", "COM_RC_OVERRIDE", 1, {"no_rc": None, "rc": WARN}),
+    ("px4", "COM_RC_OVERRIDE", 2, {"no_rc": None, "rc": OK}),
+    ("px4", "COM_RC_OVERRIDE", 3, {"no_rc": None, "rc": OK}),
+    ("px4", "COM_RC_OVERRIDE", 5, {"no_rc": None, "rc": WARN}),
+    ("px4", "NAV_RCL_ACT", 1, {"no_rc": None, "rc": OK}),
+    ("px4", "NAV_RCL_ACT", 2, {"no_rc": None, "rc+indoor": FAIL, "rc": OK}),
+    ("px4", "NAV_RCL_ACT", 3, {"no_rc": None, "rc": OK}),
+    ("px4", "NAV_RCL_ACT", 5, {"no_rc": None, "rc": FAIL}),
+    ("px4", "NAV_RCL_ACT", 6, {"no_rc": None, "rc": FAIL}),
+    # battery failsafe: something must land the vehicle at critical charge, and indoors that
+    # is not a return flight
+    ("px4", "COM_LOW_BAT_ACT", 0, {"no_rc": FAIL, "rc": WARN}),
+    ("px4", "COM_LOW_BAT_ACT", 2, {"*": OK}),
+    ("px4", "COM_LOW_BAT_ACT", 3, {"indoor": FAIL, "outdoor": OK}),
+    # critical level: fail outside [reserve 0.12, end 0.4], warn above the GCS's 0.25
+    ("px4", "BAT_CRIT_THR", 0.11, {"*": FAIL}),
+    ("px4", "BAT_CRIT_THR", 0.12, {"*": OK}),
+    ("px4", "BAT_CRIT_THR", 0.25, {"*": OK}),
+    ("px4", "BAT_CRIT_THR", 0.26, {"*": WARN}),
+    ("px4", "BAT_CRIT_THR", 0.4, {"*": WARN}),
+    ("px4", "BAT_CRIT_THR", 0.41, {"*": FAIL}),
+    # emergency level: warn above the GCS's landing level (0 is the lowest PX4 takes)
+    ("px4", "BAT_EMERGEN_THR", -0.01, {"*": WARN}),
+    ("px4", "BAT_EMERGEN_THR", 0.0, {"*": OK}),
+    ("px4", "BAT_EMERGEN_THR", 0.05, {"*": OK}),
+    ("px4", "BAT_EMERGEN_THR", 0.25, {"*": OK}),
+    ("px4", "BAT_EMERGEN_THR", 0.26, {"*": WARN}),
+    # low level (a warning only): warn outside [reserve, end]
+    ("px4", "BAT_LOW_THR", 0.11, {"*": WARN}),
+    ("px4", "BAT_LOW_THR", 0.12, {"*": OK}),
+    ("px4", "BAT_LOW_THR", 0.4, {"*": OK}),
+    ("px4", "BAT_LOW_THR", 0.41, {"*": WARN}),
+    ("px4", "BAT1_N_CELLS", 4, {"*": OK}),
+    ("px4", "BAT1_N_CELLS", 3, {"*": FAIL}),
+    ("px4", "BAT1_N_CELLS", 5, {"*": FAIL}),
+    ("px4", "BAT1_CAPACITY", 5000, {"*": OK}),
+    ("px4", "BAT1_CAPACITY", 4990, {"*": WARN}),
+    ("px4", "BAT1_CAPACITY", -1, {"*": WARN}),
     # ArduPilot GUIDED timeout: fail outside 0.1-3 s, indoors warn above 1 s
     ("ardupilot", "GUID_TIMEOUT", 0.05, {"*": FAIL}),
     ("ardupilot", "GUID_TIMEOUT", 0.1, {"*": OK}),
@@ -201,6 +246,59 @@ SPEC: list[tuple[Autopilot, str, float, dict[str, str | None]]] = [
     ("ardupilot", "FENCE_RADIUS", 8.5, {"*": OK}),
     ("ardupilot", "FENCE_RADIUS", 17.0, {"*": OK}),
     ("ardupilot", "FENCE_RADIUS", 17.1, {"*": WARN}),
+    # RC failsafe with a safety pilot: on, and indoors not a return flight
+    ("ardupilot", "FS_THR_ENABLE", 0, {"no_rc": None, "rc": FAIL}),
+    ("ardupilot", "FS_THR_ENABLE", 1, {"no_rc": None, "rc+indoor": FAIL, "rc": OK}),
+    ("ardupilot", "FS_THR_ENABLE", 3, {"no_rc": None, "rc": OK}),
+    ("ardupilot", "FS_THR_ENABLE", 4, {"no_rc": None, "rc+indoor": FAIL, "rc": OK}),
+    ("ardupilot", "FS_THR_ENABLE", 5, {"no_rc": None, "rc+indoor": FAIL, "rc": OK}),
+    ("ardupilot", "FS_THR_ENABLE", 6, {"no_rc": None, "rc+indoor": FAIL, "rc": OK}),
+    ("ardupilot", "FS_THR_ENABLE", 7, {"no_rc": None, "rc": OK}),
+    # battery monitor, pack and failsafe actions
+    ("ardupilot", "BATT_MONITOR", 0, {"*": FAIL}),
+    ("ardupilot", "BATT_MONITOR", 3, {"*": OK}),
+    ("ardupilot", "BATT_MONITOR", 4, {"*": OK}),
+    ("ardupilot", "BATT_CAPACITY", 5000, {"*": OK}),
+    ("ardupilot", "BATT_CAPACITY", 3300, {"*": WARN}),
+    ("ardupilot", "BATT_FS_LOW_ACT", 0, {"*": WARN}),
+    ("ardupilot", "BATT_FS_LOW_ACT", 1, {"*": OK}),
+    ("ardupilot", "BATT_FS_LOW_ACT", 2, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "BATT_FS_LOW_ACT", 3, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "BATT_FS_LOW_ACT", 4, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "BATT_FS_LOW_ACT", 5, {"*": FAIL}),
+    ("ardupilot", "BATT_FS_LOW_ACT", 6, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "BATT_FS_LOW_ACT", 7, {"*": OK}),
+    ("ardupilot", "BATT_FS_CRT_ACT", 0, {"no_rc": FAIL, "rc": WARN}),
+    ("ardupilot", "BATT_FS_CRT_ACT", 1, {"*": OK}),
+    ("ardupilot", "BATT_FS_CRT_ACT", 2, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "BATT_FS_CRT_ACT", 3, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "BATT_FS_CRT_ACT", 4, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "BATT_FS_CRT_ACT", 5, {"*": FAIL}),
+    ("ardupilot", "BATT_FS_CRT_ACT", 6, {"indoor": FAIL, "outdoor": OK}),
+    ("ardupilot", "BATT_FS_CRT_ACT", 7, {"*": OK}),
+    # voltages: fail outside [3.4, 4.0] V a cell of the 4S pack (13.6-16.0 V); 0 = off, which
+    # for the critical voltage is a warning
+    ("ardupilot", "BATT_LOW_VOLT", 0, {"*": OK}),
+    ("ardupilot", "BATT_LOW_VOLT", 13.5, {"*": FAIL}),
+    ("ardupilot", "BATT_LOW_VOLT", 13.6, {"*": OK}),
+    ("ardupilot", "BATT_LOW_VOLT", 16.0, {"*": OK}),
+    ("ardupilot", "BATT_LOW_VOLT", 16.1, {"*": FAIL}),
+    ("ardupilot", "BATT_CRT_VOLT", 0, {"*": WARN}),
+    ("ardupilot", "BATT_CRT_VOLT", 13.5, {"*": FAIL}),
+    ("ardupilot", "BATT_CRT_VOLT", 13.6, {"*": OK}),
+    ("ardupilot", "BATT_CRT_VOLT", 16.0, {"*": OK}),
+    ("ardupilot", "BATT_CRT_VOLT", 16.1, {"*": FAIL}),
+    # charge left, mAh: outside [reserve 600, end 2000] the critical fails, the low warns
+    ("ardupilot", "BATT_CRT_MAH", 0, {"*": OK}),
+    ("ardupilot", "BATT_CRT_MAH", 590, {"*": FAIL}),
+    ("ardupilot", "BATT_CRT_MAH", 600, {"*": OK}),
+    ("ardupilot", "BATT_CRT_MAH", 2000, {"*": OK}),
+    ("ardupilot", "BATT_CRT_MAH", 2010, {"*": FAIL}),
+    ("ardupilot", "BATT_LOW_MAH", 0, {"*": OK}),
+    ("ardupilot", "BATT_LOW_MAH", 590, {"*": WARN}),
+    ("ardupilot", "BATT_LOW_MAH", 600, {"*": OK}),
+    ("ardupilot", "BATT_LOW_MAH", 2000, {"*": OK}),
+    ("ardupilot", "BATT_LOW_MAH", 2010, {"*": WARN}),
     ("ardupilot", "SYSID_THISMAV", SYSID, {"*": OK}),
     ("ardupilot", "SYSID_THISMAV", SYSID + 1, {"*": FAIL}),
 ]
@@ -238,33 +336,10 @@ def test_a_parameter_at_its_bound(
 def test_the_spec_names_every_parameter_of_the_table() -> None:
     # a new rule comes with its bounds here
     named = {(a, p) for a, p, _, _ in SPEC}
-    table = {(r.autopilot, r.param) for r in RULES if r.param not in NOT_YET_SPECIFIED}
+    table = {(r.autopilot, r.param) for r in RULES}
     assert table <= named, sorted(table - named)
 
 
-# The battery and RC-loss rules reached main after this spec was written; their bounds are still
-# to be written here (until then their mutants are not killed by bounds of their own).
-NOT_YET_SPECIFIED = frozenset(
-    {
-        "BATT_CAPACITY",
-        "BATT_CRT_MAH",
-        "BATT_CRT_VOLT",
-        "BATT_FS_CRT_ACT",
-        "BATT_FS_LOW_ACT",
-        "BATT_LOW_MAH",
-        "BATT_LOW_VOLT",
-        "BATT_MONITOR",
-        "FS_THR_ENABLE",
-        "BAT1_CAPACITY",
-        "BAT1_N_CELLS",
-        "BAT_CRIT_THR",
-        "BAT_EMERGEN_THR",
-        "BAT_LOW_THR",
-        "COM_LOW_BAT_ACT",
-        "COM_RC_OVERRIDE",
-        "NAV_RCL_ACT",
-    }
-)
 
 
 @pytest.mark.parametrize(
@@ -283,6 +358,15 @@ NOT_YET_SPECIFIED = frozenset(
         ("ardupilot", "FENCE_ACTION", 1, 2),
         ("ardupilot", "FENCE_TYPE", 1, 3),
         ("ardupilot", "FENCE_RADIUS", 300, 8.5),
+        ("px4", "COM_LOW_BAT_ACT", 3, 2),
+        ("px4", "BAT_CRIT_THR", 0.5, 0.25),  # clamped to the fail range, then to the GCS's
+        ("px4", "BAT_CRIT_THR", 0.05, 0.12),
+        ("px4", "BAT1_N_CELLS", 3, 4),
+        ("ardupilot", "BATT_MONITOR", 0, 4),
+        ("ardupilot", "BATT_FS_CRT_ACT", 0, 1),
+        ("ardupilot", "BATT_FS_LOW_ACT", 2, 1),
+        ("ardupilot", "BATT_CRT_VOLT", 0, 14.0),
+        ("ardupilot", "BATT_LOW_VOLT", 10.5, 14.4),
     ],
 )
 def test_the_fix_written_for_an_indoor_mocap_mission(
