@@ -340,8 +340,6 @@ def test_the_spec_names_every_parameter_of_the_table() -> None:
     assert table <= named, sorted(table - named)
 
 
-
-
 @pytest.mark.parametrize(
     ("autopilot", "param", "value", "fixed"),
     [

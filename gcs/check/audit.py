@@ -12,6 +12,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
+from gcs.check.enums import defined, undefined
 from gcs.check.model import RANK, MissionContext, VehicleInfo, Verdict
 from gcs.check.rules import Autopilot, Rule, resolve, rules_for
 
@@ -170,6 +171,20 @@ def _fixed_nonfinite(group: Sequence[Rule], refs: Mapping[str, float]) -> float 
     return v if v is not None and math.isfinite(v) else None
 
 
+def _defined_fix(
+    autopilot: Autopilot, group: Sequence[Rule], value: float, refs: Mapping[str, float]
+) -> float | None:
+    """A fix for a value the firmware does not define: the first rule's fix that all rules
+    and the firmware accept (the rules alone may hold for the undefined value)."""
+    for r in group:
+        if r.fix is None and r.kind not in ("equals", "one_of"):
+            continue
+        fixed = _fixed(group, fix_value(r, value, refs), refs)
+        if fixed is not None and defined(autopilot, group[0].param, fixed):
+            return fixed
+    return None
+
+
 def evaluate(
     rules: Sequence[Rule],
     params: Mapping[str, float],
@@ -220,6 +235,21 @@ def evaluate(
                     verdict="fail",
                     why=f"{value} is not a number the firmware can act on",
                     fix=_fixed_nonfinite(group, refs),
+                    reboot=any(r.reboot for r in group),
+                )
+            )
+            continue
+        unknown = undefined(plan.autopilot, param, value)
+        if unknown is not None:
+            out.append(
+                Verdict(
+                    vehicle=plan.name,
+                    parameter=name,
+                    value=value,
+                    needed=combined_needed(group, refs),
+                    verdict="fail",
+                    why=unknown,
+                    fix=_defined_fix(plan.autopilot, group, value, refs),
                     reboot=any(r.reboot for r in group),
                 )
             )

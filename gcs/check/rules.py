@@ -115,6 +115,15 @@ PX4_OBL_ACT = {
     7: "Disarm",
 }
 PX4_DLL_ACT = {0: "Disabled", 1: "Hold", 2: "Return", 3: "Land", 5: "Terminate", 6: "Disarm"}
+# NAV_RCL_ACT has no 0 (Disabled), unlike NAV_DLL_ACT; 7 is "Hold mode (no failsafe)"
+PX4_RCL_ACT = {
+    1: "Hold",
+    2: "Return",
+    3: "Land",
+    5: "Terminate",
+    6: "Disarm",
+    7: "Hold, no failsafe",
+}
 PX4_GF_ACTION = {0: "None", 1: "Warning", 2: "Hold", 3: "Return", 4: "Terminate", 5: "Land"}
 PX4_HGT_REF = {0: "Baro", 1: "GPS", 2: "Range", 3: "Vision"}
 PX4_RC_IN_MODE = {
@@ -307,7 +316,7 @@ PX4_RULES: tuple[Rule, ...] = (
         values=(5, 6),
         fix=3,
         applies="rc",
-        labels=PX4_DLL_ACT,
+        labels=PX4_RCL_ACT,
     ),
     Rule(
         "px4",
@@ -318,7 +327,7 @@ PX4_RULES: tuple[Rule, ...] = (
         values=(2,),
         fix=3,
         applies="rc_indoor",
-        labels=PX4_DLL_ACT,
+        labels=PX4_RCL_ACT,
     ),
     # -- GCS link loss ---------------------------------------------------------------------
     Rule(
