@@ -410,3 +410,22 @@ def test_a_write_waits_for_its_own_name_even_when_another_arrives_alone() -> Non
         assert got.name == "NAV_DLL_ACT" and got.value == 3 and sets["n"] == 2
 
     with_vehicle(pv, body)
+
+
+def test_missing_indices_are_asked_again_once_per_quiet_period() -> None:
+    # The list waits list_quiet for more values before each round of index reads, so a vehicle
+    # that never answers them is asked about list_timeout / list_quiet times, not once per poll.
+    params = {f"Q{i}": (float(i), REAL32) for i in range(4)}
+    pv = PeerVehicle(40, params=params, drop_first_list={2})
+    policy = ParamPolicy(timeout=0.5, list_quiet=0.4, list_timeout=2.0)
+
+    async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
+        deaf_to(peer, "PARAM_REQUEST_READ")
+        with pytest.raises(ParamError, match="1 of 4 parameters missing"):
+            await veh.param_list(policy=policy)
+        reads = pv.received_of("PARAM_REQUEST_READ")
+        assert {m.param_index for m in reads} == {2}
+        rounds = policy.list_timeout / policy.list_quiet  # 5
+        assert 1 <= len(reads) <= rounds, len(reads)
+
+    with_vehicle(pv, body)

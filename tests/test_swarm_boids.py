@@ -194,3 +194,55 @@ def test_bad_input_names_the_argument(
 ) -> None:
     with pytest.raises(ValueError, match=match):
         boids_velocity(positions, PARAMS, k_coh, k_rep)
+
+
+def eq3(p: np.ndarray, params: BoidsParams, k_coh: float, k_rep: float) -> np.ndarray:
+    """Eq 3 agent by agent: the ``neighbours`` nearest within ``d_com``, each pulled toward d0."""
+    u = np.zeros_like(p)
+    for i in range(len(p)):
+        d = np.linalg.norm(p - p[i], axis=1)
+        d[i] = np.inf
+        near = [j for j in np.argsort(d) if d[j] < params.d_com][: params.neighbours]
+        for j in near:
+            f = k_coh * (d[j] - params.d0) if d[j] > params.d0 else -k_rep * (params.d0 - d[j])
+            u[i] += f * (p[j] - p[i]) / d[j]
+    return u
+
+
+# Crowded swarms: most agents have more others within d_com than ``neighbours``, so the choice of
+# the nearest ones decides the result (a loose swarm hides it behind the "all are neighbours"
+# case). ``k`` runs from 1 to n - 1, which covers the case of all others but one.
+crowded = st.builds(
+    lambda seed, n: np.random.default_rng(seed).uniform(-1.5, 1.5, size=(n, 3)),
+    st.integers(0, 2**32 - 1),
+    st.integers(3, 14),
+)
+
+
+@given(p=crowded, data=st.data())
+def test_the_dense_path_is_eq3_over_the_k_nearest_within_d_com(
+    p: np.ndarray, data: st.DataObject
+) -> None:
+    k = data.draw(st.integers(1, len(p) - 1), label="neighbours")
+    params = BoidsParams(d0=1.0, d_com=4.0, neighbours=k)
+    d = np.linalg.norm(p[:, None] - p[None], axis=2)
+    np.fill_diagonal(d, np.inf)
+    s = np.sort(d, axis=1)
+    assume((np.diff(s[:, : k + 1], axis=1) > 1e-6).all() and (s[np.isfinite(s)] > 1e-3).all())
+    assume((np.abs(d[np.isfinite(d)] - params.d_com) > 1e-6).all())
+    assert len(p) <= boids_mod.DENSE_MAX
+    np.testing.assert_allclose(
+        boids_velocity(p, params, 0.7, 1.3), eq3(p, params, 0.7, 1.3), atol=1e-9
+    )
+
+
+def test_all_others_but_one_are_the_nearest_ones() -> None:
+    # four agents on a line, all within d_com of each other, each with two neighbours: the end
+    # agent's farthest other is not among them
+    p = np.array([[0.0, 0, 0], [0.5, 0, 0], [1.2, 0, 0], [2.0, 0, 0]])
+    params = BoidsParams(d0=1.0, d_com=4.0, neighbours=2)
+    u = boids_velocity(p, params, 1.0, 1.0)
+    np.testing.assert_allclose(u, eq3(p, params, 1.0, 1.0), atol=1e-12)
+    # agent 0 is repelled by agent 1 (0.5 m) and pulled by agent 2 (1.2 m) only:
+    # -(1 - 0.5) + (1.2 - 1) = -0.3 north; with agent 3 too it would be +0.7
+    assert u[0, 0] == pytest.approx(-0.3)
