@@ -102,7 +102,11 @@ TARGETS: tuple[Target, ...] = (
             "sitl/vehicle_failsafes.py",
             "sitl/vehicle_wire.py",
         ),
-        ("tests/test_sitl_refusals.py", "tests/test_sitl_vehicle.py"),
+        (
+            "tests/test_sitl_refusals.py",
+            "tests/test_sitl_failsafe_actions.py",
+            "tests/test_sitl_vehicle.py",
+        ),
         # the arming, takeoff, mode and failsafe logic; telemetry, parameters, physics glue and
         # message parsing are covered by the wire and end-to-end tests instead
         functions=(

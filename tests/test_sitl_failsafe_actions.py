@@ -1,0 +1,192 @@
+"""What the simulator does once a failsafe fires or a command is taken, seen from the outside.
+
+The refusals are in ``test_sitl_refusals.py``; here: where a braking ArduPilot comes to rest,
+the CRITICAL system status a failsafe reports, a failsafe mode that needs a position the vehicle
+no longer has, the takeoff mode and its reason, a takeoff measured from a home that is not
+where the vehicle stands, what a cancelled takeoff leaves behind, and the origin and home an
+ArduPilot announces to the first ground station it hears. All in lock-step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from pymavlink import mavutil
+
+from sitl.fleet import Fleet
+from sitl.geo import ned_to_geodetic
+from sitl.personality_ardupilot import COPTER_MODE_GUIDED
+from sitl.testing import as_received, run_for
+from tests.test_sitl_refusals import ARM, events_of, gcs_heartbeat
+from tests.test_sitl_vehicle import (
+    CUSTOM,
+    NAN,
+    command,
+    failsafe_events,
+    fly_offboard,
+    lockstep,
+    take_off,
+)
+
+M = mavutil.mavlink
+ORIGIN = (47.397742, 8.545594, 488.0)  # the simulator's default geodetic origin
+A_MAX = 5.0  # sitl.config.LimitsConfig.max_accel_m_s2
+
+
+def heartbeats(fleet: Fleet) -> list:
+    return [m for m in fleet.take_sent("v") if m.get_type() == "HEARTBEAT"]
+
+
+# -- ArduPilot's GUIDED timeout: brake, then hold where the vehicle came to rest ----------------
+def test_a_guided_timeout_brakes_to_rest_at_the_stopping_distance() -> None:
+    f = lockstep("ardupilot")
+    take_off(f)
+    fly_offboard(f, 2.0, 2.0)  # 2 m/s north
+    for _ in range(600):
+        run_for(f, 0.01)
+        if failsafe_events(f):
+            break
+    assert failsafe_events(f), "GUID_TIMEOUT fired"
+    st = f["v"].state()
+    v = st.velocity[0]
+    assert v == pytest.approx(2.0, abs=0.1)
+    # braking at the acceleration limit from v covers v^2 / (2 a)
+    stop_n = st.position[0] + v * v / (2.0 * A_MAX)
+    run_for(f, 6.0)
+    st = f["v"].state()
+    assert st.mode == "GUIDED" and st.armed
+    assert st.position[0] == pytest.approx(stop_n, abs=0.05)
+    assert st.position[2] == pytest.approx(-2.0, abs=0.1)
+    assert math.hypot(*st.velocity) < 0.05
+
+
+# -- a failsafe is reported as CRITICAL until the vehicle is down --------------------------------
+@pytest.mark.parametrize(
+    ("autopilot", "params"),
+    [
+        ("px4", {"NAV_DLL_ACT": 3, "COM_DL_LOSS_T": 2.0}),
+        ("ardupilot", {"FS_GCS_ENABLE": 5, "FS_GCS_TIMEOUT": 2.0}),
+    ],
+)
+def test_the_heartbeat_says_critical_after_a_failsafe(autopilot: str, params: dict) -> None:
+    f = lockstep(autopilot, params=params)
+    take_off(f)
+    gcs_heartbeat(f)
+    run_for(f, 1.5)
+    assert {h.system_status for h in heartbeats(f)} == {M.MAV_STATE_ACTIVE}
+    run_for(f, 1.5)  # past the timeout: landing
+    assert failsafe_events(f)
+    assert heartbeats(f)[-1].system_status == M.MAV_STATE_CRITICAL
+    for _ in range(1200):  # down and disarmed: the failsafe is over
+        run_for(f, 0.05)
+        if not f["v"].state().armed:
+            break
+    run_for(f, 1.0)
+    assert not f["v"].state().armed
+    assert heartbeats(f)[-1].system_status == M.MAV_STATE_STANDBY
+
+
+# -- a failsafe mode that needs a position the vehicle no longer has: it lands --------------------
+def test_a_hold_failsafe_without_a_position_lands_instead() -> None:
+    f = lockstep(
+        "px4", indoor=True, params={"EKF2_EV_CTRL": 15, "NAV_DLL_ACT": 1, "COM_DL_LOSS_T": 2.0}
+    )
+
+    def vision() -> None:
+        pos = f["v"].state().position
+        f.deliver("v", as_received(M.MAVLink_vision_position_estimate_message(0, *pos, 0, 0, 0)))
+
+    gcs_heartbeat(f)
+    vision()
+    assert command(f, ARM, 1) == M.MAV_RESULT_ACCEPTED
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, NAN) == 0
+    for _ in range(100):
+        vision()
+        gcs_heartbeat(f)
+        run_for(f, 0.04)
+    assert f["v"].state().position[2] < -2.0
+    run_for(f, 3.0)  # vision and GCS both gone: vision loss lands, GCS loss asks for Hold
+    texts = [e.text for e in failsafe_events(f)]
+    assert any("external vision lost" in t for t in texts)
+    assert any("data link lost: hold" in t for t in texts)
+    st = f["v"].state()
+    assert not st.position_valid
+    assert st.mode == "AUTO_LAND"  # Hold needs a position: the vehicle keeps landing
+
+
+# -- the mode a takeoff runs in, and the reason it is given ---------------------------------------
+def test_a_px4_takeoff_switches_to_auto_takeoff_and_says_why() -> None:
+    f = lockstep("px4")
+    assert command(f, ARM, 1) == 0
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, 490.0) == 0
+    assert f["v"].state().mode == "AUTO_TAKEOFF"
+    assert events_of(f, "mode")[-1].text == "mode AUTO_TAKEOFF (takeoff)"
+
+
+def test_a_failsafe_mode_change_names_the_failsafe() -> None:
+    f = lockstep("px4", params={"NAV_DLL_ACT": 3, "COM_DL_LOSS_T": 2.0})
+    take_off(f)
+    gcs_heartbeat(f)
+    run_for(f, 2.5)
+    assert events_of(f, "mode")[-1].text == "mode AUTO_LAND (data link lost)"
+
+
+# -- a takeoff measured from a home that is not where the vehicle stands --------------------------
+def set_home_amsl(f: Fleet, alt_amsl: float) -> None:
+    lat, lon, _ = ned_to_geodetic(0.0, 0.0, 0.0, *ORIGIN)
+    assert command(f, M.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, lat, lon, alt_amsl) == 0
+
+
+def test_ardupilot_takes_off_to_its_height_above_home_not_above_the_ground() -> None:
+    f = lockstep("ardupilot")
+    set_home_amsl(f, ORIGIN[2] + 1.0)  # home 1 m above the vehicle
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, COPTER_MODE_GUIDED) == 0
+    assert command(f, ARM, 1) == 0
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 2.0) == 0
+    run_for(f, 5.0)
+    assert f["v"].state().position[2] == pytest.approx(-3.0, abs=0.15)
+
+
+def test_px4_takes_off_to_its_amsl_altitude_wherever_home_is() -> None:
+    f = lockstep("px4")
+    set_home_amsl(f, ORIGIN[2] + 1.0)
+    assert command(f, ARM, 1) == 0
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, ORIGIN[2] + 2.0) == 0
+    run_for(f, 5.0)
+    assert f["v"].state().position[2] == pytest.approx(-2.0, abs=0.15)
+
+
+# -- what a takeoff cancelled on the ground leaves behind -----------------------------------------
+def test_a_cancelled_ardupilot_takeoff_is_forgotten_by_the_next_arming() -> None:
+    f = lockstep("ardupilot")
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, COPTER_MODE_GUIDED) == 0
+    assert command(f, ARM, 1) == 0
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 2.0) == 0
+    assert command(f, ARM, 0) == 0  # still on the ground: accepted
+    st = f["v"].state()
+    assert st.armed is False and st.landed_state == M.MAV_LANDED_STATE_ON_GROUND
+    assert command(f, ARM, 1) == 0
+    run_for(f, 1.0)
+    st = f["v"].state()
+    assert st.landed_state == M.MAV_LANDED_STATE_ON_GROUND  # no takeoff under way
+    assert st.position[2] == pytest.approx(0.0, abs=0.01)
+
+
+# -- ArduPilot announces its origin and home to the first ground station it hears -----------------
+@pytest.mark.parametrize(("autopilot", "announces"), [("ardupilot", True), ("px4", False)])
+def test_origin_and_home_go_out_on_the_first_gcs_heartbeat_only(
+    autopilot: str, announces: bool
+) -> None:
+    f = lockstep(autopilot)
+    run_for(f, 0.1)
+    f.take_sent("v")
+    gcs_heartbeat(f)
+    first = {m.get_type() for m in f.take_sent("v")}
+    want = {"GPS_GLOBAL_ORIGIN", "HOME_POSITION"}
+    assert (want <= first) == announces, first
+    if not announces:
+        assert not want & first
+    gcs_heartbeat(f)
+    again = {m.get_type() for m in f.take_sent("v")}
+    assert not want & again, "announced once, not on every heartbeat"
