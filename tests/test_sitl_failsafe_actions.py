@@ -17,6 +17,7 @@ from pymavlink import mavutil
 from sitl.fleet import Fleet
 from sitl.geo import ned_to_geodetic
 from sitl.personality_ardupilot import COPTER_MODE_GUIDED
+from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_OFFBOARD as PX4_OFFBOARD
 from sitl.testing import as_received, run_for
 from tests.test_sitl_refusals import ARM, events_of, gcs_heartbeat
 from tests.test_sitl_vehicle import (
@@ -27,6 +28,7 @@ from tests.test_sitl_vehicle import (
     fly_offboard,
     lockstep,
     take_off,
+    velocity,
 )
 
 M = mavutil.mavlink
@@ -190,3 +192,53 @@ def test_origin_and_home_go_out_on_the_first_gcs_heartbeat_only(
     gcs_heartbeat(f)
     again = {m.get_type() for m in f.take_sent("v")}
     assert not want & again, "announced once, not on every heartbeat"
+
+
+# -- a return climbs, flies home, then lands there ------------------------------------------------
+@pytest.mark.parametrize(
+    ("autopilot", "params"),
+    [("px4", {"RTL_RETURN_ALT": 4.0}), ("ardupilot", {"RTL_ALT": 400})],
+)
+def test_a_return_climbs_flies_home_and_lands_there(autopilot: str, params: dict) -> None:
+    f = lockstep(autopilot, params=params)
+    take_off(f)
+    if autopilot == "px4":
+        velocity(f, 1.0, 0.0, 0.0)
+        assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == 0
+    fly_offboard(f, 4.0, 1.0)  # about 4 m north of home
+    assert f["v"].state().position[0] > 3.0
+    assert command(f, M.MAV_CMD_NAV_RETURN_TO_LAUNCH) == M.MAV_RESULT_ACCEPTED
+    highest = 0.0
+    for _ in range(600):
+        run_for(f, 0.05)
+        st = f["v"].state()
+        highest = min(highest, st.position[2])
+        if st.landed_state == M.MAV_LANDED_STATE_ON_GROUND:
+            break
+    st = f["v"].state()
+    assert st.landed_state == M.MAV_LANDED_STATE_ON_GROUND
+    assert highest == pytest.approx(-4.0, abs=0.2)  # climbed to the return altitude first
+    assert math.hypot(st.position[0], st.position[1]) < 0.3  # and landed at home
+
+
+# -- what the refusals and commands report --------------------------------------------------------
+def test_a_mode_refused_for_want_of_a_position_is_a_warning() -> None:
+    f = lockstep("px4", indoor=True)
+    assert command(f, M.MAV_CMD_NAV_RETURN_TO_LAUNCH) == M.MAV_RESULT_TEMPORARILY_REJECTED
+    (e,) = events_of(f, "mode_refused")
+    assert e.severity == M.MAV_SEVERITY_WARNING
+    assert e.text == "AUTO_RTL refused: no position estimate"
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_an_accepted_takeoff_says_how_high(autopilot: str) -> None:
+    f = lockstep(autopilot)
+    take_off(f, 2.5)
+    assert events_of(f, "takeoff")[0].text == "Takeoff to 2.5 m"
+
+
+def test_a_mode_set_without_a_reason_is_logged_without_one() -> None:
+    f = lockstep("px4")
+    v = f["v"].vehicle
+    assert v.set_mode(v.personality.land_mode(), f.clock.now())
+    assert events_of(f, "mode")[-1].text == "mode AUTO_LAND"
