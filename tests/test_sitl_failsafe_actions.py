@@ -242,3 +242,13 @@ def test_a_mode_set_without_a_reason_is_logged_without_one() -> None:
     v = f["v"].vehicle
     assert v.set_mode(v.personality.land_mode(), f.clock.now())
     assert events_of(f, "mode")[-1].text == "mode AUTO_LAND"
+
+
+def test_offboard_refused_for_want_of_a_stream_is_a_warning() -> None:
+    f = lockstep("px4")
+    take_off(f)
+    result = command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD)
+    assert result == M.MAV_RESULT_TEMPORARILY_REJECTED
+    (e,) = events_of(f, "mode_refused")
+    assert e.severity == M.MAV_SEVERITY_WARNING
+    assert e.text == "Switching to Offboard is currently not available"

@@ -84,11 +84,12 @@ TARGETS: tuple[Target, ...] = (
     ),
     Target(
         "rules",
-        ("gcs/check/rules.py", "gcs/check/audit.py"),
+        ("gcs/check/rules.py", "gcs/check/audit.py", "gcs/check/enums.py"),
         (
             "tests/test_check_rule_bounds.py",
             "tests/test_check_audit_text.py",
             "tests/test_check_rules.py",
+            "tests/test_check_enums.py",
         ),
         table="gcs/check/rules.py",
     ),
