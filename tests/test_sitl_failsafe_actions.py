@@ -252,3 +252,67 @@ def test_offboard_refused_for_want_of_a_stream_is_a_warning() -> None:
     (e,) = events_of(f, "mode_refused")
     assert e.severity == M.MAV_SEVERITY_WARNING
     assert e.text == "Switching to Offboard is currently not available"
+
+
+# -- the battery failsafe: an action in the air, a warning on the ground, once --------------------
+@pytest.mark.parametrize(
+    ("autopilot", "params", "mode"),
+    [
+        ("px4", {"COM_LOW_BAT_ACT": 2}, "AUTO_LAND"),
+        ("ardupilot", {"BATT_FS_CRT_ACT": 1}, "LAND"),
+    ],
+)
+def test_a_battery_failure_in_flight_runs_the_battery_failsafe_once(
+    autopilot: str, params: dict, mode: str
+) -> None:
+    f = lockstep(autopilot, params=params)
+    take_off(f)
+    f["v"].fail_battery()
+    run_for(f, 0.5)
+    assert f["v"].state().mode == mode
+    fs = [e.text for e in failsafe_events(f)]
+    assert fs == ["Failsafe: battery low: land"]
+    run_for(f, 1.0)
+    assert len(failsafe_events(f)) == 1
+
+
+def test_a_battery_failure_on_the_ground_is_a_warning_not_a_failsafe() -> None:
+    f = lockstep("px4", params={"COM_LOW_BAT_ACT": 2})
+    f["v"].fail_battery()
+    run_for(f, 1.0)
+    assert not failsafe_events(f)
+    (e,) = events_of(f, "battery")
+    assert e.text == "Battery low" and e.severity == M.MAV_SEVERITY_WARNING
+    run_for(f, 1.0)
+    assert len(events_of(f, "battery")) == 1  # said once, not every tick
+
+
+# -- the geofence fires again after the vehicle came back inside ---------------------------------
+def test_a_fence_breach_fires_again_after_coming_back_inside() -> None:
+    f = lockstep("px4", params={"GF_MAX_HOR_DIST": 3.0, "GF_ACTION": 1})  # 1 = warning only
+    take_off(f)
+    velocity(f, 1.0, 0.0, 0.0)
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == 0
+    fly_offboard(f, 4.0, 1.0)  # out past 3 m
+    fly_offboard(f, 1.0, 1.0)  # still outside: no second report
+    assert [e.text for e in failsafe_events(f)] == ["Failsafe: geofence breached: none"]
+    fly_offboard(f, 4.0, -1.0)  # back inside
+    fly_offboard(f, 4.0, 1.0)  # and out again
+    assert len(failsafe_events(f)) == 2
+    assert f["v"].state().mode == "OFFBOARD"  # a warning changes nothing else
+
+
+# -- a vehicle that never heard a ground station has no link to lose ------------------------------
+@pytest.mark.parametrize(
+    ("autopilot", "params"),
+    [
+        ("px4", {"NAV_DLL_ACT": 3, "COM_DL_LOSS_T": 2.0}),
+        ("ardupilot", {"FS_GCS_ENABLE": 5, "FS_GCS_TIMEOUT": 2.0}),
+    ],
+)
+def test_no_gcs_loss_without_a_gcs_ever_heard(autopilot: str, params: dict) -> None:
+    f = lockstep(autopilot, params=params)
+    take_off(f)
+    before = f["v"].state().mode
+    run_for(f, 5.0)
+    assert not failsafe_events(f) and f["v"].state().mode == before
