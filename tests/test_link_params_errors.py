@@ -417,7 +417,9 @@ def test_missing_indices_are_asked_again_once_per_quiet_period() -> None:
     # that never answers them is asked about list_timeout / list_quiet times, not once per poll.
     params = {f"Q{i}": (float(i), REAL32) for i in range(4)}
     pv = PeerVehicle(40, params=params, drop_first_list={2})
-    policy = ParamPolicy(timeout=0.5, list_quiet=0.4, list_timeout=2.0)
+    # a long list_timeout in clock time (1 s of wall time at the test clock's 10x): even on a
+    # loaded machine the list polls many more times than it has rounds
+    policy = ParamPolicy(timeout=0.5, list_quiet=2.0, list_timeout=10.0)
 
     async def body(veh: Vehicle, peer: ScriptedPeer) -> None:
         deaf_to(peer, "PARAM_REQUEST_READ")
@@ -425,7 +427,7 @@ def test_missing_indices_are_asked_again_once_per_quiet_period() -> None:
             await veh.param_list(policy=policy)
         reads = pv.received_of("PARAM_REQUEST_READ")
         assert {m.param_index for m in reads} == {2}
-        rounds = policy.list_timeout / policy.list_quiet  # 5
+        rounds = policy.list_timeout / policy.list_quiet  # 5, against ~200 polls
         assert 1 <= len(reads) <= rounds, len(reads)
 
     with_vehicle(pv, body)
