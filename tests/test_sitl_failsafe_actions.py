@@ -110,7 +110,7 @@ def test_a_hold_failsafe_without_a_position_lands_instead() -> None:
     assert f["v"].state().position[2] < -2.0
     run_for(f, 3.0)  # vision and GCS both gone: vision loss lands, GCS loss asks for Hold
     texts = [e.text for e in failsafe_events(f)]
-    assert any("external vision lost" in t for t in texts)
+    assert sum("external vision lost" in t for t in texts) == 1
     assert any("data link lost: hold" in t for t in texts)
     st = f["v"].state()
     assert not st.position_valid
@@ -316,3 +316,41 @@ def test_no_gcs_loss_without_a_gcs_ever_heard(autopilot: str, params: dict) -> N
     before = f["v"].state().mode
     run_for(f, 5.0)
     assert not failsafe_events(f) and f["v"].state().mode == before
+
+
+# -- the setpoint-stream and vision failsafes: said once, with their cause ------------------------
+def test_offboard_loss_is_one_failsafe_naming_the_stream() -> None:
+    f = lockstep("px4", params={"COM_OBL_RC_ACT": 4, "COM_OF_LOSS_T": 0.5})  # 4 = Land
+    take_off(f)
+    velocity(f, 1.0, 0.0, 0.0)
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == 0
+    fly_offboard(f, 1.0, 1.0)
+    run_for(f, 2.0)  # the stream stopped
+    assert [e.text for e in failsafe_events(f)] == ["Failsafe: setpoint stream lost: land"]
+    assert f["v"].state().mode == "AUTO_LAND"
+
+
+@pytest.mark.parametrize(
+    ("fs_ekf_action", "action", "mode"), [(1, "land", "LAND"), (2, "position", "ALT_HOLD")]
+)
+def test_ardupilot_vision_loss_runs_fs_ekf_action_once(
+    fs_ekf_action: int, action: str, mode: str
+) -> None:
+    params = {"VISO_TYPE": 1, "EK3_SRC1_POSXY": 6, "FS_EKF_ACTION": fs_ekf_action}
+    f = lockstep("ardupilot", indoor=True, params=params)
+
+    def vision() -> None:
+        pos = f["v"].state().position
+        f.deliver("v", as_received(M.MAVLink_vision_position_estimate_message(0, *pos, 0, 0, 0)))
+
+    vision()
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, COPTER_MODE_GUIDED) == 0
+    assert command(f, ARM, 1) == 0
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 2.0) == 0
+    for _ in range(100):
+        vision()
+        run_for(f, 0.04)
+    assert f["v"].state().position[2] < -1.5
+    run_for(f, 1.5)  # vision stops
+    assert [e.text for e in failsafe_events(f)] == [f"Failsafe: external vision lost: {action}"]
+    assert f["v"].state().mode == mode
