@@ -354,3 +354,14 @@ def test_ardupilot_vision_loss_runs_fs_ekf_action_once(
     run_for(f, 1.5)  # vision stops
     assert [e.text for e in failsafe_events(f)] == [f"Failsafe: external vision lost: {action}"]
     assert f["v"].state().mode == mode
+
+
+# -- a fence needs a home: before the first GPS fix there is nothing to measure from --------------
+def test_a_fence_without_a_home_yet_is_not_checked() -> None:
+    params = {"FENCE_ENABLE": 1, "FENCE_TYPE": 3, "FENCE_RADIUS": 3.0, "FENCE_ACTION": 2}
+    f = lockstep("ardupilot", params=params, faults={"gps_fix_at_s": 3600.0})
+    assert f["v"].vehicle.home is None
+    assert f["v"].state().mode == "STABILIZE"  # needs no position: arms without a fix
+    assert command(f, ARM, 1) == M.MAV_RESULT_ACCEPTED
+    run_for(f, 1.0)
+    assert f["v"].state().armed and not failsafe_events(f)
