@@ -219,6 +219,10 @@ def test_a_return_climbs_flies_home_and_lands_there(autopilot: str, params: dict
     assert st.landed_state == M.MAV_LANDED_STATE_ON_GROUND
     assert highest == pytest.approx(-4.0, abs=0.2)  # climbed to the return altitude first
     assert math.hypot(st.position[0], st.position[1]) < 0.3  # and landed at home
+    run_for(f, 0.3)
+    # ArduPilot's RTL ends in its landing, which disarms on touchdown like LAND; PX4 waits
+    # COM_DISARM_LAND (2 s) whatever the mode
+    assert f["v"].state().armed == (autopilot == "px4")
 
 
 # -- what the refusals and commands report --------------------------------------------------------
@@ -365,3 +369,71 @@ def test_a_fence_without_a_home_yet_is_not_checked() -> None:
     assert command(f, ARM, 1) == M.MAV_RESULT_ACCEPTED
     run_for(f, 1.0)
     assert f["v"].state().armed and not failsafe_events(f)
+
+
+# -- arming: what a refusal says, what a forced arm skips, where PX4 puts home --------------------
+def test_arming_refusals_are_critical_and_say_why() -> None:
+    f = lockstep("px4", indoor=True, params={"EKF2_EV_CTRL": 15})  # no vision yet
+    assert command(f, ARM, 1) == M.MAV_RESULT_TEMPORARILY_REJECTED
+    (e,) = events_of(f, "arm_refused")
+    assert e.text == "Arming denied: no position estimate (external vision)"
+    assert e.severity == M.MAV_SEVERITY_CRITICAL
+    g = lockstep("px4", faults={"gps_fix_at_s": 3600.0})  # outdoors, no GPS fix yet
+    assert command(g, ARM, 1) == M.MAV_RESULT_TEMPORARILY_REJECTED
+    assert events_of(g, "arm_refused")[-1].text == "Arming denied: no position estimate"
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_forced_arm_skips_the_checks(autopilot: str) -> None:
+    f = lockstep(autopilot)
+    f["v"].fail_battery()
+    run_for(f, 0.1)
+    assert command(f, ARM, 1) != M.MAV_RESULT_ACCEPTED
+    assert command(f, ARM, 1, 21196) == M.MAV_RESULT_ACCEPTED
+    assert f["v"].state().armed
+    assert events_of(f, "armed")[-1].text == "Armed"
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_disarm_refused_in_flight_is_a_warning(autopilot: str) -> None:
+    f = lockstep(autopilot)
+    take_off(f)
+    assert command(f, ARM, 0) != M.MAV_RESULT_ACCEPTED
+    (e,) = events_of(f, "disarm_refused")
+    assert e.text == "Disarming denied: not landed" and e.severity == M.MAV_SEVERITY_WARNING
+
+
+@pytest.mark.parametrize(("autopilot", "moves"), [("px4", True), ("ardupilot", False)])
+def test_px4_sets_home_where_it_arms(autopilot: str, moves: bool) -> None:
+    f = lockstep(autopilot)
+    if autopilot == "ardupilot":
+        assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, COPTER_MODE_GUIDED) == 0
+    v = f["v"].vehicle
+    v.body.teleport([2.0, 1.0, 0.0])  # carried to another spot on the ground
+    run_for(f, 0.5)
+    assert command(f, ARM, 1) == 0
+    home = v.home
+    assert home is not None
+    assert (math.hypot(home[0] - 2.0, home[1] - 1.0) < 1e-9) == moves
+    assert (math.hypot(home[0], home[1]) < 1e-9) == (not moves)
+
+
+# -- the disarm after touchdown: at once in a landing mode, after DISARM_DELAY elsewhere ----------
+def test_ardupilot_landed_by_velocity_in_guided_disarms_after_disarm_delay() -> None:
+    f = lockstep("ardupilot", params={"DISARM_DELAY": 2})
+    take_off(f)
+    for _ in range(200):
+        velocity(f, 0.0, 0.0, 1.0)  # straight down
+        run_for(f, 0.05)
+        if events_of(f, "landed"):
+            break
+    (landed,) = events_of(f, "landed")
+    assert landed.text == "Landing detected"
+    for _ in range(120):
+        velocity(f, 0.0, 0.0, 0.0)
+        run_for(f, 0.05)
+        if not f["v"].state().armed:
+            break
+    (disarmed,) = events_of(f, "disarmed")
+    assert disarmed.text == "Disarmed (auto disarm on land)"
+    assert disarmed.time - landed.time == pytest.approx(2.0, abs=0.1)
