@@ -14,7 +14,7 @@ import pytest
 from gcs.check.audit import evaluate, fixes
 from gcs.check.enums import ENUMS
 from gcs.check.model import VehicleInfo, Verdict
-from gcs.check.rules import RULES, Autopilot, Ref
+from gcs.check.rules import RULES, Autopilot, Ref, Rule
 from tests.test_check_rule_bounds import KINDS, context
 
 # (autopilot, parameter): the values the firmware's parameter reference lists
@@ -136,3 +136,29 @@ def test_fix_writes_a_defined_value(
 def test_nan_is_left_to_the_rules() -> None:
     got = _verdict("px4", "GF_ACTION", float("nan"), ("mocap", "indoor", False))
     assert got is not None and "not a value" not in got.why
+
+
+def test_the_line_names_the_value_the_parameter_and_the_firmwares_values() -> None:
+    got = _verdict("px4", "GF_ACTION", 6.0, ("mocap", "indoor", False))
+    assert got is not None
+    assert got.why == "6 is not a value PX4 defines for GF_ACTION (it has 0, 1, 2, 3, 4, 5)"
+    got = _verdict("ardupilot", "EK3_SRC1_POSXY", 5.0, ("mocap", "indoor", False))
+    assert got is not None
+    assert got.why == "5 is not a value ArduPilot defines for EK3_SRC1_POSXY (it has 0, 3, 4, 6)"
+
+
+def test_the_fix_of_an_undefined_value_skips_rules_that_give_none_or_another_undefined() -> None:
+    # a table (not the shipped one) whose first rule derives no fix and whose second would
+    # write another undefined value: the fix is the third rule's, the first defined one
+    rules = (
+        Rule("px4", "GF_ACTION", "range", "warn", "r", lo=0, hi=9),
+        Rule("px4", "GF_ACTION", "none_of", "fail", "a", values=(4,), fix=9),
+        Rule("px4", "GF_ACTION", "none_of", "fail", "b", values=(3,), fix=5),
+    )
+    ctx = context("px4", "mocap", "indoor", False)
+    info = VehicleInfo(name="alpha", link="", reachable=True)
+    (got,) = evaluate(rules, {"GF_ACTION": 7.0}, info, ctx)
+    assert got.verdict == "fail" and got.fix == 5.0
+    # and no fix at all when no rule gives a defined value
+    (got,) = evaluate(rules[:2], {"GF_ACTION": 7.0}, info, ctx)
+    assert got.verdict == "fail" and got.fix is None
