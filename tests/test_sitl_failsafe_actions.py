@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from pymavlink import mavutil
 
@@ -437,3 +438,33 @@ def test_ardupilot_landed_by_velocity_in_guided_disarms_after_disarm_delay() -> 
     (disarmed,) = events_of(f, "disarmed")
     assert disarmed.text == "Disarmed (auto disarm on land)"
     assert disarmed.time - landed.time == pytest.approx(2.0, abs=0.1)
+
+
+# -- the tick: the pack drains at the flying current only in the air; GPS drift only outdoors -----
+def test_the_pack_drains_at_the_flying_current_only_in_the_air() -> None:
+    f = lockstep("px4")
+    b = f["v"].vehicle.battery
+
+    def drawn(seconds: float) -> float:
+        before = b.consumed_mah
+        run_for(f, seconds)
+        return (b.consumed_mah - before) * 3.6 / seconds  # mean current, A
+
+    idle = drawn(2.0)  # disarmed
+    assert idle == pytest.approx(b.cfg.idle_current_a)
+    assert command(f, ARM, 1) == 0
+    assert drawn(2.0) == pytest.approx(b.cfg.idle_current_a)  # armed, still on the ground
+    take_off(f)
+    assert drawn(2.0) == pytest.approx(b.cfg.flying_current_a)
+    assert b.cfg.flying_current_a > b.cfg.idle_current_a
+
+
+@pytest.mark.parametrize(("indoor", "drifts"), [(False, True), (True, False)])
+def test_gps_drift_moves_the_estimate_outdoors_only(indoor: bool, drifts: bool) -> None:
+    params = {"EKF2_EV_CTRL": 15} if indoor else {}
+    f = lockstep("px4", indoor=indoor, params=params, noise={"gps_drift_m_s": 0.5})
+    run_for(f, 5.0)
+    v = f["v"].vehicle
+    est, _ = v.estimate()
+    moved = float(np.linalg.norm(est - v.body.pos))
+    assert (moved > 0.05) == drifts, moved
