@@ -20,14 +20,19 @@ from sitl.geo import ned_to_geodetic
 from sitl.personality_ardupilot import COPTER_MODE_GUIDED
 from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_OFFBOARD as PX4_OFFBOARD
 from sitl.testing import as_received, run_for
-from tests.test_sitl_refusals import ARM, events_of, gcs_heartbeat
+from tests.test_sitl_refusals import (  # the autouse fixture fails a test on simulator errors
+    ARM,
+    events_of,
+    gcs_heartbeat,
+    lockstep,
+    no_simulator_errors,  # noqa: F401
+)
 from tests.test_sitl_vehicle import (
     CUSTOM,
     NAN,
     command,
     failsafe_events,
     fly_offboard,
-    lockstep,
     take_off,
     velocity,
 )
@@ -368,7 +373,7 @@ def test_a_fence_without_a_home_yet_is_not_checked() -> None:
     assert f["v"].vehicle.home is None
     assert f["v"].state().mode == "STABILIZE"  # needs no position: arms without a fix
     assert command(f, ARM, 1) == M.MAV_RESULT_ACCEPTED
-    run_for(f, 1.0)
+    run_for(f, 3.0)  # (the fleet reports an update's error at most once a second)
     assert f["v"].state().armed and not failsafe_events(f)
 
 

@@ -8,6 +8,8 @@ is checked with the GCS heartbeat really stopping. All in lock-step: no sockets,
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import pytest
 from pymavlink import mavutil
 
@@ -24,16 +26,37 @@ from tests.test_sitl_vehicle import (
     NAN,
     command,
     failsafe_events,
-    lockstep,
     take_off,
     velocity,
 )
+from tests.test_sitl_vehicle import lockstep as _lockstep
 
 M = mavutil.mavlink
 ARM = M.MAV_CMD_COMPONENT_ARM_DISARM
 FORCE = 21196  # MAV_CMD_COMPONENT_ARM_DISARM param2: skip the checks (both firmwares)
 REFUSED = {"px4": M.MAV_RESULT_TEMPORARILY_REJECTED, "ardupilot": M.MAV_RESULT_FAILED}
 BOTH = ["px4", "ardupilot"]
+
+
+_FLEETS: list[Fleet] = []
+
+
+def lockstep(autopilot: str, **sim: object) -> Fleet:
+    """A lock-step fleet of one vehicle whose simulator errors fail the test (see below)."""
+    f = _lockstep(autopilot, **sim)
+    _FLEETS.append(f)
+    return f
+
+
+@pytest.fixture(autouse=True)
+def no_simulator_errors() -> Iterator[None]:
+    # The fleet keeps running when a vehicle's update raises (a real autopilot does not stop
+    # for its GCS) and only records an "error" event: here that is a bug in the simulator.
+    _FLEETS.clear()
+    yield
+    for f in _FLEETS:
+        errors = [e.text for e in f.events if e.kind == "error"]
+        assert not errors, errors
 
 
 def gcs_heartbeat(fleet: Fleet) -> None:
@@ -341,7 +364,9 @@ def lockstep_at(start_ne: tuple[float, float], **sim: object) -> Fleet:
     spec = VehicleSpec(
         "v", "px4", 1, "udpin:127.0.0.1:1", start_ne=start_ne, sim=VehicleSim.model_validate(sim)
     )
-    return Fleet([spec], clock=ManualClock(), network=False)
+    f = Fleet([spec], clock=ManualClock(), network=False)
+    _FLEETS.append(f)
+    return f
 
 
 def fly_offboard_at(f: Fleet, seconds: float, vn: float, ve: float, vd: float) -> None:
