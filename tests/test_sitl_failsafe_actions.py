@@ -473,3 +473,29 @@ def test_gps_drift_moves_the_estimate_outdoors_only(indoor: bool, drifts: bool) 
     est, _ = v.estimate()
     moved = float(np.linalg.norm(est - v.body.pos))
     assert (moved > 0.05) == drifts, moved
+
+
+# -- each fence limit on its own, however small, and only along its own axis ----------------------
+def test_a_one_metre_horizontal_fence_alone_fires() -> None:
+    f = lockstep("px4", params={"GF_MAX_HOR_DIST": 1.0, "GF_MAX_VER_DIST": 0.0, "GF_ACTION": 5})
+    take_off(f)  # 2 m up: no vertical limit
+    assert not failsafe_events(f)
+    velocity(f, 1.0, 0.0, 0.0)
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == 0
+    fly_offboard(f, 2.0, 1.0)
+    assert f["v"].state().mode == "AUTO_LAND"
+
+
+def test_a_height_fence_alone_ignores_distance_and_fires_at_one_metre() -> None:
+    f = lockstep("px4", params={"GF_MAX_HOR_DIST": 0.0, "GF_MAX_VER_DIST": 3.0, "GF_ACTION": 5})
+    take_off(f)
+    velocity(f, 1.0, 0.0, 0.0)
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == 0
+    fly_offboard(f, 4.0, 1.0)  # 4 m from home, 2 m up: inside a height-only fence
+    assert not failsafe_events(f) and f["v"].state().mode == "OFFBOARD"
+    g = lockstep("px4", params={"GF_MAX_HOR_DIST": 0.0, "GF_MAX_VER_DIST": 1.0, "GF_ACTION": 5})
+    assert command(g, ARM, 1) == 0
+    assert command(g, M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, ORIGIN[2] + 2.0) == 0
+    run_for(g, 4.0)  # climbing to 2 m through a 1 m ceiling
+    assert any("geofence" in e.text for e in failsafe_events(g))
+    assert g["v"].state().mode == "AUTO_LAND"
