@@ -499,3 +499,48 @@ def test_a_height_fence_alone_ignores_distance_and_fires_at_one_metre() -> None:
     run_for(g, 4.0)  # climbing to 2 m through a 1 m ceiling
     assert any("geofence" in e.text for e in failsafe_events(g))
     assert g["v"].state().mode == "AUTO_LAND"
+
+
+# -- a takeoff cancelled by a mode change on the ground is no flight ------------------------------
+def test_a_takeoff_cancelled_on_the_ground_disarms_as_never_flown() -> None:
+    from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_AUTO, PX4_CUSTOM_SUB_MODE_AUTO_LOITER
+
+    f = lockstep("px4", params={"COM_DISARM_PRFLT": 3.0, "COM_DISARM_LAND": 1.0})
+    assert command(f, ARM, 1) == 0
+    armed_at = f.clock.now()
+    assert command(f, M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, ORIGIN[2] + 2.0) == 0
+    run_for(f, 0.01)  # one tick in AUTO_TAKEOFF, still on the ground
+    loiter = (CUSTOM, PX4_CUSTOM_MAIN_MODE_AUTO, PX4_CUSTOM_SUB_MODE_AUTO_LOITER)
+    assert command(f, M.MAV_CMD_DO_SET_MODE, *loiter) == 0
+    run_for(f, 4.0)
+    (e,) = events_of(f, "disarmed")
+    assert e.text == "Disarmed (auto disarm: no takeoff)"
+    assert e.time - armed_at == pytest.approx(3.0, abs=0.05)
+    assert not events_of(f, "landed")
+
+
+# -- ArduPilot: after an RTL, a later landing outside LAND waits DISARM_DELAY again ---------------
+def test_ardupilot_after_a_return_a_guided_landing_waits_disarm_delay() -> None:
+    f = lockstep("ardupilot", params={"RTL_ALT": 300, "DISARM_DELAY": 2})
+    take_off(f)
+    assert command(f, M.MAV_CMD_NAV_RETURN_TO_LAUNCH) == 0
+    for _ in range(400):
+        run_for(f, 0.05)
+        if not f["v"].state().armed:
+            break
+    assert not f["v"].state().armed  # the RTL's landing disarmed on touchdown
+    take_off(f)  # GUIDED again
+    n = len(events_of(f, "landed"))
+    for _ in range(200):
+        velocity(f, 0.0, 0.0, 1.0)
+        run_for(f, 0.05)
+        if len(events_of(f, "landed")) > n:
+            break
+    landed = events_of(f, "landed")[-1]
+    for _ in range(120):
+        velocity(f, 0.0, 0.0, 0.0)
+        run_for(f, 0.05)
+        if not f["v"].state().armed:
+            break
+    disarmed = events_of(f, "disarmed")[-1]
+    assert disarmed.time - landed.time == pytest.approx(2.0, abs=0.1)
