@@ -544,3 +544,16 @@ def test_ardupilot_after_a_return_a_guided_landing_waits_disarm_delay() -> None:
             break
     disarmed = events_of(f, "disarmed")[-1]
     assert disarmed.time - landed.time == pytest.approx(2.0, abs=0.1)
+
+
+def test_px4_com_disarm_land_zero_never_disarms_after_touchdown() -> None:
+    f = lockstep("px4", params={"COM_DISARM_LAND": 0.0})
+    take_off(f)
+    assert command(f, M.MAV_CMD_NAV_LAND) == 0
+    for _ in range(200):
+        run_for(f, 0.05)
+        if events_of(f, "landed"):
+            break
+    assert events_of(f, "landed")
+    run_for(f, 3.0)
+    assert f["v"].state().armed and not events_of(f, "disarmed")
