@@ -471,8 +471,14 @@ def test_gps_drift_moves_the_estimate_outdoors_only(indoor: bool, drifts: bool) 
     run_for(f, 5.0)
     v = f["v"].vehicle
     est, _ = v.estimate()
-    moved = float(np.linalg.norm(est - v.body.pos))
+    error = est - v.body.pos
+    moved = float(np.linalg.norm(error))
     assert (moved > 0.05) == drifts, moved
+    if drifts:
+        # a random walk of 0.5 m/sqrt(s) on each axis: about 1.1 m per axis after 5 s, far
+        # below 5 sigma, and not the same on every axis
+        assert moved < 5 * 0.5 * math.sqrt(5.0), moved
+        assert float(np.ptp(error)) > 1e-6, error
 
 
 # -- each fence limit on its own, however small, and only along its own axis ----------------------
