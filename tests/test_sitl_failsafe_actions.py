@@ -77,7 +77,9 @@ def test_a_guided_timeout_brakes_to_rest_at_the_stopping_distance() -> None:
         ("ardupilot", {"FS_GCS_ENABLE": 5, "FS_GCS_TIMEOUT": 2.0}),
     ],
 )
-def test_the_heartbeat_says_critical_from_a_failsafe_to_the_disarm(autopilot: str, params: dict) -> None:
+def test_the_heartbeat_says_critical_from_a_failsafe_to_the_disarm(
+    autopilot: str, params: dict
+) -> None:
     f = lockstep(autopilot, params=params)
     take_off(f)
     gcs_heartbeat(f)
