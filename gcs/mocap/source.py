@@ -6,8 +6,12 @@ one-way estimate: the fastest frame is taken as zero-latency, so reported latenc
 delay *above* the fastest delivery (queueing, jitter), which is what grows when the link or
 the GCS falls behind. The offset creeps up by at most 200 ppm so clock drift does not
 accumulate; a server restart (timestamps going backwards) resets the map. Frames without a
-server timestamp are stamped on arrival. Mocap measures poses only: each sample's velocity is
-the positions differentiated over these capture times (``differentiated_velocity``).
+server timestamp are stamped on arrival. A frame that says how old it was when it left the
+server (``MocapFrame.latency_s``, NatNet) is mapped by its transmit time instead, and its
+capture time is that minus its age: then only the fastest network delivery is taken as zero,
+not the mocap system's own processing, so ``t_received - t_capture`` is the whole mocap leg.
+Mocap measures poses only: each sample's velocity is the positions differentiated over these
+capture times (``differentiated_velocity``).
 
 ``make_pose_source(config, clock)`` is what the mission runner calls: a ``MockPoseSource``
 for ``system: mock``, otherwise a ``MocapPoseSource`` over the configured backend. Once
@@ -146,6 +150,9 @@ class MocapPoseSource(BufferedPoseSource):
         self.frames_received += 1
         if frame.timestamp_s is None:
             t_cap = t_rx
+        elif frame.latency_s is not None:
+            age = frame.latency_s
+            t_cap = self._clock_map.to_local(frame.timestamp_s + age, t_rx) - age
         else:
             t_cap = self._clock_map.to_local(frame.timestamp_s, t_rx)
         for body in frame.bodies:

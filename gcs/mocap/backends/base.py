@@ -38,11 +38,16 @@ class BodyFrame:
 
 @dataclass(frozen=True, slots=True)
 class MocapFrame:
-    """One frame from the server; ``timestamp_s`` is on the server's clock (None if absent)."""
+    """One frame from the server; ``timestamp_s`` is on the server's clock (None if absent).
+
+    ``latency_s``: how old the frame already was when the server sent it (exposure to
+    transmit), when the protocol says so (NatNet's own stamps); None otherwise.
+    """
 
     frame_number: int
     timestamp_s: float | None
     bodies: tuple[BodyFrame, ...]
+    latency_s: float | None = None
 
 
 FrameHandler = Callable[[MocapFrame], None]

@@ -5,6 +5,12 @@ The client is blocking and thread-based: ``connect`` polls for the server-info r
 ``run_blocking`` (thread + timeout) and every frame is handed to the event loop with
 ``call_soon_threadsafe``. Rigid-body names come from the model definitions (``id -> name``);
 frames carry ids. Motive must stream in **unicast** mode. NatNet quaternions are scalar last.
+
+Latency: since NatNet 3.0 each frame carries Motive's camera mid-exposure and transmit stamps
+in ticks of the Motive PC's high-resolution clock, so the frame says how old it was when it
+left. The tick rate is in the server info, which the ``natnet`` client does not decode; it is
+found instead from the frames themselves: ticks advanced per second of frame timestamp, over
+at least ``TICK_RATE_SPAN_S`` (a crystal's ppm make no difference to a latency of ms).
 """
 
 from __future__ import annotations
@@ -24,6 +30,8 @@ from gcs.mocap.backends.base import (
     run_blocking,
 )
 from spacetime.frames import quat_from_xyzw
+
+TICK_RATE_SPAN_S = 0.5  # frame-timestamp span the tick rate is measured over
 
 
 def local_address_towards(host: str, port: int) -> str:
@@ -45,6 +53,8 @@ class NatNetBackend:
         self._client: Any = None
         self._names: dict[int, str] = {}
         self._loop: asyncio.AbstractEventLoop | None = None
+        self._tick_ref: tuple[float, int] | None = None  # (frame timestamp s, exposure ticks)
+        self.ticks_per_s: float | None = None
 
     @property
     def address(self) -> str:
@@ -99,8 +109,24 @@ class NatNetBackend:
             if rotation is None:
                 continue  # not a measurement
             bodies.append(BodyFrame(name, np.asarray(rb.pos, dtype=np.float64), rotation))
-        ts = frame.suffix.timestamp if frame.suffix is not None else None
-        return MocapFrame(int(frame.prefix.frame_number), ts, tuple(bodies))
+        suffix = frame.suffix
+        ts = suffix.timestamp if suffix is not None else None
+        latency = None if suffix is None else self._latency(suffix)
+        return MocapFrame(int(frame.prefix.frame_number), ts, tuple(bodies), latency)
+
+    def _latency(self, suffix: Any) -> float | None:
+        """Exposure to transmit (s) from the frame's own stamps, once the tick rate is known."""
+        exposed, sent = suffix.stamp_camera_mid_exposure, suffix.stamp_transmit
+        if not exposed or not sent or sent < exposed:
+            return None  # before NatNet 3.0, or stamps that mean nothing
+        ts = float(suffix.timestamp)
+        if self._tick_ref is None or ts < self._tick_ref[0]:
+            self._tick_ref = (ts, int(exposed))  # first frame, or Motive restarted
+        elif self.ticks_per_s is None and ts - self._tick_ref[0] >= TICK_RATE_SPAN_S:
+            self.ticks_per_s = (int(exposed) - self._tick_ref[1]) / (ts - self._tick_ref[0])
+        if self.ticks_per_s is None or self.ticks_per_s <= 0:
+            return None
+        return (int(sent) - int(exposed)) / self.ticks_per_s
 
     async def start(self, on_frame: FrameHandler) -> None:
         client = self._client
