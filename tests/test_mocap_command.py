@@ -74,6 +74,23 @@ def test_simulated_server_shows_every_body_fresh(
         assert word in out
 
 
+def test_simulated_motive_shows_every_body_fresh(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    lab = tmp_path / "optitrack.yaml"
+    lab.write_text(
+        "fileversion: 1\nmocap:\n  system: optitrack\n  up_axis: y\n"
+        "  bodies: {alpha: cf1, bravo: cf2}\n",
+        encoding="utf-8",
+    )
+    status = main(["mocap", str(lab), "--simulate", "--duration", "0.6"])
+    out = capsys.readouterr().out
+    assert status == EXIT_OK
+    assert "mocap optitrack 127.0.0.1:" in out  # read through the NatNet client
+    for word in ("cf1", "alpha", "cf2", "bravo", "fresh"):
+        assert word in out
+
+
 def test_mission_with_mocap_section_uses_the_start_positions(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -163,9 +163,12 @@ async def monitor(
     if simulate:
         # CLI glue: with gcs.mission.dry_run*, the only GCS code allowed to import sitl.
         from sitl.mocap_server import QtmServer
+        from sitl.natnet_server import NatNetServer
 
         poses = _start_poses(config, mission)
-        server = QtmServer(
+        # OptiTrack gets a simulated Motive, every other system a simulated QTM
+        kind = NatNetServer if config.system == "optitrack" else QtmServer
+        server = kind(
             lambda: poses,
             list(config.bodies.values()),
             up_axis=config.up_axis,
@@ -175,8 +178,9 @@ async def monitor(
             clock=clock,
         )
         await server.start()
+        system = "optitrack" if kind is NatNetServer else "qualisys"
         config = config.model_copy(
-            update={"system": "qualisys", "host": "127.0.0.1", "port": server.port}
+            update={"system": system, "host": "127.0.0.1", "port": server.port}
         )
     source = make_pose_source(config, clock)
     assert isinstance(source, BufferedPoseSource)
