@@ -304,6 +304,10 @@ class CheckSession:
                 synced[p.vehicle.name] = await measure(
                     link, p.state, self.clock, count=self.policy.timesync_count
                 )
+                # the runner's links (when borrowed) stamp this vehicle's poses in its clock
+                self.manager.vehicle_clocks.measured(
+                    link.url, p.state.sysid, synced[p.vehicle.name]
+                )
             plan = self.context.vehicles[p.vehicle.name]
             info = _info(p, self._wire, version)
             if info.autopilot != AUTOPILOT_IDS[plan.autopilot]:

@@ -144,6 +144,7 @@ async def show_timesync(links: Any, names: list[str], clock: Clock, console: Con
     for name in names:
         v = links.vehicle(name)
         r = await measure(v.link, v.state, clock)
+        links.clock_measured(name, r)  # its poses are stamped in its own clock from now on
         text = r.describe() if r is not None else "no TIMESYNC answer"
         console.print(f"{name}: TIMESYNC {text}", markup=False)
 
@@ -207,7 +208,13 @@ async def monitor(
                 links.vehicle(name).send(msg)
 
             sysids = {n: v.sysid for n, v in mission.vehicles.items()}
-            forwarder = PoseForwarder.from_config(config, source, send, clock, sysids=sysids)
+
+            def stamp(name: str, t_capture: float) -> int:
+                return links.clock_of(name).stamp_usec(t_capture, clock)
+
+            forwarder = PoseForwarder.from_config(
+                config, source, send, clock, sysids=sysids, stamp=stamp
+            )
             forwarder.start()
         where = "" if config.system == "mock" else f" {config.host}:{config.server_port}"
         title = f"mocap {config.system}{where}" + (" (forwarding)" if forward else "")

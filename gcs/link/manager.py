@@ -15,8 +15,9 @@ from gcs.config.signing import SigningKeyError
 from gcs.link.connection import HEARTBEAT_HZ, EventListener, Link, Tap, normalize_url
 from gcs.link.errors import SigningFailed, VehicleNotFound, VehiclesNotFound
 from gcs.link.peers import DEFAULT_GUARD
-from gcs.link.timesync import answer_requests
+from gcs.link.timesync import TimesyncResult, answer_requests
 from gcs.link.vehicle import Vehicle
+from gcs.link.vehicle_clock import VehicleClock, VehicleClocks
 from spacetime.clock import Clock
 
 if TYPE_CHECKING:
@@ -44,6 +45,7 @@ class LinkManager:
         self._taps: list[Tap] = []
         self._listeners: list[EventListener] = []
         self._signing: tuple[SigningKey, int, bool | list[str]] | None = None
+        self.vehicle_clocks = VehicleClocks()
 
     @classmethod
     def from_mission(
@@ -69,6 +71,16 @@ class LinkManager:
         veh = Vehicle(name, link, sysid, autopilot)
         self.vehicles[name] = veh
         return veh
+
+    def clock_of(self, name: str) -> VehicleClock:
+        """``name``'s clock as TIMESYNC showed it (unknown until ``clock_measured``)."""
+        v = self.vehicle(name)
+        return self.vehicle_clocks.get(v.link.url, v.state.sysid)
+
+    def clock_measured(self, name: str, result: TimesyncResult | None) -> None:
+        """From now on stamp ``name``'s poses, and answer its TIMESYNC, on its own clock."""
+        v = self.vehicle(name)
+        self.vehicle_clocks.measured(v.link.url, v.state.sysid, result)
 
     def vehicle(self, name: str) -> Vehicle:
         try:
@@ -146,7 +158,7 @@ class LinkManager:
         self._apply_signing()
         # PX4 fuses forwarded vision at its capture time only once its TIMESYNC with us works
         for link in self.links.values():
-            answer_requests(link, self.clock)
+            answer_requests(link, self.clock, self.vehicle_clocks)
 
     async def close(self) -> None:
         await asyncio.gather(*(link.close() for link in self.links.values()))

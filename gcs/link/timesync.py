@@ -12,7 +12,7 @@ The other direction: PX4 asks the GCS for TIMESYNC about ten times a second (Ard
 then; both recordings in ``/work/shared/golden`` show the requests) and translates a forwarded
 vision pose's ``time_usec`` into its own clock only once those exchanges converge; until then it
 stamps the pose on arrival. ``answer_requests`` answers them on a link, with ``tc1`` on the same
-clock (UNIX wall time) the forwarder stamps poses with.
+clock the forwarder stamps that vehicle's poses with (``gcs.link.vehicle_clock``).
 """
 
 from __future__ import annotations
@@ -20,11 +20,14 @@ from __future__ import annotations
 import statistics
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gcs.link.connection import Link
 from gcs.link.vehicle_state import VehicleState
 from spacetime.clock import Clock
+
+if TYPE_CHECKING:
+    from gcs.link.vehicle_clock import VehicleClocks
 
 
 @dataclass(frozen=True)
@@ -132,12 +135,22 @@ async def measure(
     return estimate(got)
 
 
-def answer_requests(link: Link, clock: Clock) -> Callable[[], None]:
-    """Answer every vehicle's TIMESYNC request on ``link``; returns the function that stops."""
+def answer_requests(
+    link: Link, clock: Clock, clocks: VehicleClocks | None = None
+) -> Callable[[], None]:
+    """Answer every vehicle's TIMESYNC request on ``link``; returns the function that stops.
+
+    ``tc1`` is on the clock the GCS stamps that vehicle's forwarded poses with (its own,
+    once ``clocks`` has it measured; else UNIX time): see ``gcs.link.vehicle_clock``.
+    """
 
     def on_request(state: VehicleState, msg: Any) -> None:
         if msg.tc1 != 0:
             return  # an answer (to ``measure``), not a request
-        link.send(link.mav.timesync_encode(int(clock.wall() * 1e9), msg.ts1), state)
+        if clocks is None:
+            tc1 = int(clock.wall() * 1e9)
+        else:
+            tc1 = clocks.get(link.url, state.sysid).stamp_ns(clock.now(), clock)
+        link.send(link.mav.timesync_encode(tc1, msg.ts1), state)
 
     return link.subscribe("TIMESYNC", on_request)

@@ -10,8 +10,9 @@ Timing: forwarding is driven by new pose samples (no extra timer latency) and li
 vehicle to ``rate_hz`` (a frame is forwarded when at least 80 % of the period has passed,
 so 100 Hz mocap gives an even 50 Hz and jitter does not halve the rate). Stale or frozen
 poses are never forwarded: the autopilot must see the gap and fall back. ``time_usec`` is
-the capture time in UNIX microseconds on the GCS clock (PX4 translates it once TIMESYNC has
-converged, else stamps on arrival and relies on EKF2_EV_DELAY).
+the capture time: by default in UNIX microseconds on the GCS clock; with ``stamp`` (the mission
+runner passes the links' ``gcs.link.vehicle_clock``) in each vehicle's own clock once TIMESYNC
+has measured it.
 The reset counter goes up when a vehicle's pose comes back after being stale, telling the
 EKF to expect a jump. Covariance: diagonal from ``position_std_m`` / ``attitude_std_rad``
 (upper-triangle row-major, 21 floats); unknown velocity is NaN with NaN covariance.
@@ -81,6 +82,7 @@ class PoseForwarder:
         attitude_std_rad: float = 0.02,
         origin: Origin | None = None,
         sysids: Mapping[str, int] | None = None,
+        stamp: Callable[[str, float], int] | None = None,
     ) -> None:
         if not 0 < rate_hz <= 100:
             raise ValueError(f"rate_hz: must be in (0, 100], got {rate_hz!r}")
@@ -95,6 +97,7 @@ class PoseForwarder:
         self._cov = covariance_21(position_std_m, attitude_std_rad)
         self._origin = origin
         self._sysids = dict(sysids or {})
+        self._stamp = stamp
         self._state = {v: _VehicleState() for v in source.vehicles}
         self._unregister: Callable[[], None] | None = None
 
@@ -106,6 +109,7 @@ class PoseForwarder:
         send: Sender,
         clock: Clock,
         sysids: Mapping[str, int] | None = None,
+        stamp: Callable[[str, float], int] | None = None,
     ) -> PoseForwarder:
         return cls(
             source,
@@ -118,6 +122,7 @@ class PoseForwarder:
             attitude_std_rad=config.attitude_std_rad,
             origin=config.origin,
             sysids=sysids,
+            stamp=stamp,
         )
 
     # --- lifecycle ----------------------------------------------------------------------
@@ -171,7 +176,7 @@ class PoseForwarder:
         if st.was_stale and st.ever_sent:
             st.reset_counter = (st.reset_counter + 1) % 256
         st.was_stale = False
-        msg = self.build(sample, st.reset_counter)
+        msg = self.build(sample, st.reset_counter, vehicle)
         st.last_sent, st.last_frame, st.ever_sent = now, sample.frame_number, True
         if self._deliver(vehicle, msg):
             st.sent += 1
@@ -186,14 +191,18 @@ class PoseForwarder:
             return False
         return True
 
-    def capture_usec(self, sample: PoseSample) -> int:
-        """The sample's capture time as UNIX microseconds on the GCS clock."""
+    def capture_usec(self, sample: PoseSample, vehicle: str | None = None) -> int:
+        """The sample's capture time for ``vehicle``: ``stamp``'s, else UNIX microseconds."""
+        if self._stamp is not None and vehicle is not None:
+            return self._stamp(vehicle, sample.t_capture)
         return round((self._clock.wall() - (self._clock.now() - sample.t_capture)) * 1e6)
 
-    def build(self, sample: PoseSample, reset_counter: int = 0) -> mavlink.MAVLink_message:
-        """The MAVLink message carrying ``sample`` (no I/O)."""
+    def build(
+        self, sample: PoseSample, reset_counter: int = 0, vehicle: str | None = None
+    ) -> mavlink.MAVLink_message:
+        """The MAVLink message carrying ``sample`` to ``vehicle`` (no I/O)."""
         x, y, z = (float(v) for v in sample.position_ned)
-        usec = self.capture_usec(sample)
+        usec = self.capture_usec(sample, vehicle)
         q = sample.quaternion_wxyz
         if self.kind == "vision_position_estimate":
             roll, pitch, yaw = (math.nan,) * 3 if q is None else quat_to_euler_rpy(q)
