@@ -62,13 +62,8 @@ def test_the_guides_rule_tables_are_the_rule_tables() -> None:
 
 def test_every_reference_a_rule_table_names_is_explained() -> None:
     text = GUIDE.read_text(encoding="utf-8")
-    refs = {
-        v.name
-        for rules in rules_doc.SECTIONS.values()
-        for r in rules
-        for v in (*r.values, r.lo, r.hi, r.fix)
-        if isinstance(v, Ref)
-    }
-    legend = text.split("<!-- rules:", 1)[0]  # named before the first table
-    missing = sorted(n for n in refs if f"`{n}`" not in legend)
-    assert not missing, f"the guide does not explain {missing}"
+    for name, rules in rules_doc.SECTIONS.items():
+        refs = {v.name for r in rules for v in (*r.values, r.lo, r.hi, r.fix) if isinstance(v, Ref)}
+        legend = text.split(rules_doc.markers(name)[0], 1)[0]  # named before its table
+        missing = sorted(n for n in refs if f"`{n}`" not in legend)
+        assert not missing, f"the guide does not explain {missing} before its {name} table"

@@ -40,6 +40,10 @@ REFS = {
     "batt_volt_max": 16.0,
     "pack_capacity_mah": 5000.0,
     "pack_cells": 4.0,
+    # the vision delay gcs check measured: 20 ms needed, accepted within 15-25 ms
+    "ev_delay_ms": 20.0,
+    "ev_delay_lo_ms": 15.0,
+    "ev_delay_hi_ms": 25.0,
 }
 KINDS = list(itertools.product(("mocap", "gps"), ("indoor", "outdoor"), (False, True)))
 
@@ -299,6 +303,16 @@ SPEC: list[tuple[Autopilot, str, float, dict[str, str | None]]] = [
     ("ardupilot", "BATT_LOW_MAH", 600, {"*": OK}),
     ("ardupilot", "BATT_LOW_MAH", 2000, {"*": OK}),
     ("ardupilot", "BATT_LOW_MAH", 2010, {"*": WARN}),
+    # vision delay against the measured pipeline (warn only: the EKF copes, less well)
+    ("px4", "EKF2_EV_DELAY", 0.0, {"mocap": WARN, "gps": None}),
+    ("px4", "EKF2_EV_DELAY", 14.9, {"mocap": WARN, "gps": None}),
+    ("px4", "EKF2_EV_DELAY", 15.0, {"mocap": OK, "gps": None}),
+    ("px4", "EKF2_EV_DELAY", 25.0, {"mocap": OK, "gps": None}),
+    ("px4", "EKF2_EV_DELAY", 25.1, {"mocap": WARN, "gps": None}),
+    ("ardupilot", "VISO_DELAY_MS", 10, {"mocap": WARN, "gps": None}),
+    ("ardupilot", "VISO_DELAY_MS", 15, {"mocap": OK, "gps": None}),
+    ("ardupilot", "VISO_DELAY_MS", 25, {"mocap": OK, "gps": None}),
+    ("ardupilot", "VISO_DELAY_MS", 26, {"mocap": WARN, "gps": None}),
     ("ardupilot", "SYSID_THISMAV", SYSID, {"*": OK}),
     ("ardupilot", "SYSID_THISMAV", SYSID + 1, {"*": FAIL}),
 ]
@@ -365,6 +379,8 @@ def test_the_spec_names_every_parameter_of_the_table() -> None:
         ("ardupilot", "BATT_FS_LOW_ACT", 2, 1),
         ("ardupilot", "BATT_CRT_VOLT", 0, 14.0),
         ("ardupilot", "BATT_LOW_VOLT", 10.5, 14.4),
+        ("px4", "EKF2_EV_DELAY", 0, 20),
+        ("ardupilot", "VISO_DELAY_MS", 10, 20),
     ],
 )
 def test_the_fix_written_for_an_indoor_mocap_mission(

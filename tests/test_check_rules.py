@@ -21,6 +21,7 @@ from gcs.check.model import MissionContext, VehicleInfo, VehiclePlan
 from gcs.check.names import decode_version, encode_version, firmware_string
 from gcs.check.report import CheckReport, VehicleReport, audit_passes, exit_status
 from gcs.check.rules import RULES, Autopilot, Ref, Rule, parameter_names, resolve, rules_for
+from gcs.check.vision_delay import PipelineLatency
 from gcs.config.mission import load_mission
 from sitl.params import ARDUPILOT_PARAMS, PX4_PARAMS, ParamSpec
 
@@ -37,6 +38,8 @@ REFS = {
 }
 _M = load_mission(MISSION)
 REFS.update(battery_refs(_M, _M.vehicles["alpha"]))  # the indoor mission's pack and flight
+# a measured vision pipeline: 18 ms of mocap, 4 ms of a link too slow for PX4's TIMESYNC
+REFS.update(PipelineLatency(0.018, 0.004, 0.020).refs("ardupilot"))
 
 values = st.one_of(
     st.integers(min_value=-5, max_value=300).map(float),

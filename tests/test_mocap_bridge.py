@@ -1,4 +1,4 @@
-"""Simulator -> simulated QTM -> GCS pose source, keyed by vehicle name, on a sped-up clock."""
+"""Simulator -> simulated Motive or QTM -> GCS pose source, by vehicle name, on a sped-up clock."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import asyncio
 import math
 
 import numpy as np
+import pytest
 
 from gcs.config.mocap import MocapConfig
 from gcs.mission.dry_run_mocap import serve_mission_mocap
@@ -13,7 +14,11 @@ from gcs.mocap.source import make_pose_source
 from spacetime.clock import ScaledClock
 
 
-def test_dry_run_path_with_sim_clock_and_dropout() -> None:
+@pytest.mark.parametrize(
+    ("system", "served"),
+    [("optitrack", "optitrack"), ("qualisys", "qualisys"), ("vicon", "qualisys")],
+)
+def test_dry_run_path_with_sim_clock_and_dropout(system: str, served: str) -> None:
     clock = ScaledClock(4.0)
     hidden: set[str] = set()
 
@@ -26,14 +31,14 @@ def test_dry_run_path_with_sim_clock_and_dropout() -> None:
 
     async def run() -> None:
         mission_mocap = MocapConfig(
-            system="optitrack",  # whatever the lab uses, the dry run serves QTM
+            system=system,  # OptiTrack gets a simulated Motive; anything else a simulated QTM
             bodies={"alpha": "cf1", "bravo": "cf2"},
             up_axis="y",
         )
         server, cfg = await serve_mission_mocap(
             mission_mocap, true_poses, clock, visible=lambda v: v not in hidden
         )
-        assert (cfg.system, cfg.host, cfg.port) == ("qualisys", "127.0.0.1", server.port)
+        assert (cfg.system, cfg.host, cfg.port) == (served, "127.0.0.1", server.port)
         # Sped up 4x: 30 simulation-Hz (PX4's fusion floor), 120 frames per wall second.
         assert server.rate_hz == 30.0
         source = make_pose_source(cfg, clock)

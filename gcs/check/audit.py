@@ -14,7 +14,7 @@ from dataclasses import replace
 
 from gcs.check.enums import defined, undefined
 from gcs.check.model import RANK, MissionContext, VehicleInfo, Verdict
-from gcs.check.rules import Autopilot, Rule, resolve, rules_for
+from gcs.check.rules import MEASURED_REFS, Autopilot, Rule, resolve, rule_refs, rules_for
 
 _EPS = 1e-6  # PARAM_VALUE carries float32: 0.3 reads back as 0.30000001
 
@@ -204,6 +204,8 @@ def evaluate(
     refs = {"sysid": float(plan.sysid), **plan.refs}
     groups: dict[str, list[Rule]] = {}
     for r in applicable(rules, plan.autopilot, mission_context):
+        if any(n in MEASURED_REFS and n not in refs for n in rule_refs(r)):
+            continue  # a measured value (the vision delay) this check did not measure
         groups.setdefault(r.param, []).append(r)
     out: list[Verdict] = []
     for param, group in groups.items():

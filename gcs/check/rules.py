@@ -203,6 +203,13 @@ BATT_CRT_V = Ref("batt_crt_volt")
 BATT_V_MIN = Ref("batt_volt_min")
 BATT_V_MAX = Ref("batt_volt_max")
 
+# measured by ``gcs check`` (``gcs.check.vision_delay``), not taken from the mission file: a rule
+# naming one is not applied to a vehicle it could not measure
+EV_DELAY = Ref("ev_delay_ms")  # the delay the autopilot should assume
+EV_DELAY_LO = Ref("ev_delay_lo_ms")
+EV_DELAY_HI = Ref("ev_delay_hi_ms")
+MEASURED_REFS = frozenset({EV_DELAY.name, EV_DELAY_LO.name, EV_DELAY_HI.name})
+
 _RTL_INDOORS = (
     "climbs to the return altitude (tens of metres by default): indoors that is the ceiling"
 )
@@ -1026,7 +1033,44 @@ ARDUPILOT_BATTERY_RULES: tuple[Rule, ...] = (
     ),
 )
 
-RULES: tuple[Rule, ...] = PX4_RULES + PX4_BATTERY_RULES + ARDUPILOT_RULES + ARDUPILOT_BATTERY_RULES
+# -- the vision delay: what the autopilot assumes against the measured pipeline latency -------
+VISION_DELAY_RULES: tuple[Rule, ...] = (
+    Rule(
+        "px4",
+        "EKF2_EV_DELAY",
+        "range",
+        "warn",
+        "mocap mission: EKF2 fuses each pose this long before its time stamp (ms, default 0); "
+        "with TIMESYNC under 10 ms the stamp is the capture time and nothing is left to add, "
+        "over a slower link PX4 stamps on arrival and it must be the whole measured pipeline",
+        lo=EV_DELAY_LO,
+        hi=EV_DELAY_HI,
+        fix=EV_DELAY,
+        applies="mocap",
+    ),
+    Rule(
+        "ardupilot",
+        "VISO_DELAY_MS",
+        "range",
+        "warn",
+        "mocap mission: EKF3 takes a pose as this old on arrival (ms, default 10); ArduPilot "
+        "keeps only the jitter of the pose's stamp, so it must be the whole measured pipeline "
+        "(mocap + link)",
+        lo=EV_DELAY_LO,
+        hi=EV_DELAY_HI,
+        fix=EV_DELAY,
+        applies="mocap",
+    ),
+)
+
+RULES: tuple[Rule, ...] = (
+    PX4_RULES + PX4_BATTERY_RULES + ARDUPILOT_RULES + ARDUPILOT_BATTERY_RULES + VISION_DELAY_RULES
+)
+
+
+def rule_refs(rule: Rule) -> set[str]:
+    """The reference names a rule's values, bounds and fix use."""
+    return {v.name for v in (*rule.values, rule.lo, rule.hi, rule.fix) if isinstance(v, Ref)}
 
 
 def rules_for(autopilot: Autopilot, rules: tuple[Rule, ...] = RULES) -> tuple[Rule, ...]:

@@ -20,6 +20,7 @@ from gcs.check.rules import (
     ARDUPILOT_RULES,
     PX4_BATTERY_RULES,
     PX4_RULES,
+    VISION_DELAY_RULES,
     Ref,
     Rule,
     Value,
@@ -35,6 +36,7 @@ SECTIONS: Mapping[str, tuple[Rule, ...]] = {
     "ardupilot-battery": ARDUPILOT_BATTERY_RULES,
     "px4-rc": _with_pilot(PX4_RULES),
     "ardupilot-rc": _with_pilot(ARDUPILOT_RULES),
+    "vision-delay": VISION_DELAY_RULES,
 }
 
 

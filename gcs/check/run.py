@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -26,6 +27,13 @@ from gcs.check.identity import AUTOPILOT_IDS, ROW_PARAMS, identity_checks, swarm
 from gcs.check.model import MissionContext, VehicleInfo, Verdict
 from gcs.check.report import CheckReport, VehicleReport
 from gcs.check.rules import RULES, Rule, rules_for
+from gcs.check.vision_delay import (
+    PipelineLatency,
+    combine,
+    latency_row,
+    measure_mocap_leg,
+    sample_mocap_leg,
+)
 from gcs.config.mission import MissionConfig
 from gcs.link import (
     CommandDenied,
@@ -43,6 +51,7 @@ from gcs.link import (
 from gcs.link.connection import Link
 from gcs.link.timesync import TimesyncResult, measure
 from gcs.link.waiting import wait_until
+from gcs.pose.source import PoseSource
 from spacetime.clock import Clock
 
 _mav = mavutil.mavlink
@@ -59,6 +68,10 @@ class CheckPolicy:
     """A write needs a HEARTBEAT at most this old, to know the vehicle is disarmed."""
     timesync_count: int = 10
     """TIMESYNC exchanges per vehicle (the shortest round trip is kept; 0 = none)."""
+    mocap_sample_s: float = 1.0
+    """How long a mocap mission's poses are sampled for the vision delay (0 = not at all)."""
+    mocap_connect_s: float = 3.0
+    """Give up reaching the mission's mocap server after this long (the check's own)."""
 
 
 DEFAULT_CHECK_POLICY = CheckPolicy()
@@ -249,8 +262,10 @@ class CheckSession:
         context: MissionContext | None = None,
         rules: Sequence[Rule] = RULES,
         policy: CheckPolicy = DEFAULT_CHECK_POLICY,
+        pose_source: PoseSource | None = None,
     ) -> None:
         self.mission = mission
+        self.pose_source = pose_source  # a started mocap source (the flight's) to sample
         self.clock = clock
         self.context = context or mission_context(mission)
         self.rules = tuple(rules)
@@ -294,6 +309,7 @@ class CheckSession:
         )
 
         synced: dict[str, TimesyncResult | None] = {}
+        mocap = asyncio.create_task(self._mocap_leg(), name="check-mocap-leg")
 
         async def audit(p: _Probe) -> tuple[VehicleInfo, dict[str, float]]:
             if p.state is None:
@@ -316,7 +332,11 @@ class CheckSession:
             params = await _read_params(link, p.state, rules, p.vehicle.name, self.policy, progress)
             return info, params
 
-        results = await asyncio.gather(*(audit(p) for p in probes.values()))
+        try:
+            results = await asyncio.gather(*(audit(p) for p in probes.values()))
+        finally:
+            legs, no_legs = await mocap
+        latencies = combine(legs, synced)
         infos = {name: r[0] for name, r in zip(probes, results, strict=True)}
         self._states = {n: p.state for n, p in probes.items() if p.state is not None}
         swarm = swarm_checks(infos, self.context)
@@ -342,9 +362,36 @@ class CheckSession:
                     )
                 )
             elif info.reachable:
-                rows += evaluate(self.rules, params, info, self.context)
+                lat = latencies.get(name)
+                if self.context.pose_source == "mocap":
+                    why = no_legs if name not in legs else "no TIMESYNC answer"
+                    plan = self.context.vehicles[name]
+                    rows.append(latency_row(name, plan.autopilot, lat, why or "no pose"))
+                rows += evaluate(self.rules, params, info, self._with_latency(name, lat))
             vehicles[name] = VehicleReport(name, info, params, tuple(rows))
         return CheckReport(self.context, vehicles)
+
+    async def _mocap_leg(self) -> tuple[dict[str, float], str]:
+        """Each vehicle's mocap leg of the vision delay, or why there is none."""
+        if self.context.pose_source != "mocap" or self.policy.mocap_sample_s <= 0:
+            return {}, "not sampled"
+        if self.pose_source is not None:
+            legs = await sample_mocap_leg(self.pose_source, self.clock, self.policy.mocap_sample_s)
+            return legs, "" if legs else "no pose from the flight's pose source"
+        mocap = getattr(self.mission, "mocap", None)
+        if mocap is None:
+            return {}, "the mission has no mocap section to sample"
+        return await measure_mocap_leg(
+            mocap, self.clock, self.policy.mocap_sample_s, self.policy.mocap_connect_s
+        )
+
+    def _with_latency(self, name: str, lat: PipelineLatency | None) -> MissionContext:
+        """The context with ``name``'s measured vision-delay numbers among its references."""
+        if lat is None:
+            return self.context
+        plan = self.context.vehicles[name]
+        plan = dataclasses.replace(plan, refs={**plan.refs, **lat.refs(plan.autopilot)})
+        return dataclasses.replace(self.context, vehicles={**self.context.vehicles, name: plan})
 
     def state_of(self, vehicle: str) -> tuple[Link, VehicleState] | None:
         """The link and state that answered for ``vehicle`` in the last check."""
@@ -362,9 +409,12 @@ async def run_check(
     context: MissionContext | None = None,
     policy: CheckPolicy = DEFAULT_CHECK_POLICY,
     progress: ParamProgress | None = None,
+    pose_source: PoseSource | None = None,
 ) -> CheckReport:
     """Audit every vehicle of ``mission`` once (the preflight entry point)."""
-    async with CheckSession(mission, clock, manager=manager, context=context, policy=policy) as s:
+    async with CheckSession(
+        mission, clock, manager=manager, context=context, policy=policy, pose_source=pose_source
+    ) as s:
         return await s.check(progress)
 
 

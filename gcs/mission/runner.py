@@ -493,7 +493,10 @@ class MissionRunner:
     async def _audit(self) -> list[CheckFailure]:
         """The autopilot parameter audit (``gcs check``) over this flight's own links."""
         assert self.manager is not None
-        report = await run_check(self.mission, self.clock, manager=self.manager)
+        # the flight's own pose source gives the mocap leg of the vision delay
+        report = await run_check(
+            self.mission, self.clock, manager=self.manager, pose_source=self.poses
+        )
         if self._folder is not None:
             (self._folder.path / "check.json").write_text(
                 json.dumps(report.to_json(), indent=2, default=str) + "\n"

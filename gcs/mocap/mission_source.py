@@ -3,7 +3,8 @@
 ``mocap_pose_source(config, mission, forward=True)`` returns the factory the runner takes
 (``Callable[[LinkManager, Clock], PoseSource]``). The source it builds connects to the mocap
 server on ``start`` and, when forwarding, measures each tracked vehicle's clock with TIMESYNC
-(``gcs.link.vehicle_clock``: from then on its poses are stamped in its own clock) and sends
+once it is heard, in the background (``gcs.link.vehicle_clock``: from then on its poses are
+stamped in its own clock; until then in UNIX time) and sends
 each vehicle its own pose over the runner's links (after checking that no two tracked vehicles
 share a link); ``stop`` undoes both. For a dry run, pass the config returned by
 ``gcs.mission.dry_run_mocap.serve_mission_mocap``.
@@ -12,11 +13,13 @@ share a link); ``stop`` undoes both. For a dry run, pass the config returned by
 from __future__ import annotations
 
 import asyncio
-from collections.abc import Awaitable, Callable
+import contextlib
+from collections.abc import Callable, Coroutine
 from typing import TYPE_CHECKING, Any
 
 from gcs.config.mocap import MocapConfig
 from gcs.link.timesync import measure
+from gcs.link.waiting import wait_until
 from gcs.mocap.forward import PoseForwarder, check_forwarding_links
 from gcs.mocap.source import make_pose_source
 from gcs.pose.source import BufferedPoseSource, PoseSource
@@ -33,21 +36,27 @@ class ForwardingPoseSource(BufferedPoseSource):
         self,
         source: BufferedPoseSource,
         forwarder: PoseForwarder | None,
-        sync: Callable[[], Awaitable[None]] | None = None,
+        sync: Callable[[], Coroutine[Any, Any, None]] | None = None,
     ) -> None:
         super().__init__(source.buffer)
         self.source = source
         self.forwarder = forwarder
         self._sync = sync
+        self._sync_task: asyncio.Task[None] | None = None
 
     async def start(self) -> None:
         await self.source.start()
         if self.forwarder is not None:
-            if self._sync is not None:
-                await self._sync()
             self.forwarder.start()
+            if self._sync is not None:  # in the background: the vehicles may not be heard yet
+                self._sync_task = asyncio.create_task(self._sync(), name="mocap-timesync")
 
     async def stop(self) -> None:
+        task, self._sync_task = self._sync_task, None
+        if task is not None:
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
         if self.forwarder is not None:
             self.forwarder.stop()
         await self.source.stop()
@@ -86,7 +95,15 @@ def mocap_pose_source(
     return make
 
 
-async def measure_clock(manager: LinkManager, name: str, clock: Clock) -> None:
-    """TIMESYNC with ``name``; its poses are stamped in its own clock when it answered."""
+HEARD_WITHIN_S = 60.0  # how long the background TIMESYNC waits for a vehicle to be heard
+
+
+async def measure_clock(
+    manager: LinkManager, name: str, clock: Clock, heard_within_s: float = HEARD_WITHIN_S
+) -> None:
+    """TIMESYNC with ``name`` once it is heard; from then on its poses are stamped in its own
+    clock (when it answered: else they stay in UNIX time)."""
     v = manager.vehicle(name)
+    if not await wait_until(clock, lambda: v.state.heartbeat is not None, heard_within_s):
+        return
     manager.clock_measured(name, await measure(v.link, v.state, clock))

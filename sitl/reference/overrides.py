@@ -22,7 +22,15 @@ class Override:
 
 
 PX4: tuple[Override, ...] = ()
-ARDUPILOT: tuple[Override, ...] = ()
+ARDUPILOT: tuple[Override, ...] = (
+    Override(
+        "VISO_DELAY_MS",
+        10,
+        4,  # MAV_PARAM_TYPE_INT16, AP_VisualOdom's
+        "recorded with VISO_TYPE 0, where ArduPilot hides the VISO_ group; a mocap mission sets "
+        "VISO_TYPE and then the firmware serves it (default 10 ms), which gcs check audits",
+    ),
+)
 
 OVERRIDES: dict[str, tuple[Override, ...]] = {"px4": PX4, "ardupilot": ARDUPILOT}
 
