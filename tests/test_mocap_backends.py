@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+from pathlib import Path
 import socket
 import time
 from types import SimpleNamespace
@@ -114,3 +115,7 @@ def test_an_optitrack_server_that_never_answers_is_named_once() -> None:
     text = asyncio.run(body())
     assert text.count(f"127.0.0.1:{port}") == 1, text
     assert "NatNet" in text
+    # the operator's guide quotes this message, at the default 5 s, in its OptiTrack walk-through
+    guide = (Path(__file__).resolve().parents[1] / "docs" / "operator-guide.md").read_text()
+    quoted = text.replace(f"127.0.0.1:{port}", "HOST:1510").replace("0.5 s", "5 s")
+    assert quoted in " ".join(guide.split()), quoted

@@ -25,7 +25,10 @@ def test_every_sitl_port_is_taken_while_the_suite_runs() -> None:
     assert free == [], f"not held: {free}"
 
 
-@pytest.mark.parametrize("base", ["indoor-px4.yaml", "indoor-ardupilot.yaml", "indoor-mocap.yaml"])
+@pytest.mark.parametrize(
+    "base",
+    ["indoor-px4.yaml", "indoor-ardupilot.yaml", "indoor-mocap.yaml", "indoor-optitrack.yaml"],
+)
 def test_a_test_mission_binds_no_sitl_port(tmp_path: Path, base: str) -> None:
     """The missions the flight tests fly open their simulated vehicles beside real SITL."""
     mission = load_mission(mission_variant(tmp_path, base))
