@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import asyncio
-from pathlib import Path
 import socket
 import time
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
