@@ -31,11 +31,11 @@ from gcs.check.vision_delay import (
     TOLERANCE_MS,
     PipelineLatency,
 )
-from gcs.clock import ScaledClock
 from gcs.config.mission import load_mission
 from gcs.link import ParamPolicy
-from sitl.mocap_bridge import fleet_feed
+from gcs.mission.dry_run_mocap import fleet_feed
 from sitl.natnet_server import NatNetServer
+from spacetime.clock import ScaledClock
 from tests.test_check_sitl import _fleet, _mission
 
 seconds = st.floats(min_value=0.0, max_value=0.5)

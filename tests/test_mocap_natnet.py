@@ -28,10 +28,8 @@ from natnet.version import Version
 from natnetsdk import DataDescriptions as SdkDescriptions
 from natnetsdk.NatNetClient import NatNetClient as SdkClient
 
-from gcs.clock import ManualClock, RealClock
+from gcs.config.mocap import MocapConfig
 from gcs.mocap.backends.natnet import NatNetBackend
-from gcs.mocap.config import MocapConfig
-from gcs.mocap.frames import FrameConverter, matrix_to_quat
 from gcs.mocap.source import MocapPoseSource
 from sitl.natnet_server import (
     APP_NAME,
@@ -48,6 +46,8 @@ from sitl.natnet_server import (
     NatNetServer,
     packet,
 )
+from spacetime.clock import ManualClock, RealClock
+from spacetime.frames import FrameConverter, matrix_to_quat
 from tests.flight_helpers import dry_run_on_a_busy_machine, mission_variant
 from tests.test_mission_flight import assert_all_down, quiet
 

@@ -40,11 +40,11 @@ from dataclasses import dataclass
 
 from gcs.check.model import Verdict
 from gcs.check.rules import EV_DELAY, EV_DELAY_HI, EV_DELAY_LO
-from gcs.clock import Clock
+from gcs.config.mocap import MocapConfig
 from gcs.link.timesync import TimesyncResult
 from gcs.mocap.backends import MocapConnectError
-from gcs.mocap.config import MocapConfig
 from gcs.pose.source import PoseSample, PoseSource
+from spacetime.clock import Clock
 
 TOLERANCE_MS = 5.0  # the smallest accepted difference; below it a pose moves < 5 mm at 1 m/s
 TOLERANCE_FRACTION = 0.25

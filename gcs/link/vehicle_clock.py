@@ -24,8 +24,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from gcs.clock import Clock
 from gcs.link.timesync import TimesyncResult
+from spacetime.clock import Clock
 
 
 @dataclass
