@@ -64,6 +64,34 @@ def test_natnet_frames_use_model_names_scalar_last_quaternions_and_skip_untracke
     )
 
 
+def test_natnet_frame_ages_come_from_motives_stamps_once_the_tick_rate_is_known() -> None:
+    backend = NatNetBackend("127.0.0.1", 1510)
+    rate = 3_000_000.0  # not the usual 10 MHz: it is found, not assumed
+
+    def frame(ts: float, age_s: float) -> SimpleNamespace:
+        exposed = round((100.0 + ts) * rate)
+        suffix = SimpleNamespace(
+            timestamp=ts,
+            stamp_camera_mid_exposure=exposed,
+            stamp_transmit=exposed + round(age_s * rate),
+        )
+        return SimpleNamespace(
+            prefix=SimpleNamespace(frame_number=1), suffix=suffix, rigid_bodies=[]
+        )
+
+    assert backend.frame_from_data(frame(1.0, 0.004)).latency_s is None  # one frame: no rate yet
+    assert backend.frame_from_data(frame(1.3, 0.004)).latency_s is None  # 0.3 s: not yet
+    assert backend.frame_from_data(frame(1.6, 0.007)).latency_s == pytest.approx(0.007, abs=1e-6)
+    assert backend.ticks_per_s == pytest.approx(rate, rel=1e-6)
+    # a pre-3.0 suffix has no stamps: no age, and nothing breaks
+    old = SimpleNamespace(
+        prefix=SimpleNamespace(frame_number=2),
+        suffix=SimpleNamespace(timestamp=2.0),
+        rigid_bodies=[],
+    )
+    assert backend.frame_from_data(old).latency_s is None
+
+
 def test_libmotioncapture_frames_are_scalar_first() -> None:
     frame = frame_from_bodies(3, [("cf1", (1.0, 2.0, 3.0), (0.0, 1.0, 0.0, 0.0))])
     (body,) = frame.bodies

@@ -116,7 +116,9 @@ class NatNetBackend:
 
     def _latency(self, suffix: Any) -> float | None:
         """Exposure to transmit (s) from the frame's own stamps, once the tick rate is known."""
-        exposed, sent = suffix.stamp_camera_mid_exposure, suffix.stamp_transmit
+        # None before NatNet 3.0 (the client leaves them out of older suffixes)
+        exposed = getattr(suffix, "stamp_camera_mid_exposure", None)
+        sent = getattr(suffix, "stamp_transmit", None)
         if not exposed or not sent or sent < exposed:
             return None  # before NatNet 3.0, or stamps that mean nothing
         ts = float(suffix.timestamp)
