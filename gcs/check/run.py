@@ -321,9 +321,9 @@ class CheckSession:
                     link, p.state, self.clock, count=self.policy.timesync_count
                 )
                 # the runner's links (when borrowed) stamp this vehicle's poses in its clock
-                self.manager.vehicle_clocks.measured(
-                    link.url, p.state.sysid, synced[p.vehicle.name]
-                )
+                ts = synced[p.vehicle.name]
+                offset = None if ts is None else ts.offset_ns
+                self.manager.vehicle_clocks.measured(link.url, p.state.sysid, offset)
             plan = self.context.vehicles[p.vehicle.name]
             info = _info(p, self._wire, version)
             if info.autopilot != AUTOPILOT_IDS[plan.autopilot]:

@@ -80,7 +80,8 @@ class LinkManager:
     def clock_measured(self, name: str, result: TimesyncResult | None) -> None:
         """From now on stamp ``name``'s poses, and answer its TIMESYNC, on its own clock."""
         v = self.vehicle(name)
-        self.vehicle_clocks.measured(v.link.url, v.state.sysid, result)
+        offset = None if result is None else result.offset_ns
+        self.vehicle_clocks.measured(v.link.url, v.state.sysid, offset)
 
     def vehicle(self, name: str) -> Vehicle:
         try:

@@ -24,7 +24,6 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from gcs.link.timesync import TimesyncResult
 from spacetime.clock import Clock
 
 
@@ -32,17 +31,17 @@ from spacetime.clock import Clock
 class VehicleClock:
     """One vehicle's clock: unknown (stamps in UNIX time) or measured by TIMESYNC."""
 
-    measured: TimesyncResult | None = None
+    offset_ns: float | None = None  # vehicle clock minus ``clock.now()``, ns (TimesyncResult's)
 
     @property
     def known(self) -> bool:
-        return self.measured is not None
+        return self.offset_ns is not None
 
     def stamp_ns(self, t_local_s: float, clock: Clock) -> int:
         """A time on ``clock`` (``clock.now()`` seconds) as the stamp this vehicle gets, ns."""
-        if self.measured is None:
+        if self.offset_ns is None:
             return round((clock.wall() - (clock.now() - t_local_s)) * 1e9)
-        return self.measured.vehicle_time_ns(t_local_s * 1e9)
+        return round(t_local_s * 1e9 + self.offset_ns)
 
     def stamp_usec(self, t_local_s: float, clock: Clock) -> int:
         return self.stamp_ns(t_local_s, clock) // 1000
@@ -58,10 +57,11 @@ class VehicleClocks:
         """The vehicle's clock (an unknown one, kept, when it was never measured)."""
         return self._clocks.setdefault((url, sysid), VehicleClock())
 
-    def measured(self, url: str, sysid: int, result: TimesyncResult | None) -> None:
-        """Record a measurement; None (no answer) keeps what was known before."""
-        if result is not None:
-            self.get(url, sysid).measured = result
+    def measured(self, url: str, sysid: int, offset_ns: float | None) -> None:
+        """Record a measured offset (``TimesyncResult.offset_ns``); None (no answer) keeps what
+        was known before."""
+        if offset_ns is not None:
+            self.get(url, sysid).offset_ns = offset_ns
 
     def __iter__(self) -> Iterator[tuple[tuple[str, int], VehicleClock]]:
         return iter(self._clocks.items())
