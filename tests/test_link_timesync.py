@@ -152,7 +152,9 @@ def test_forwarded_stamps_and_timesync_answers_are_in_each_vehicles_own_clock(
                 stamp=lambda n, t: m.clock_of(n).stamp_usec(t, clock),
             )
             t_capture = clock.now() - 0.040
-            sample = PoseSample(np.zeros(3), None, t_capture, clock.now(), 1)
+            sample = PoseSample(
+                np.zeros(3), None, t_capture, clock.now(), 1, velocity_ned_m_s=np.zeros(3)
+            )
             stamps = {n: (t_capture, int(fwd.build(sample, 0, n).time_usec)) for n in names}
             sampled_at = clock.now()
             await clock.sleep(1.0)  # the simulated PX4s ask ten times a second
