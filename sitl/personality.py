@@ -55,6 +55,15 @@ class Failsafe(enum.Enum):
     STOP = "stop"  # stay in mode, drop the velocity target (ArduPilot GUIDED timeout)
 
 
+class BatteryLevel(enum.IntEnum):
+    """How empty the pack is, as the firmware grades it (each level acts at most once)."""
+
+    NONE = 0
+    LOW = 1
+    CRITICAL = 2
+    EMERGENCY = 3
+
+
 class Personality(ABC):
     """The firmware rules one simulated vehicle follows."""
 
@@ -152,10 +161,14 @@ class Personality(ABC):
         """Seconds of lost RC before the action, and the action, in ``mode``."""
 
     @abstractmethod
-    def battery_low(self, fraction: float, voltage: float, params: dict[str, float]) -> bool: ...
+    def battery_level(
+        self, fraction: float, voltage: float, consumed_mah: float, params: dict[str, float]
+    ) -> BatteryLevel:
+        """The level the firmware's battery monitor reports for this charge."""
 
     @abstractmethod
-    def battery_failsafe(self, params: dict[str, float]) -> Failsafe: ...
+    def battery_action(self, level: BatteryLevel, params: dict[str, float]) -> Failsafe:
+        """What the firmware does on reaching ``level`` (NONE: a warning only)."""
 
     @abstractmethod
     def takeoff_allowed(self, armed: bool, mode: Mode) -> bool: ...

@@ -10,7 +10,7 @@ import math
 from pymavlink import mavutil
 
 from sitl.params import ARDUPILOT_PARAMS
-from sitl.personality import Behaviour, Failsafe, Mode, Personality
+from sitl.personality import BatteryLevel, Behaviour, Failsafe, Mode, Personality
 from sitl.transport import PeerPolicy
 
 _M = mavutil.mavlink
@@ -45,9 +45,10 @@ MODES = (
 _BY_NUMBER = {m.custom_mode: m for m in MODES}
 _BY_NAME = {m.name: m for m in MODES}
 
-# BATT_FS_CRT_ACT / FS_EKF_ACTION values.
+# BATT_FS_LOW_ACT / BATT_FS_CRT_ACT / FS_EKF_ACTION values (SmartRTL is flown as RTL here;
+# 6 Auto DO_LAND_START or RTL, 7 Brake or Land).
 _BATT_ACTIONS = {1: Failsafe.LAND, 2: Failsafe.RTL, 3: Failsafe.RTL, 4: Failsafe.RTL}
-_BATT_ACTIONS[5] = Failsafe.TERMINATE
+_BATT_ACTIONS.update({5: Failsafe.TERMINATE, 6: Failsafe.RTL, 7: Failsafe.LAND})
 
 
 class ArduPilotPersonality(Personality):
@@ -199,12 +200,31 @@ class ArduPilotPersonality(Personality):
         act[7] = Failsafe.LAND
         return (1.0, act.get(int(params["FS_THR_ENABLE"]), Failsafe.NONE))  # RC_FS_TIMEOUT 1 s
 
-    def battery_low(self, fraction: float, voltage: float, params: dict[str, float]) -> bool:
-        low = params["BATT_LOW_VOLT"]
-        return low > 0 and voltage < low
+    def battery_level(
+        self, fraction: float, voltage: float, consumed_mah: float, params: dict[str, float]
+    ) -> BatteryLevel:
+        # AP_BattMonitor: a level is reached by voltage or by the mAh left of BATT_CAPACITY,
+        # each threshold 0 = off; no monitor, no failsafe. (The firmware waits BATT_LOW_TIMER,
+        # 10 s, on a low voltage; here it acts at once.)
+        if int(params["BATT_MONITOR"]) == 0:
+            return BatteryLevel.NONE
+        left = params["BATT_CAPACITY"] - consumed_mah
 
-    def battery_failsafe(self, params: dict[str, float]) -> Failsafe:
-        return _BATT_ACTIONS.get(int(params["BATT_FS_CRT_ACT"]), Failsafe.NONE)
+        def below(volt: str, mah: str) -> bool:
+            v, m = params[volt], params[mah]
+            return (v > 0 and voltage < v) or (m > 0 and left < m)
+
+        if below("BATT_CRT_VOLT", "BATT_CRT_MAH"):
+            return BatteryLevel.CRITICAL
+        if below("BATT_LOW_VOLT", "BATT_LOW_MAH"):
+            return BatteryLevel.LOW
+        return BatteryLevel.NONE
+
+    def battery_action(self, level: BatteryLevel, params: dict[str, float]) -> Failsafe:
+        key = {BatteryLevel.LOW: "BATT_FS_LOW_ACT", BatteryLevel.CRITICAL: "BATT_FS_CRT_ACT"}
+        if level not in key:
+            return Failsafe.NONE
+        return _BATT_ACTIONS.get(int(params[key[level]]), Failsafe.NONE)
 
     def takeoff_allowed(self, armed: bool, mode: Mode) -> bool:
         return armed and mode.behaviour is Behaviour.EXTERNAL

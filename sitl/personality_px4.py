@@ -11,7 +11,7 @@ import math
 from pymavlink import mavutil
 
 from sitl.params import PX4_PARAMS, float32
-from sitl.personality import Behaviour, Failsafe, Mode, Personality
+from sitl.personality import BatteryLevel, Behaviour, Failsafe, Mode, Personality
 from sitl.transport import PeerPolicy
 
 _M = mavutil.mavlink
@@ -253,12 +253,26 @@ class PX4Personality(Personality):
         act[6] = Failsafe.DISARM
         return (params["COM_RC_LOSS_T"], act.get(int(params["NAV_RCL_ACT"]), Failsafe.NONE))
 
-    def battery_low(self, fraction: float, voltage: float, params: dict[str, float]) -> bool:
-        return fraction < params["BAT_LOW_THR"]
+    def battery_level(
+        self, fraction: float, voltage: float, consumed_mah: float, params: dict[str, float]
+    ) -> BatteryLevel:
+        if fraction < params["BAT_EMERGEN_THR"]:
+            return BatteryLevel.EMERGENCY
+        if fraction < params["BAT_CRIT_THR"]:
+            return BatteryLevel.CRITICAL
+        if fraction < params["BAT_LOW_THR"]:
+            return BatteryLevel.LOW
+        return BatteryLevel.NONE
 
-    def battery_failsafe(self, params: dict[str, float]) -> Failsafe:
+    def battery_action(self, level: BatteryLevel, params: dict[str, float]) -> Failsafe:
+        # commander's fromBatteryWarningActParam: low only warns; COM_LOW_BAT_ACT 0 Warning,
+        # 1 Return, 2 Land, 3 Return at critical and Land at emergency
         act = int(params["COM_LOW_BAT_ACT"])
-        return Failsafe.LAND if act in (2, 3) else Failsafe.NONE
+        if level is BatteryLevel.CRITICAL:
+            return {1: Failsafe.RTL, 2: Failsafe.LAND, 3: Failsafe.RTL}.get(act, Failsafe.NONE)
+        if level is BatteryLevel.EMERGENCY:
+            return {1: Failsafe.RTL, 2: Failsafe.LAND, 3: Failsafe.LAND}.get(act, Failsafe.NONE)
+        return Failsafe.NONE
 
     def takeoff_allowed(self, armed: bool, mode: Mode) -> bool:
         return True

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from pymavlink import mavutil
 
-from sitl.personality import Behaviour, Failsafe
+from sitl.personality import BatteryLevel, Behaviour, Failsafe
 from sitl.vehicle_guidance import VehicleGuidance
 from sitl.vehicle_params import ParamView
 
@@ -43,16 +43,25 @@ class VehicleFailsafes(VehicleGuidance):
                 mode = self.personality.land_mode()
             self._enter(mode, now, why)
 
+    _battery_level = BatteryLevel.NONE  # the worst level reached (each acts once)
+
+    def battery_level(self, pd: ParamView) -> BatteryLevel:
+        b = self.battery
+        return self.personality.battery_level(b.fraction, b.voltage, b.consumed_mah, pd)
+
     def _check_battery(self, now: float, pd: ParamView) -> None:
-        low = self.battery.failed or self.personality.battery_low(
-            self.battery.fraction, self.battery.voltage, pd
-        )
-        if low and not self.battery.low:
-            self.battery.low = True
-            if self.armed:
-                self.failsafe(self.personality.battery_failsafe(pd), now, "battery low")
-            else:
-                self.event("battery", "Battery low", _M.MAV_SEVERITY_WARNING)
+        """Each level the firmware grades, once, as it grades it (PX4: low only warns)."""
+        level = self.battery_level(pd)
+        if level <= self._battery_level:
+            return
+        self._battery_level = level
+        self.battery.low = True
+        name = level.name.lower()
+        action = self.personality.battery_action(level, pd)
+        if self.armed and action is not Failsafe.NONE:
+            self.failsafe(action, now, f"battery {name}")
+        else:
+            self.event("battery", f"Battery {name}", _M.MAV_SEVERITY_WARNING)
 
     def _check_rc(self, now: float, pd: ParamView) -> None:
         """The safety pilot's actions (``sitl.rc``), as the firmware takes them."""

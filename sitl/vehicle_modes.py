@@ -81,9 +81,8 @@ class VehicleModes(VehicleCore):
         if not self.landed():
             return "vehicle not landed"
         pd = self._pdict()
-        if self.battery.failed or self.personality.battery_low(
-            self.battery.fraction, self.battery.voltage, pd
-        ):
+        b = self.battery
+        if b.failed or self.personality.battery_level(b.fraction, b.voltage, b.consumed_mah, pd):
             return "battery low"
         return None
 
