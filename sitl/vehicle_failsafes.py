@@ -58,6 +58,8 @@ class VehicleFailsafes(VehicleGuidance):
         self.battery.low = True
         name = level.name.lower()
         action = self.personality.battery_action(level, pd)
+        if action is Failsafe.RTL and self.mode.behaviour is Behaviour.LAND:
+            action = Failsafe.NONE  # both firmwares rank Land above Return: it keeps landing
         if self.armed and action is not Failsafe.NONE:
             self.failsafe(action, now, f"battery {name}")
         else:

@@ -15,7 +15,7 @@ from sitl.fleet import Fleet
 from sitl.personality import BatteryLevel, Failsafe
 from sitl.personality_ardupilot import ArduPilotPersonality
 from sitl.personality_px4 import PX4Personality
-from tests.test_sitl_vehicle import lockstep, run_for, take_off
+from tests.test_sitl_vehicle import M, command, lockstep, run_for, take_off
 
 SMALL_PACK = {"capacity_mah": 500.0, "flying_current_a": 15.0, "idle_current_a": 0.0}
 PX4_THR = {"BAT_LOW_THR": 0.15, "BAT_CRIT_THR": 0.07, "BAT_EMERGEN_THR": 0.05}
@@ -114,6 +114,27 @@ def test_ardupilot_runs_its_low_and_critical_actions(
     modes = _modes_after("ardupilot", 0.3, {**base, **params})
     assert modes["hover"] == "GUIDED"
     assert (modes["low"], modes["critical"]) == (low, critical)
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_landing_vehicle_is_not_sent_home_by_a_later_level(autopilot: str) -> None:
+    """Both firmwares rank Land above Return: a critical level's Return leaves it landing."""
+    params = (
+        {**PX4_THR, "COM_LOW_BAT_ACT": 3}
+        if autopilot == "px4"
+        else {"BATT_CAPACITY": 500, "BATT_CRT_MAH": 50, "BATT_FS_CRT_ACT": 2, "BATT_LOW_VOLT": 0}
+    )
+    f = lockstep(autopilot, params=params, battery=SMALL_PACK)
+    take_off(f, 3.0)
+    assert command(f, M.MAV_CMD_NAV_LAND) == 0
+    run_for(f, 0.2)
+    landing = f["v"].state().mode
+    v = f["v"].vehicle
+    v.battery.consumed_mah = 500.0 - 30.0  # 6 %: PX4 critical, ArduPilot 30 mAh left
+    run_for(f, 0.2)
+    assert v._battery_level is BatteryLevel.CRITICAL
+    assert f["v"].state().mode == landing
+    assert any(e.text == "Battery critical" for e in f.events)
 
 
 def test_ardupilot_without_a_monitor_never_acts() -> None:
