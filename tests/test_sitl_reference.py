@@ -135,4 +135,6 @@ def test_parameter_list_goes_at_the_recorded_pace(autopilot: str) -> None:
     run_for(f, 3.0)
     rest = [m for m in f.take_sent("v") if m.get_type() == "PARAM_VALUE"]
     indices = [m.param_index for m in first + rest]
-    assert indices == list(range(len(reference.params(autopilot))))  # all, once, in order
+    # all, once, in order: the recorded ones and those an override adds (each says why)
+    added = [o for o in OVERRIDES[autopilot] if o.type is not None]
+    assert indices == list(range(len(reference.params(autopilot)) + len(added)))

@@ -218,7 +218,8 @@ def test_params_list_read_set_with_real_types_and_encoding(autopilot: str) -> No
     values = [m for m in f.take_sent("v") if m.get_type() == "PARAM_VALUE"]
     assert values, "PARAM_VALUE stream"
     count = values[0].param_count
-    assert len(values) == count == {"px4": 904, "ardupilot": 1349}[autopilot]  # as recorded
+    # as recorded, plus what sitl.reference.overrides adds (ArduPilot's VISO_DELAY_MS)
+    assert len(values) == count == {"px4": 904, "ardupilot": 1350}[autopilot]
     assert sorted(m.param_index for m in values) == list(range(count))
     by_name = {m.param_id: m for m in values}
     if autopilot == "px4":
