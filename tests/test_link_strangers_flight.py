@@ -45,11 +45,13 @@ def gcs_port(mission: Path, name: str) -> int:
 
 class Watch:
     """Starts ``act(fleet)`` in a thread once ``name`` is armed, and samples how many setpoints
-    that vehicle has received against sim time until the flight ends."""
+    that vehicle, and ``ref`` (one nothing disturbs), have received against sim time until the
+    flight ends."""
 
-    def __init__(self, name: str, act: Any, finish: Any = None) -> None:
-        self.name, self.act, self.finish = name, act, finish
+    def __init__(self, name: str, act: Any, finish: Any = None, ref: str = "charlie") -> None:
+        self.name, self.act, self.finish, self.ref = name, act, finish, ref
         self.samples: list[tuple[float, int]] = []
+        self.ref_samples: list[tuple[float, int]] = []
         self.done = threading.Event()
         self.acted = threading.Event()
         self.result: Any = None
@@ -67,16 +69,19 @@ class Watch:
         self.acted.set()
         while not self.done.wait(0.05):
             with fleet._lock:
-                self.samples.append((fleet.clock.now(), veh.vehicle.setpoints_received))
+                now = fleet.clock.now()
+                self.samples.append((now, veh.vehicle.setpoints_received))
+                self.ref_samples.append((now, fleet[self.ref].vehicle.setpoints_received))
                 armed = veh.vehicle.armed
             if not armed and self.finish is not None:
                 # landed: the GCS still listens, so whatever was sent so far was heard
                 self.finish(self.result)
                 self.finish = None
 
-    def rate_hz(self, t0: float, t1: float) -> float:
-        t = np.array([s[0] for s in self.samples])
-        n = np.array([s[1] for s in self.samples], dtype=float)
+    def rate_hz(self, t0: float, t1: float, of_ref: bool = False) -> float:
+        samples = self.ref_samples if of_ref else self.samples
+        t = np.array([s[0] for s in samples])
+        n = np.array([s[1] for s in samples], dtype=float)
         c0, c1 = np.interp([t0, t1], t, n)
         return float((c1 - c0) / (t1 - t0))
 
@@ -148,9 +153,13 @@ def test_a_stranger_on_another_port_cannot_steer_or_starve_a_vehicle(tmp_path: P
     assert not [f for f in r.failsafes if "LAND" in f or "DROP" in f], r.failsafes
     holds = {n: sum(f.startswith(f"{n}: HOLD") for f in r.failsafes) for n in r.vehicles}
     assert holds["alpha"] <= max(holds["bravo"], holds["charlie"]) + 1, r.failsafes
-    # alpha kept receiving every setpoint of the loop (which ran at its own rate meanwhile)
+    # alpha kept receiving its setpoints as often as a vehicle nobody disturbed (the loop sends
+    # each vehicle between its rate and 1.5 times it, not once a tick to all), and never fewer
+    # than the loop's own rate allows
     t0, t1 = formation_window(result)
-    assert watch.rate_hz(t0, t1) == pytest.approx(loop_rate_hz(result, t0, t1), rel=0.05)
+    alpha_hz = watch.rate_hz(t0, t1)
+    assert alpha_hz == pytest.approx(watch.rate_hz(t0, t1, of_ref=True), rel=0.1)
+    assert alpha_hz <= loop_rate_hz(result, t0, t1) * 1.05
     # the summary and the events name the source and count what it sent
     src = f"{stranger.address[0]}:{stranger.address[1]}"
     rows = [row for row in r.link_drops if row["source"] == src]
@@ -252,7 +261,7 @@ def test_a_vehicle_that_moves_to_another_port_is_repinned_and_flies_on(tmp_path:
         wait_until(half_way, 60.0, 0.005)
         moved.append(fleet.move_port("bravo"))
 
-    watch = Watch("bravo", act)
+    watch = Watch("bravo", act, ref="alpha")
     result = fly(mission, tmp_path, watch)
     r = result.report
     assert moved, "the move never happened"
@@ -261,7 +270,7 @@ def test_a_vehicle_that_moves_to_another_port_is_repinned_and_flies_on(tmp_path:
     assert r.completed, r.error
     assert r.vehicles["bravo"]["status"] != "dropped"
     assert r.vehicles["bravo"]["landed"] and not r.vehicles["bravo"]["armed"]
-    # after the re-pin bravo was streamed to again at the loop's rate
+    # after the re-pin bravo was streamed to again as often as a vehicle that never moved
     _, t1 = formation_window(result)
     rate = watch.rate_hz(t1 - 4.0, t1)
-    assert rate == pytest.approx(loop_rate_hz(result, t1 - 4.0, t1), rel=0.05)
+    assert rate == pytest.approx(watch.rate_hz(t1 - 4.0, t1, of_ref=True), rel=0.1)

@@ -267,15 +267,17 @@ def test_offboard_refused_for_want_of_a_stream_is_a_warning() -> None:
 
 
 # -- the battery failsafe: an action in the air, a warning on the ground, once --------------------
+# A failed pack reads empty: below PX4's emergency level, and below ArduPilot's critical voltage
+# once one is set (0, the factory value, is off).
 @pytest.mark.parametrize(
-    ("autopilot", "params", "mode"),
+    ("autopilot", "params", "mode", "level"),
     [
-        ("px4", {"COM_LOW_BAT_ACT": 2}, "AUTO_LAND"),
-        ("ardupilot", {"BATT_FS_CRT_ACT": 1}, "LAND"),
+        ("px4", {"COM_LOW_BAT_ACT": 2}, "AUTO_LAND", "emergency"),
+        ("ardupilot", {"BATT_FS_CRT_ACT": 1, "BATT_CRT_VOLT": 14.0}, "LAND", "critical"),
     ],
 )
 def test_a_battery_failure_in_flight_runs_the_battery_failsafe_once(
-    autopilot: str, params: dict, mode: str
+    autopilot: str, params: dict, mode: str, level: str
 ) -> None:
     f = lockstep(autopilot, params=params)
     take_off(f)
@@ -283,7 +285,7 @@ def test_a_battery_failure_in_flight_runs_the_battery_failsafe_once(
     run_for(f, 0.5)
     assert f["v"].state().mode == mode
     fs = [e.text for e in failsafe_events(f)]
-    assert fs == ["Failsafe: battery low: land"]
+    assert fs == [f"Failsafe: battery {level}: land"]
     run_for(f, 1.0)
     assert len(failsafe_events(f)) == 1
 
@@ -294,7 +296,7 @@ def test_a_battery_failure_on_the_ground_is_a_warning_not_a_failsafe() -> None:
     run_for(f, 1.0)
     assert not failsafe_events(f)
     (e,) = events_of(f, "battery")
-    assert e.text == "Battery low" and e.severity == M.MAV_SEVERITY_WARNING
+    assert e.text == "Battery emergency" and e.severity == M.MAV_SEVERITY_WARNING
     run_for(f, 1.0)
     assert len(events_of(f, "battery")) == 1  # said once, not every tick
 

@@ -23,6 +23,7 @@ from gcs.config.mission import MissionConfig
 from gcs.link.param_codec import Encoding, decode_param
 from gcs.mission.dry_run_fleet import mission_fleet
 from gcs.record.tlog import read_tlog_raw
+from sitl.reference.overrides import OVERRIDES
 from sitl.testing import Gcs, free_tcp_port, free_udp_ports, wait_until
 from spacetime.clock import ScaledClock
 from tests.golden_data import GOLDEN, recording
@@ -153,7 +154,9 @@ def test_parameter_count_is_the_real_firmwares(firmware: str) -> None:
         gcs.mav.param_request_read_send(1, 1, b"", 0)
         m = gcs.recv("PARAM_VALUE", 3.0, lambda m: m.get_srcSystem() == 1)
     assert m is not None
-    assert m.param_count == _recorded_count(firmware)
+    # the recorded list, plus the parameters an override adds (each says why it must)
+    added = [o for o in OVERRIDES[firmware] if o.type is not None]
+    assert m.param_count == _recorded_count(firmware) + len(added)
 
 
 @pytest.mark.parametrize("firmware", FIRMWARES)
