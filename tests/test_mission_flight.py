@@ -104,7 +104,7 @@ def test_link_loss_drops_one_vehicle_and_the_rest_fly_on(tmp_path: Path) -> None
 
     result = dry_run(mission_variant(tmp_path, mutate=cut_bravo), SPEED, quiet(tmp_path))
     r = result.report
-    assert r.vehicles["bravo"]["status"] == "dropped"
+    assert r.vehicles["bravo"]["status"] == "dropped", (r.failsafes, r.events)
     assert any("bravo: DROP" in f and "link lost" in f for f in r.failsafes)
     assert r.completed, r.error
     for name in ("alpha", "charlie"):

@@ -6,12 +6,19 @@ turns them into commands. Keeping this free of I/O makes every failsafe testable
 
 Rules (thresholds from ``SafetyParams``):
 - stale pose > ``stale_pose_hold_s``: HOLD (zero velocity); fresh again: RESUME.
-- stale pose > ``stale_pose_land_s``: LAND (final).
+- stale pose > ``stale_pose_land_s``: LAND (final), unless the vehicle went quiet with it (see
+  below).
 - nothing heard for ``link_lost_s``: DROP from the formation (final; rejoin is not automatic).
 - battery below ``battery_land_fraction``: LAND (final).
 - its frame moved (outdoors: the EKF origin changed, the autopilot rebooted): HOLD at once, for
   ``origin_hold_s``, then LAND (final): its poses no longer say where it is in the mission frame.
 Final states never go back to flying.
+
+A pose that stopped because the whole link stopped (nothing heard since about the last pose) is
+a lost link, not a stale pose: the vehicle holds until ``link_lost_s`` decides DROP. With the
+default thresholds equal, which of the two a cut link triggers would otherwise depend on whether
+the vehicle's last packet before the cut was its pose or another message, and the operator would
+read "pose stale" for a radio that died.
 """
 
 from __future__ import annotations
@@ -113,7 +120,9 @@ class FailsafeMonitor:
                     self.status[name] = Status.HOLDING
                     out.append(Decision(name, Action.HOLD, f"{why}: holding, then landing"))
                 continue
-            if obs.pose_age > p.stale_pose_land_s:
+            # nothing heard since about the last pose: the link died with the pose
+            link_quiet = obs.heard_age + p.stale_pose_hold_s >= obs.pose_age
+            if obs.pose_age > p.stale_pose_land_s and not link_quiet:
                 self.status[name] = Status.LANDING
                 out.append(
                     Decision(name, Action.LAND, f"pose stale for {obs.pose_age:.1f} s: landing")
