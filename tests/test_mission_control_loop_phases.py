@@ -78,12 +78,17 @@ def test_out_of_phase_poses_are_answered_within_the_split(with_controller: bool)
 def test_a_slow_tick_spaces_the_answers_out_to_about_one_a_period(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import time
+    import types
 
+    import gcs.mission.control_loop as control_loop
     from tests.test_mission_control_loop import LockStepClock
 
     # a clock that runs at wall speed for the loop's arithmetic (still lock-step for the test)
     monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    # The loop's wall clock (what it measures a tick with) advances only by what the test says
+    # a step costs: the test is about how the loop answers a slow tick, not about this machine.
+    wall = [0.0]
+    monkeypatch.setattr(control_loop, "time", types.SimpleNamespace(perf_counter=lambda: wall[0]))
     probe = Rig()
     names = probe.names
     rate = probe.mission.flight.rate_hz
@@ -95,7 +100,7 @@ def test_a_slow_tick_spaces_the_answers_out_to_about_one_a_period(
     slow_s = 0.3 * rig.period  # each tick takes this long on the wall: a starved GCS
 
     def slow(t: float, *a: Any, **kw: Any) -> Any:
-        time.sleep(slow_s)
+        wall[0] += slow_s
         steps.append(t)
         return step(t, *a, **kw)
 

@@ -20,7 +20,8 @@ has a new pose (vehicles that report in bursts get one tick for the whole burst)
 first unanswered pose has waited ``period / BURST_SPLIT`` for the rest of its burst (vehicles
 that report out of phase, as independent autopilots do, are not held for the slowest one);
 pose-driven ticks come at most every ``period / ANSWER_SPLIT``, and never more often than the
-tick's own recent duration over ``TICK_SHARE`` (a starved GCS answers once a period). A tick sends to each vehicle
+tick's own recent duration over ``TICK_SHARE`` (a starved GCS answers once a period: it
+also pulls vehicles out of phase into shared ticks, ``_pull_in``). A tick sends to each vehicle
 whose new pose it answers, and to each vehicle whose last setpoint is about a period old (the
 stream goes on without poses, and those sends fall into shared ticks); no vehicle gets two
 setpoints less than ``period / FAST_BOUND`` apart. So every vehicle's setpoint rate stays
@@ -146,7 +147,9 @@ class ControlLoop:
         self._expected_in = 0  # how many of ``_expected`` are pending (the burst is in when all)
         self._fresh: set[str] = set()  # flying vehicles whose poses were fresh at the last tick
         self._sent_at: dict[str, float] = dict.fromkeys(self.names, -math.inf)
-        self._tick_wall_s = 0.0  # recent wall time of one tick (moving average)
+        self._tick_wall_s = 0.0  # recent wall time of an answering tick (moving average)
+        self._split = self.period_s / ANSWER_SPLIT  # the spacing of answers _next_tick last used
+        self._pull: frozenset[str] = frozenset()  # vehicles to send early (``_pull_in``)
 
     # -- what the phases call ----------------------------------------------------------------
     def attach(self, poses: PoseSource, controller_log: ControllerLogWriter | None = None) -> None:
@@ -230,9 +233,13 @@ class ControlLoop:
         speed = self.clock.speed
         if math.isfinite(speed) and speed > 0:  # a lock-step clock's ticks take no time
             split = min(period, max(split, self._tick_wall_s * speed / TICK_SHARE))
+        self._split = split
         due = last + period  # the checks run at least every period
         for name in self._streaming:
             due = min(due, self._sent_at[name] + period)
+        self._pull = frozenset()
+        if split > period / ANSWER_SPLIT + 1e-9:
+            due = min(due, self._pull_in())
         pending = self._pending
         if not pending:
             return due
@@ -243,6 +250,30 @@ class ControlLoop:
             bound = self._sent_at[name] + period / FAST_BOUND if name in self._streaming else t
             answer = min(answer, max(t + wait, bound))
         return min(due, max(answer, last + split))
+
+    def _pull_in(self) -> float:
+        """For a loop short of CPU: the clock time to send early the vehicles that no other
+        vehicle's due tick can carry (``period / FAST_BOUND`` after their last setpoint), or inf.
+
+        A vehicle sent ``d`` after another rides on that one's due tick only if ``d`` is at most
+        a third of a period, and the other rides on its tick only if ``d`` is at least two
+        thirds: in between, each keeps a tick of its own every period, for good. Sending the
+        earlier one once at the earliest the rate bound allows brings it within a third of a
+        period of the later one; from then on they share every tick.
+        """
+        self._pull = frozenset()
+        sent = self._sent_at
+        streaming = self._streaming
+        if len(streaming) < 2:
+            return math.inf
+        period = self.period_s
+        newest = max(sent[n] for n in streaming)
+        behind = newest - period * (1.0 - 1.0 / FAST_BOUND) - 1e-9
+        pulled = frozenset(n for n in streaming if sent[n] < behind)
+        if not pulled:
+            return math.inf
+        self._pull = pulled
+        return min(sent[n] for n in pulled) + period / FAST_BOUND
 
     async def run(self) -> None:
         """Tick until cancelled (see the module docstring for when)."""
@@ -269,7 +300,8 @@ class ControlLoop:
             last = now
             t0 = time.perf_counter()
             answered = self.tick(now)
-            self._tick_wall_s += 0.2 * (time.perf_counter() - t0 - self._tick_wall_s)
+            if answered:  # what spaces answers out is what an answer costs, not a check-only tick
+                self._tick_wall_s += 0.2 * (time.perf_counter() - t0 - self._tick_wall_s)
             latency = (
                 time.perf_counter() - pose_wall if pose_wall is not None and answered else None
             )
@@ -304,12 +336,19 @@ class ControlLoop:
         # When one vehicle's setpoint falls due (no new pose for a period), every vehicle without
         # fresh poses that would fall due before the next answer goes along: their ticks are
         # shared. (One with fresh poses is not sent early: its next pose would have to wait.)
+        # A GCS short of CPU, whose answers are already spaced out beyond the nominal split,
+        # sends the fresh ones along too: otherwise vehicles out of phase keep a due tick each.
         due_tick = any(s >= period - eps for s in since.values())
-        align = period - period / ANSWER_SPLIT - eps
+        split = self._split
+        align = max(period - split, period / FAST_BOUND) - eps  # never above the rate bound
+        starved = split > period / ANSWER_SPLIT + eps
+        pull = self._pull
         answered = False
         for name, age in since.items():
             fresh = name in pending and age >= fast
-            along = due_tick and age >= align and name not in self._fresh
+            along = due_tick and age >= align and (starved or name not in self._fresh)
+            if name in pull and age >= fast:
+                along = True  # pulled in towards the other vehicles' ticks (``_pull_in``)
             if not fresh and not along and age < period - eps:
                 continue
             pending.pop(name, None)
