@@ -29,6 +29,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 from numpy.typing import NDArray
 
+from sitl.body_faults import BodyFaults
 from spacetime.clock import Clock, RealClock
 from spacetime.frames import FrameConverter, qtm_rotation9
 
@@ -79,7 +80,7 @@ class _Body:
     last: bytes = field(default=_NAN_BODY)
 
 
-class QtmServer:
+class QtmServer(BodyFaults[_Body]):
     """Serves 6D frames of ``feed()`` to any number of qtm-rt clients."""
 
     def __init__(
@@ -128,20 +129,6 @@ class QtmServer:
         if self._server is None:
             return self._port
         return int(self._server.sockets[0].getsockname()[1])
-
-    def _body(self, name: str) -> _Body:
-        for b in self._bodies:
-            if b.name == name:
-                return b
-        raise KeyError(f"no rigid body {name!r} (bodies: {[b.name for b in self._bodies]})")
-
-    def set_dropout(self, name: str, dropped: bool = True) -> None:
-        """Report ``name`` as untracked (NaN) until cleared."""
-        self._body(name).dropout = dropped
-
-    def set_frozen(self, name: str, frozen: bool = True) -> None:
-        """Repeat ``name``'s last values bit for bit until cleared."""
-        self._body(name).frozen = frozen
 
     async def start(self) -> None:
         self._server = await asyncio.start_server(self._serve, self.host, self._port)

@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sitl.body_faults import BodyFaults
 from sitl.mocap_server import PoseFeed, PoseTriple
 from spacetime.clock import Clock, RealClock
 from spacetime.frames import FrameConverter, matrix_to_quat
@@ -120,7 +121,7 @@ class _Counters:
     frames_sent: int = 0
 
 
-class NatNetServer(asyncio.DatagramProtocol):
+class NatNetServer(asyncio.DatagramProtocol, BodyFaults[_Body]):
     """Serves NatNet rigid-body frames of ``feed()`` to unicast clients."""
 
     def __init__(
@@ -194,20 +195,6 @@ class NatNetServer(asyncio.DatagramProtocol):
         if self._data is None:
             return self._data_port
         return int(self._data.get_extra_info("sockname")[1])
-
-    def _body(self, name: str) -> _Body:
-        for b in self._bodies:
-            if b.name == name:
-                return b
-        raise KeyError(f"no rigid body {name!r} (bodies: {[b.name for b in self._bodies]})")
-
-    def set_dropout(self, name: str, dropped: bool = True) -> None:
-        """Report ``name`` as not tracked until cleared."""
-        self._body(name).dropout = dropped
-
-    def set_frozen(self, name: str, frozen: bool = True) -> None:
-        """Repeat ``name``'s last values bit for bit until cleared."""
-        self._body(name).frozen = frozen
 
     async def start(self) -> None:
         loop = asyncio.get_running_loop()
