@@ -87,13 +87,16 @@ def read_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
-def check_fileversion(path: Path | str, data: dict[str, Any]) -> None:
+def check_fileversion(
+    path: Path | str, data: dict[str, Any], supported: tuple[int, ...] = (SUPPORTED_FILEVERSION,)
+) -> None:
+    """``supported``: the versions this kind of file has (most files: only 1)."""
     if "fileversion" not in data:
         raise ConfigError(f"{path}: fileversion: required key is missing (use 'fileversion: 1')")
-    if data["fileversion"] != SUPPORTED_FILEVERSION:
+    if data["fileversion"] not in supported:
         raise ConfigError(
             f"{path}: fileversion: {data['fileversion']!r} is not supported "
-            f"(this version reads {SUPPORTED_FILEVERSION})"
+            f"(this version reads {' or '.join(str(v) for v in supported)})"
         )
 
 
@@ -104,13 +107,19 @@ def validate_model(model: type[M], data: dict[str, Any], source: str, **context:
         raise ConfigError(format_validation_error(source, exc)) from None
 
 
-def load_yaml_model(model: type[M], path: str | Path, **context: Any) -> M:
+def load_yaml_model(
+    model: type[M],
+    path: str | Path,
+    fileversions: tuple[int, ...] = (SUPPORTED_FILEVERSION,),
+    **context: Any,
+) -> M:
     """Load ``path`` as ``model``: read, check ``fileversion``, validate, freeze.
 
+    ``fileversions``: the versions the file kind has (a Q-table also reads 2).
     ``context`` is passed to validators (``base_dir`` is always set to the file's folder so
     that relative paths inside the file resolve against it).
     """
     p = Path(path)
     data = read_yaml(p)
-    check_fileversion(p, data)
+    check_fileversion(p, data, fileversions)
     return validate_model(model, data, str(p), base_dir=p.parent, **context)

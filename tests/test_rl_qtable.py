@@ -47,7 +47,7 @@ def test_gains_follow_the_greedy_rule_at_any_base_gain() -> None:
 def test_every_shipped_table_loads_with_provenance(name: str) -> None:
     t = load_qtable(QTABLES / name)
     assert t.file.provenance.date and t.file.provenance.source
-    assert t.values.shape == (5, 11)
+    assert t.values.shape == (5 if t.file.fileversion == 1 else 20, 11)
 
 
 def test_round_trip(tmp_path: Path) -> None:
@@ -85,7 +85,8 @@ def _mutated(tmp_path: Path, mutate: Any) -> Path:
         (lambda d: d["actions"]["S1"][0].update(k_rep=-1), "actions.S1[0].k_rep"),
         (lambda d: d["values"]["S1"].__setitem__(0, "many"), "values.S1[0]"),
         (lambda d: d.pop("fileversion"), "fileversion: required key is missing"),
-        (lambda d: d.update(fileversion=2), "fileversion: 2 is not supported"),
+        (lambda d: d.update(fileversion=2), "fileversion 2 needs a swarm_state"),
+        (lambda d: d.update(fileversion=3), "fileversion: 3 is not supported"),
         (lambda d: d.pop("provenance"), "provenance: required key is missing"),
         (lambda d: d.update(extra=1), "extra: unknown key"),
     ],

@@ -10,13 +10,25 @@ from rich.console import Console
 from rich.table import Table
 
 from gcs.rl.qtable import QTable, save_qtable
-from gcs.rl.scenario import load_scenario
+from gcs.rl.scenario import ScenarioConfig, load_scenario
+from gcs.rl.swarm_state import SwarmStateParams, row_labels
 from gcs.rl.task_training import (
     TaskTrainingParams,
     TaskTrainingResult,
     table_file,
     train_on_layouts,
 )
+
+
+def swarm_state_for(template: ScenarioConfig) -> SwarmStateParams:
+    """The swarm-class thresholds for ``template``'s swarm (``SwarmStateParams.for_swarm``)."""
+    cp = template.controller_params()
+    return SwarmStateParams.for_swarm(
+        cp.boids.d0,
+        template.agents.radius,
+        cp.leader.max_lag,
+        template.reward_params().expansion_ratio,
+    )
 
 
 def train_layouts_to_file(
@@ -27,6 +39,8 @@ def train_layouts_to_file(
     params = TaskTrainingParams(
         episodes=args.episodes, alpha=args.alpha, gamma=args.gamma, batch=args.batch,
         workers=args.workers, field=args.field, layout_scale=args.layout_scale,
+        swarm_state=swarm_state_for(template) if args.swarm_state else None,
+        action_set=args.actions,
     )  # fmt: skip
     layouts = list(range(args.layouts))
     t0 = time.perf_counter()
@@ -39,9 +53,12 @@ def train_layouts_to_file(
         f"{args.episodes} --field {args.field} --alpha {args.alpha:g} --gamma {args.gamma:g} "
         f"--batch {args.batch} --seed {args.seed} --out {args.out}"
         + (f" --layout-scale {args.layout_scale:g}" if args.layout_scale != 1 else "")
+        + (" --swarm-state" if args.swarm_state else "")
+        + (f" --actions {args.actions}" if args.actions != "paper" else "")
         + "\n"
-        f"Visits per state (S1..S5): {result.visits.sum(axis=1).tolist()}; fewest tries of one "
-        f"action in a met state: {int(result.visits[result.visits.sum(axis=1) > 0].min())}"
+        f"Visits per row ({', '.join(row_labels(args.swarm_state))}): "
+        f"{result.visits.sum(axis=1).tolist()}; fewest tries of one "
+        f"action in a met row: {int(result.visits[result.visits.sum(axis=1) > 0].min())}"
     )
     path = save_qtable(f, args.out, header=header)
     console.print(summary(QTable.from_file(f), template.base_gain))

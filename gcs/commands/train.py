@@ -19,14 +19,14 @@ from gcs.commands._args import (
     writable_folder,
 )
 from gcs.commands._train_layouts import train_layouts_to_file
-from gcs.rl.actions import COLUMN_ORDERS, ORDER_3A, ColumnOrder
+from gcs.rl.actions import ACTION_SETS, COLUMN_ORDERS, ORDER_3A, ColumnOrder
 from gcs.rl.dqn import DQNParams
 from gcs.rl.dqn_torch import require_torch
 from gcs.rl.per_state import check_per_state, train_per_state
 from gcs.rl.qlearning import QLearningParams, epsilon
 from gcs.rl.qtable import QTable, save_qtable
 from gcs.rl.scenario import load_scenario
-from gcs.rl.states import STATE_LABELS, STATE_NAMES
+from gcs.rl.states import STATE_NAMES
 from gcs.rl.task import FIELD_MODES
 from gcs.rl.training import Trained, TrainedDQN, train_dqn_scenario, train_scenario
 from spacetime.loader import ConfigError
@@ -82,6 +82,18 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     g.add_argument("--workers", type=positive_int, default=2, help="processes flying episodes")
     g.add_argument("--layout-scale", type=positive_float, default=1.0, help="indoor: 0.2")
     g.add_argument("--batch", type=positive_int, default=8, help="episodes per frozen-table round")
+    g.add_argument(
+        "--swarm-state",
+        action="store_true",
+        help="rows S1..S5 times the swarm's own configuration (crowded, lagging, contracted; "
+        "gcs.rl.swarm_state): a fileversion 2 table with 20 rows",
+    )
+    g.add_argument(
+        "--actions",
+        choices=ACTION_SETS,
+        default="paper",
+        help="action ratios: paper (Figure 3a, Table A1's columns) or task (milder S2-S4)",
+    )
     p.set_defaults(func=run)
 
 
@@ -90,12 +102,12 @@ def summary_table(table: QTable, base_gain: float, visits: object = None) -> Tab
     t = Table(title=f"{table.name}: greedy action per state (base gain {base_gain:g})")
     for col in ("state", "situation", "action", "rule", "k_coh", "k_rep", "Q"):
         t.add_column(col, justify="right" if col in ("k_coh", "k_rep", "Q") else "left")
-    for s in range(len(STATE_LABELS)):
+    for s in range(table.n_rows):
         a = table.greedy_action(s)
         kc, kr = table.gains(s, base_gain)
         t.add_row(
-            STATE_LABELS[s],
-            STATE_NAMES[s],
+            table.row_label(s),
+            STATE_NAMES[s % len(STATE_NAMES)],
             f"A{a + 1}",
             table.rule(s, a),
             f"{kc:.3f}",
@@ -254,6 +266,8 @@ def run(args: argparse.Namespace) -> int:
             writable_folder(Path(args.out).parent, f"--out {args.out}")
             train_layouts_to_file(args, console, summary_table)
             return 0
+        if args.swarm_state or args.actions != "paper":
+            raise ValueError("--swarm-state and --actions go with --layouts N")
         if args.method == "dqn" and len(args.scenario) != 1:
             raise ValueError("--method dqn: trains on one scenario")
         if args.method == "dqn":

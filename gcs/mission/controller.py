@@ -32,6 +32,7 @@ from gcs.rl.env import leader_heading
 from gcs.rl.geometry import Geometry
 from gcs.rl.qtable import QTable, load_qtable
 from gcs.rl.states import StateParams, features, state_from_features
+from gcs.rl.swarm_state import swarm_features
 from gcs.swarm import (
     LeaderState,
     ObstacleSet,
@@ -141,8 +142,16 @@ class Controller:
             )
             self.action, self.k_coh, self.k_rep = self.dqn.choose_observed(self.state, x)
         elif self.qtable is not None:
-            self.action = self.qtable.greedy_action(self.state)
-            self.k_coh, self.k_rep = self.qtable.action_gains(self.state, self.action, f.base_gain)
+            # A table with the swarm-state extension reads the row of the flying vehicles'
+            # configuration too (gcs.rl.swarm_state); any other table reads the state's row.
+            swarm = (
+                swarm_features(flying, self.leader.position)
+                if self.qtable.swarm_params is not None
+                else None
+            )
+            row = self.qtable.row(self.state, swarm)
+            self.action = self.qtable.greedy_action(row)
+            self.k_coh, self.k_rep = self.qtable.action_gains(row, self.action, f.base_gain)
         else:
             self.action = -1
         self.next_decision = t + f.decision_period

@@ -14,6 +14,13 @@ A ratio becomes two gains through the *base gain* ``g``: the dominant gain equal
 other is ``g / ratio``. Holding the larger gain at ``g`` keeps the discrete Boids step
 ``p += dt * u`` equally stiff for every action, so no action is unstable merely by being large.
 
+Action sets. ``paper`` (the default, above) is the set of Figure 3a and of Table A1's columns
+and never changes. ``task`` is this project's set for the layout task of issue 21, where the gains
+must do the avoiding: S1 and S5 as the paper prints them, S2-S4 ``{1.5, 2, 3, 4, 6}``. The evidence
+for it: a table trained with the paper set picked the mildest ratio offered in S2, S3 and S4
+(``k_coh = 8 / 6 k_rep``, ``k_rep = 4 k_coh``), and most of its collisions were between agents of
+a swarm contracted too hard (docs/rl-boids.md, "A task where the trade-off is real").
+
 Column order. Figure 3b labels the same columns differently from 3a: A1..A5 ``k_coh = r_5..r_1
 k_rep`` (strongest contraction first), A6 ``k_rep = k_coh``, A7..A11 ``k_rep = r_1..r_5 k_coh``,
 so the columns run from most contracted to most expanded. Its S5 row prints ``k_rep = k_coh`` at
@@ -42,6 +49,20 @@ STATE_RATIOS: tuple[tuple[float, ...], ...] = (
     (4.0, 8.0, 12.0, 16.0, 20.0),
     (2.0, 3.0, 4.0, 5.0, 6.0),
 )
+
+# The task set (see the module docstring): milder steps in S2-S4, starting below S5's mildest.
+TASK_RATIOS: tuple[tuple[float, ...], ...] = (
+    STATE_RATIOS[0],
+    (1.5, 2.0, 3.0, 4.0, 6.0),
+    (1.5, 2.0, 3.0, 4.0, 6.0),
+    (1.5, 2.0, 3.0, 4.0, 6.0),
+    STATE_RATIOS[4],
+)
+ActionSet = Literal["paper", "task"]
+PAPER_ACTIONS: ActionSet = "paper"
+TASK_ACTIONS: ActionSet = "task"
+ACTION_SETS: tuple[ActionSet, ...] = (PAPER_ACTIONS, TASK_ACTIONS)
+_RATIOS = {PAPER_ACTIONS: STATE_RATIOS, TASK_ACTIONS: TASK_RATIOS}
 
 Dominant = Literal["coh", "rep", "equal"]
 ColumnOrder = Literal["3a", "3b"]
@@ -100,9 +121,19 @@ def _check_action(action: int) -> int:
     return int(action)
 
 
-def actions_for_state(state: int, order: ColumnOrder = ORDER_3A) -> tuple[Action, ...]:
+def _ratios(action_set: ActionSet) -> tuple[tuple[float, ...], ...]:
+    if action_set not in _RATIOS:
+        raise ValueError(
+            f"action_set: expected one of {', '.join(ACTION_SETS)}, got {action_set!r}"
+        )
+    return _RATIOS[action_set]
+
+
+def actions_for_state(
+    state: int, order: ColumnOrder = ORDER_3A, action_set: ActionSet = PAPER_ACTIONS
+) -> tuple[Action, ...]:
     """The eleven actions of ``state`` (index 0..4) in Figure 3a's or 3b's column order."""
-    ratios = STATE_RATIOS[_check_state(state)]
+    ratios = _ratios(action_set)[_check_state(state)]
     if order == ORDER_3A:
         kinds: list[tuple[Dominant, float]] = [("coh", r) for r in ratios]
         kinds += [("rep", r) for r in ratios]
@@ -116,25 +147,35 @@ def actions_for_state(state: int, order: ColumnOrder = ORDER_3A) -> tuple[Action
     return tuple(Action(f"A{i + 1}", d, r) for i, (d, r) in enumerate(kinds))
 
 
-def action_table(order: ColumnOrder = ORDER_3A) -> tuple[tuple[Action, ...], ...]:
+def action_table(
+    order: ColumnOrder = ORDER_3A, action_set: ActionSet = PAPER_ACTIONS
+) -> tuple[tuple[Action, ...], ...]:
     """``[state][action]`` for every state in ``order``."""
-    return tuple(actions_for_state(s, order) for s in range(N_STATES))
+    return tuple(actions_for_state(s, order, action_set) for s in range(N_STATES))
 
 
 ACTION_TABLE: tuple[tuple[Action, ...], ...] = action_table(ORDER_3A)
 ACTION_TABLE_3B: tuple[tuple[Action, ...], ...] = action_table(ORDER_3B)
+_TABLES = {(o, a): action_table(o, a) for o in COLUMN_ORDERS for a in (PAPER_ACTIONS, TASK_ACTIONS)}
 
 
-def action(state: int, index: int, order: ColumnOrder = ORDER_3A) -> Action:
-    table = ACTION_TABLE_3B if order == ORDER_3B else ACTION_TABLE
+def action(
+    state: int, index: int, order: ColumnOrder = ORDER_3A, action_set: ActionSet = PAPER_ACTIONS
+) -> Action:
+    _ratios(action_set)
+    table = _TABLES[(ORDER_3B if order == ORDER_3B else ORDER_3A, action_set)]
     return table[_check_state(state)][_check_action(index)]
 
 
 def gains(
-    state: int, index: int, base_gain: float, order: ColumnOrder = ORDER_3A
+    state: int,
+    index: int,
+    base_gain: float,
+    order: ColumnOrder = ORDER_3A,
+    action_set: ActionSet = PAPER_ACTIONS,
 ) -> tuple[float, float]:
     """``(k_coh, k_rep)`` of action ``index`` (0..10) in ``state`` (0..4) at ``base_gain``."""
-    return action(state, index, order).gains(base_gain)
+    return action(state, index, order, action_set).gains(base_gain)
 
 
 def describe(state: int, index: int) -> str:

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gcs.rl.actions import N_ACTIONS, ORDER_3A, ColumnOrder
+from gcs.rl.actions import N_ACTIONS, ORDER_3A, PAPER_ACTIONS, ActionSet, ColumnOrder
 from gcs.rl.actions import gains as action_gains
 from gcs.rl.kernels import Kernel, contacts_arrays, leader_arrays
 from gcs.rl.kernels import available as kernels_available
@@ -27,6 +27,14 @@ from gcs.rl.metrics import CollisionCounter, Contacts, CoverageGrid, RunMetrics,
 from gcs.rl.rewards import FAILURE, reward
 from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.states import N_STATES, StateFeatures, features, state_from_features
+from gcs.rl.swarm_state import (
+    N_CLASSES,
+    SwarmFeatures,
+    SwarmStateParams,
+    row_index,
+    swarm_class,
+    swarm_features,
+)
 from gcs.rl.task import FieldMode, count_stragglers, field_params, straggler_distance
 from gcs.swarm import (
     LeaderState,
@@ -63,6 +71,7 @@ class Decision:
     k_rep: float
     reward: float
     features: StateFeatures
+    row: int = -1  # the table row (state + 5 * swarm class; the state without the extension)
 
 
 @dataclass
@@ -75,9 +84,13 @@ class Trace:
 
 
 class SwarmEnv:
-    """The scenario as an ``Environment`` for ``gcs.rl.qlearning.train`` (and for plain runs)."""
+    """The scenario as an ``Environment`` for ``gcs.rl.qlearning.train`` (and for plain runs).
 
-    n_states = N_STATES
+    The state it hands the learner is the table *row*: the S1..S5 index, or with ``swarm_state``
+    (``gcs.rl.swarm_state``) ``state + 5 * swarm class``, 20 rows. ``self.state`` is always the
+    geometric S1..S5 index, which chooses the actions' gains and the reward.
+    """
+
     n_actions = N_ACTIONS
 
     def __init__(
@@ -88,9 +101,13 @@ class SwarmEnv:
         order: ColumnOrder = ORDER_3A,
         field: FieldMode = "full",
         kernel: str = "numpy",
+        swarm_state: SwarmStateParams | None = None,
+        action_set: ActionSet = PAPER_ACTIONS,
     ):
         self.scenario = scenario
         self.order = order
+        self.action_set = action_set
+        self.swarm_state = swarm_state
         self.field = field
         # ``field``: the obstacle field as the scenario declares it, or weakened to a last-resort
         # layer so that the gains must do the avoiding (gcs.rl.task).
@@ -139,14 +156,24 @@ class SwarmEnv:
         self._observe()
         self.classify()
         self._started = True
-        return self.state
+        return self.row
+
+    @property
+    def n_states(self) -> int:
+        """Rows of the table this environment trains (5, or 20 with the swarm extension)."""
+        return N_STATES * (N_CLASSES if self.swarm_state is not None else 1)
 
     def classify(self) -> int:
-        """Classify the leader's situation now (what a live controller does each decision)."""
+        """Classify the situation now (what a live controller does each decision); the row."""
         h = leader_heading(self.leader, self.waypoints)
         self.features = features(self.leader.position, h, self.geometry, self.state_params)
         self.state = state_from_features(self.features, self.state_params)
-        return self.state
+        self.swarm: SwarmFeatures | None = None
+        self.row = self.state
+        if self.swarm_state is not None:
+            self.swarm = swarm_features(self.positions, self.leader.position)
+            self.row = row_index(self.state, swarm_class(self.swarm, self.swarm_state))
+        return self.row
 
     def _observe(self) -> None:
         if self.coverage is not None:
@@ -161,16 +188,18 @@ class SwarmEnv:
         """Apply action ``action`` (0..10) of the current state for one decision period."""
         if not self._started:
             raise RuntimeError("reset() must be called before step()")
-        kc, kr = action_gains(self.state, action, self.scenario.base_gain, self.order)
+        kc, kr = action_gains(
+            self.state, action, self.scenario.base_gain, self.order, self.action_set
+        )
         return self.step_gains(kc, kr, action)
 
     def step_gains(self, k_coh: float, k_rep: float, action: int = -1) -> tuple[float, int, bool]:
-        """Fly one decision period with fixed gains; return ``(reward, next_state, over)``."""
+        """Fly one decision period with fixed gains; return ``(reward, next_row, over)``."""
         if not self._started:
             raise RuntimeError("reset() must be called before step()")
         if self.over:
             raise RuntimeError("the session is over; call reset()")
-        state, t0, failed = self.state, self.t, False
+        state, row, t0, failed = self.state, self.row, self.t, False
         gap = float("inf")
         if self._kernel is not None:
             failed, gap = self._compiled_period(k_coh, k_rep)
@@ -216,10 +245,10 @@ class SwarmEnv:
         )
         self.failed = r == FAILURE
         self.total_reward += r
-        self.timeline.append(Decision(t0, state, action, k_coh, k_rep, r, self.features))
+        self.timeline.append(Decision(t0, state, action, k_coh, k_rep, r, self.features, row))
         self.over = self.leader.done or self.t >= self.scenario.duration - 1e-9
         self.classify()
-        return r, self.state, self.over
+        return r, self.row, self.over
 
     def _compiled_period(self, k_coh: float, k_rep: float) -> tuple[bool, float]:
         """The control steps of one decision period with the compiled kernels."""

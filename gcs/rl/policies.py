@@ -1,7 +1,9 @@
 """Gain policies and the one function that flies a scenario with a policy.
 
 A policy maps the classified state to ``(action, k_coh, k_rep)``; ``action`` is -1 for policies
-that do not choose among A1..A11 (fixed gains tuned offline). ``run_episode`` is what
+that do not choose among A1..A11 (fixed gains tuned offline). The state a policy is given is the
+environment's table row (``SwarmEnv.row``): the S1..S5 index, unless a table carries the swarm-state
+extension (``gcs.rl.swarm_state``), which ``run_episode`` then switches on for its run. ``run_episode`` is what
 ``gcs simulate`` and ``gcs evaluate`` call; it also times each decision (classification plus the
 policy's choice), the online compute cost the paper compares against meta-heuristics.
 """
@@ -21,6 +23,7 @@ from gcs.rl.env import SwarmEnv
 from gcs.rl.metrics import RunMetrics
 from gcs.rl.qtable import QTable
 from gcs.rl.scenario import ScenarioConfig
+from gcs.rl.swarm_state import SwarmStateParams, geometric_state
 
 
 class Policy(Protocol):
@@ -40,6 +43,10 @@ class TablePolicy:
     base_gain: float
     name: str = "rl-boids"
 
+    @property
+    def swarm_state(self) -> SwarmStateParams | None:
+        return self.table.swarm_params
+
     def choose(self, state: int) -> tuple[int, float, float]:
         a = self.table.greedy_action(state)
         return (a, *self.table.action_gains(state, a, self.base_gain))
@@ -55,7 +62,7 @@ class ArrayPolicy:
 
     def choose(self, state: int) -> tuple[int, float, float]:
         a = int(np.argmax(self.q[state]))
-        return (a, *action_gains(state, a, self.base_gain))
+        return (a, *action_gains(geometric_state(state), a, self.base_gain))
 
 
 @dataclass(frozen=True)
@@ -80,7 +87,7 @@ class RandomPolicy:
 
     def choose(self, state: int) -> tuple[int, float, float]:
         a = int(self.rng.integers(N_ACTIONS))
-        return (a, *action_gains(state, a, self.base_gain))
+        return (a, *action_gains(geometric_state(state), a, self.base_gain))
 
 
 @dataclass
@@ -104,6 +111,8 @@ def run_episode(
 ) -> Episode:
     """Fly ``scenario`` once with ``policy``; spawn jitter comes from ``rng``."""
     env = env if env is not None else SwarmEnv(scenario, record=record, coverage=coverage)
+    # The state space is the policy's: a table with the swarm extension reads 20 rows.
+    env.swarm_state = policy.swarm_state if isinstance(policy, TablePolicy) else None
     env.reset(rng)
     times: list[float] = []
     max_decisions = int(np.ceil(scenario.duration / scenario.decision_period)) + 1
@@ -113,7 +122,7 @@ def run_episode(
         if isinstance(policy, DQNPolicy):
             action, kc, kr = policy.choose_observed(env.state, ObservingEnv(env).observe())
         else:
-            action, kc, kr = policy.choose(env.state)
+            action, kc, kr = policy.choose(env.row)
         times.append(time.perf_counter() - t0)
         _, _, over = env.step_gains(kc, kr, action)
         if over:

@@ -35,8 +35,11 @@ import numpy as np
 class Environment(Protocol):
     """What training needs from a simulator: a session start and one decision step."""
 
-    n_states: int
-    n_actions: int
+    @property
+    def n_states(self) -> int: ...
+
+    @property
+    def n_actions(self) -> int: ...
 
     def reset(self, rng: np.random.Generator) -> int:
         """Start a session; return the initial state ``x0``."""

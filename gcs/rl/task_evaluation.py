@@ -179,8 +179,14 @@ def tune(
     seeds: Sequence[int],
     base_gain: float,
     rng: np.random.Generator,
+    table: QTable | None = None,
 ) -> dict[str, FixedGains]:
-    """The four fixed-gain baselines, tuned on ``refs`` in field ``mode`` (mean return)."""
+    """The four fixed-gain baselines, tuned on ``refs`` in field ``mode`` (mean return).
+
+    The best fixed ratio is searched over the paper set's ratios and every ratio ``table``
+    can fly (a table with the milder task set must not win merely by having ratios the fixed
+    baseline was never offered).
+    """
 
     def fitness_many(points: list[tuple[float, float]]) -> list[float]:
         jobs = [
@@ -197,6 +203,14 @@ def tune(
         ]
 
     cands = candidate_ratios(base_gain)
+    if table is not None:
+        known = {rule for rule, _, _ in cands}
+        for st in range(N_STATES):
+            for a in range(N_ACTIONS):
+                rule = table.rule(st, a)
+                if rule not in known:
+                    known.add(rule)
+                    cands.append((rule, *table.action_gains(st, a, base_gain)))
     scores = fitness_many([(kc, kr) for _, kc, kr in cands])
     i = int(np.argmax(scores))
     rule, kc, kr = cands[i]
@@ -243,7 +257,9 @@ def evaluate_task(
         for mode in modes:
             note(f"tuning the baselines, field {mode}")
             rng = np.random.default_rng([seed, FIELD_MODES.index(mode)])
-            baselines = tune(runner, tune_refs, mode, tuning_seeds, template.base_gain, rng)
+            baselines = tune(
+                runner, tune_refs, mode, tuning_seeds, template.base_gain, rng, table
+            )
             methods: list[tuple[str, Policy]] = [
                 ("RL-Boids, trained table", TablePolicy(table, template.base_gain, name="table")),
                 *[(p.name, p) for p in baselines.values()],
@@ -375,6 +391,17 @@ def task_markdown(report: TaskReport, command: str, context: str = "") -> str:
                 f"{rt:.1f} ({nt}) | {rf:.1f} ({nf}) | {lost:+.1f} |"
             )
         lines.append("")
+        if report.table.swarm_params is not None:
+            lines += [
+                "The table has the swarm-state rows (gcs.rl.swarm_state): the action above is "
+                "the plain row's; the rows of the swarm classes fly "
+                + ", ".join(
+                    f"{report.table.row_label(r)} A{report.table.greedy_action(r) + 1}"
+                    for r in range(N_STATES, report.table.n_rows)
+                )
+                + ".",
+                "",
+            ]
     return "\n".join(lines)
 
 

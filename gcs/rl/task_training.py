@@ -13,6 +13,9 @@ Algorithm 1's update is unchanged (``gcs.rl.qlearning.td_update``); what differs
   over the episodes: ten steps from 1 to 0.1) an episode explores, and an exploring decision takes
   the action of the current state tried least so far (ties at random) rather than a uniform one:
   every cell of a state that is met gets tried before any is tried twice.
+- **The swarm's own configuration** (optional, ``swarm_state``): the rows are S1..S5 times the
+  swarm classes of ``gcs.rl.swarm_state`` (20 rows, a fileversion 2 table); ``action_set`` picks
+  the ratios of ``gcs.rl.actions`` (``paper`` or the milder ``task`` set).
 - **No silent defaults.** A state never met in training gets an explicit ``fallback`` in the file
   (the action that won most often in the states that were met, with a warning from ``gcs
   train``), not the A11 of an all-zero row.
@@ -30,14 +33,14 @@ from functools import lru_cache
 
 import numpy as np
 
-from gcs.rl.actions import ACTION_LABELS, N_ACTIONS
+from gcs.rl.actions import ACTION_LABELS, N_ACTIONS, PAPER_ACTIONS, ActionSet
 from gcs.rl.env import SwarmEnv
 from gcs.rl.kernels import available as kernels_available
 from gcs.rl.layouts import LayoutParams, generate
 from gcs.rl.qlearning import argmax_random, td_update
 from gcs.rl.qtable import Provenance, QTableFile, build_table_file
 from gcs.rl.scenario import ScenarioConfig
-from gcs.rl.states import N_STATES, STATE_LABELS
+from gcs.rl.swarm_state import SwarmStateParams, row_labels
 from gcs.rl.task import FieldMode
 
 Transition = tuple[int, int, float, int]
@@ -53,6 +56,8 @@ class TaskTrainingParams:
     field: FieldMode = "last-resort"
     kernel: str = "numba" if kernels_available() else "numpy"
     layout_scale: float = 1.0
+    swarm_state: SwarmStateParams | None = None
+    action_set: ActionSet = PAPER_ACTIONS
 
 
 def stretched_epsilon(i: int, episodes: int) -> float:
@@ -73,10 +78,17 @@ _TEMPLATE: ScenarioConfig | None = None
 
 
 @lru_cache(maxsize=64)
-def _env(layout_seed: int, field_mode: str, kernel: str, scale: float = 1.0) -> SwarmEnv:
+def _env(
+    layout_seed: int,
+    field_mode: str,
+    kernel: str,
+    scale: float = 1.0,
+    swarm: SwarmStateParams | None = None,
+    action_set: ActionSet = PAPER_ACTIONS,
+) -> SwarmEnv:
     assert _TEMPLATE is not None
     sc = generate(layout_seed, _TEMPLATE, LayoutParams(scale=scale)).scenario
-    return SwarmEnv(sc, field=field_mode, kernel=kernel)  # type: ignore[arg-type]
+    return SwarmEnv(sc, field=field_mode, kernel=kernel, swarm_state=swarm, action_set=action_set)  # type: ignore[arg-type]
 
 
 def _init(template: ScenarioConfig) -> None:
@@ -94,9 +106,11 @@ def fly_episode(
     seed: tuple[int, int],
     kernel: str = "numpy",
     scale: float = 1.0,
+    swarm: SwarmStateParams | None = None,
+    action_set: ActionSet = PAPER_ACTIONS,
 ) -> EpisodeResult:
     """One episode with the frozen ``q``; least-tried exploration from ``visits``."""
-    env = _env(layout_seed, field_mode, kernel, scale)
+    env = _env(layout_seed, field_mode, kernel, scale, swarm, action_set)
     rng = np.random.default_rng(list(seed))
     counts = visits.copy()
     x = env.reset(rng)
@@ -121,7 +135,18 @@ def fly_episode(
 
 
 def _fly_job(
-    args: tuple[int, str, np.ndarray, np.ndarray, float, tuple[int, int], str, float],
+    args: tuple[
+        int,
+        str,
+        np.ndarray,
+        np.ndarray,
+        float,
+        tuple[int, int],
+        str,
+        float,
+        SwarmStateParams | None,
+        ActionSet,
+    ],
 ) -> EpisodeResult:
     return fly_episode(*args)
 
@@ -144,8 +169,9 @@ def train_on_layouts(
     """Batched Algorithm 1 over generated layouts; deterministic for ``seed`` and ``batch``."""
     if not layout_seeds:
         raise ValueError("layout_seeds: at least one layout is needed")
-    q = np.zeros((N_STATES, N_ACTIONS))
-    visits = np.zeros((N_STATES, N_ACTIONS), dtype=int)
+    rows = len(row_labels(params.swarm_state is not None))
+    q = np.zeros((rows, N_ACTIONS))
+    visits = np.zeros((rows, N_ACTIONS), dtype=int)
     result = TaskTrainingResult(q, visits)
     workers = max(1, min(params.workers, os.cpu_count() or 1))
     pool = (
@@ -168,6 +194,8 @@ def train_on_layouts(
                     (seed, i),
                     params.kernel,
                     params.layout_scale,
+                    params.swarm_state,
+                    params.action_set,
                 )
                 for i in idx
             ]
@@ -188,14 +216,28 @@ def train_on_layouts(
 
 
 def fallback_actions(q: np.ndarray, visits: np.ndarray) -> dict[str, str]:
-    """For each state never met: the action that is greedy in the most states that were met."""
+    """For each row never met: the action that is greedy in the most rows that were met.
+
+    With the swarm extension (20 rows) a row never met takes the greedy action of its plain
+    S1..S5 row when that row was met: the same situation ahead, without the swarm's detail.
+    """
+    rows = len(q)
+    labels = row_labels(rows > len(row_labels(False)))
     met = visits.sum(axis=1) > 0
     if met.all():
         return {}
-    greedy = [int(np.argmax(q[s])) for s in range(N_STATES) if met[s]]
+    greedy = [int(np.argmax(q[s])) for s in range(rows) if met[s]]
     # With nothing met at all, A11 (equal gains), the neutral action, said out loud.
     choice = max(set(greedy), key=greedy.count) if greedy else N_ACTIONS - 1
-    return {STATE_LABELS[s]: ACTION_LABELS[choice] for s in range(N_STATES) if not met[s]}
+    n_plain = len(row_labels(False))
+    out = {}
+    for s in range(rows):
+        if met[s]:
+            continue
+        plain = s % n_plain
+        a = int(np.argmax(q[plain])) if s >= n_plain and met[plain] else choice
+        out[labels[s]] = ACTION_LABELS[a]
+    return out
 
 
 def table_file(
@@ -212,13 +254,16 @@ def table_file(
             "trained by gcs train --layouts (tabular Q-learning over generated layouts "
             f"{layouts[0]}..{layouts[-1]} at scale {params.layout_scale:g}, field {params.field}, "
             "least-tried exploration, "
-            f"batch {params.batch}; gcs.rl.task_training)"
+            f"batch {params.batch}"
+            + ("; swarm-state rows" if params.swarm_state is not None else "")
+            + "; gcs.rl.task_training)"
         ),
         scenario=template.name,
         seed=seed,
         sessions=params.episodes,
         alpha=params.alpha,
         gamma=params.gamma,
+        action_set=params.action_set if params.action_set != PAPER_ACTIONS else None,
         date=date or _dt.date.today().isoformat(),
     )
     return build_table_file(
@@ -228,4 +273,6 @@ def table_file(
         template.state_params(),
         provenance,
         fallback=fallback_actions(result.q, result.visits) or None,
+        swarm_state=params.swarm_state,
+        action_set=params.action_set,
     )
