@@ -83,3 +83,21 @@ def test_bad_arrays_are_named() -> None:
         spread(np.zeros((3, 4)))
     with pytest.raises(ValueError, match="wall_clearance"):
         diffusion_reward(lattice(2.0), np.ones(3), 2.0, P, failed=False)
+
+
+@given(swarms, st.integers(0, 4), st.booleans(), st.floats(-100, -0.01))
+def test_a_failure_is_worth_failure_reward_and_nothing_else_changes(
+    p: np.ndarray, state: int, failed: bool, cost: float
+) -> None:
+    walls = np.full(len(p), 10.0)
+    paper = reward(state, p, walls, 2.0, P, failed)
+    costly = reward(state, p, walls, 2.0, RewardParams(1.0, 0.8, failure_reward=cost), failed)
+    assert costly == (cost if paper == FAILURE else paper)
+    if failed:
+        assert costly == cost
+
+
+@pytest.mark.parametrize("bad", [0.0, 1.0, float("nan"), float("-inf")])
+def test_failure_reward_must_be_a_finite_cost(bad: float) -> None:
+    with pytest.raises(ValueError, match="failure_reward"):
+        RewardParams(failure_reward=bad)

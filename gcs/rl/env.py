@@ -24,7 +24,7 @@ from gcs.rl.actions import gains as action_gains
 from gcs.rl.kernels import Kernel, contacts_arrays, leader_arrays
 from gcs.rl.kernels import available as kernels_available
 from gcs.rl.metrics import CollisionCounter, Contacts, CoverageGrid, RunMetrics, contacts
-from gcs.rl.rewards import FAILURE, reward
+from gcs.rl.rewards import reward
 from gcs.rl.scenario import ScenarioConfig
 from gcs.rl.states import N_STATES, StateFeatures, features, state_from_features
 from gcs.rl.swarm_state import (
@@ -243,7 +243,7 @@ class SwarmEnv:
             lag=float(np.linalg.norm(self.positions.mean(axis=0)[:2] - self.leader.position[:2])),
             min_obstacle_clearance=gap,
         )
-        self.failed = r == FAILURE
+        self.failed = r == self.reward_params.failure_reward
         self.total_reward += r
         self.timeline.append(Decision(t0, state, action, k_coh, k_rep, r, self.features, row))
         self.over = self.leader.done or self.t >= self.scenario.duration - 1e-9

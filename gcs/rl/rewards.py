@@ -19,6 +19,11 @@ Table A1 reproduction (docs/rl-boids.md, "Appendix A reproduced"):
 - ``split_failure`` (every state): an agent ends the period with no other agent within this many
   metres (the swarm broke apart, e.g. around a column).
 
+The value of a failure is the paper's -1 unless ``failure_reward`` says otherwise. Against a
+spread reward of about 38 for an expanded 32-agent swarm, -1 makes a collision nearly free: a
+table that touches in half its decisions still averages about +19 there. The task scenarios may
+set it lower (a choice of ours, docs/rl-boids.md).
+
 One more, off by default (0), for the task where the gains must do the avoiding (issue 21,
 docs/rl-boids.md, "A task where the trade-off is real"):
 
@@ -51,6 +56,7 @@ class RewardParams:
     lag_failure: centroid-to-leader distance above which an obstacle state fails, m (0 = off).
     split_failure: nearest-neighbour distance above which any state fails, m (0 = off).
     safe_obstacle_distance: body-to-obstacle gap below which an obstacle state fails, m (0 = off).
+    failure_reward: the reward of a failed decision period (< 0; the paper's -1).
     """
 
     safe_wall_distance: float = 1.0
@@ -58,8 +64,11 @@ class RewardParams:
     lag_failure: float = 0.0
     split_failure: float = 0.0
     safe_obstacle_distance: float = 0.0
+    failure_reward: float = FAILURE
 
     def __post_init__(self) -> None:
+        if not (np.isfinite(self.failure_reward) and self.failure_reward < 0):
+            raise ValueError(f"failure_reward: must be a number < 0, got {self.failure_reward!r}")
         for key in ("lag_failure", "split_failure", "safe_obstacle_distance"):
             v = getattr(self, key)
             if not (np.isfinite(v) and v >= 0):
@@ -139,8 +148,22 @@ def reward(
 
     ``lag``: the swarm centroid's distance from the virtual leader at the end of the period, m.
     ``min_obstacle_clearance``: the smallest gap between an agent's body and an obstacle surface
-    over the period, m (negative on contact).
+    over the period, m (negative on contact). A failure returns ``params.failure_reward``.
     """
+    r = _reward(state, positions, wall_clearance, d0, params, failed, lag, min_obstacle_clearance)
+    return params.failure_reward if r == FAILURE else r
+
+
+def _reward(
+    state: int,
+    positions: np.ndarray,
+    wall_clearance: np.ndarray,
+    d0: float,
+    params: RewardParams,
+    failed: bool,
+    lag: float,
+    min_obstacle_clearance: float,
+) -> float:
     if params.split_failure > 0:
         nn = nearest_neighbour_distances(positions)
         failed = failed or bool(np.any(nn[np.isfinite(nn)] > params.split_failure))
