@@ -196,6 +196,12 @@ def _option_cases(f: Files) -> dict[str, tuple[list[str], str]]:
         "train --layouts --method dqn": (
             ["train", sc, "--layouts", "2", "--method", "dqn", "--out", f"{out}/t.yaml"], "--layouts"
         ),
+        "train --swarm-state without --layouts": (
+            ["train", sc, "--swarm-state", "--out", f"{out}/t.yaml"], "--swarm-state"
+        ),
+        "train --actions other": (
+            ["train", sc, "--layouts", "2", "--actions", "other", "--out", f"{out}/t.yaml"], "--actions"
+        ),
         "evaluate --task garbage --task-table": (
             ["evaluate", "--task", "--task-table", garbage, "--out", f"{out}/r"], "garbage.yaml"
         ),
@@ -305,6 +311,7 @@ OPTION_CASE_NAMES = [
     "evaluate --tuning-seeds 0", "evaluate garbage --trained", "evaluate to an unwritable folder",
     "evaluate garbage --dqn", "layout --seed -1", "layout --scale 0", "train --layouts 0",
     "train --layouts --method dqn", "evaluate --task garbage --task-table",
+    "train --swarm-state without --layouts", "train --actions other",
     "train --column-order 3c", "train --method dqn --gamma 1",
     "train on two scenarios", "train --method dqn on five scenarios",
     "replay a missing flight", "replay random bytes named .tlog", "replay an empty .tlog",
