@@ -6,8 +6,9 @@ the same setpoints bit for bit.
 
 One tick: centroid of the flying vehicles -> virtual leader (eqs 5-6, held during form-up, then
 migrating along the path and waiting when the swarm lags) -> every ``decision_period`` the
-leader's situation is classified (S1..S5) and the Q-table's greedy action (or, with a mission's
-``dqn:``, the Deep Q-learning network's greedy action of that state) gives the gains ->
+leader's situation is classified (S1..S5) and the Q-table's greedy action (in the row of the
+flying vehicles' swarm class too, for a fileversion 2 table: ``gcs.rl.swarm_state``; or, with a
+mission's ``dqn:``, the Deep Q-learning network's greedy action of that state) gives the gains ->
 ``gcs.swarm.velocity_command`` (Boids eqs 1-3 + leader term eq 11 + obstacle repulsion, speed and
 acceleration limits) -> ``gcs.mission.safety.safety_filter`` (geofence, hard separation, obstacle
 clearance). Vehicles that are not ``active`` (held, landing, dropped) get zero velocity and are

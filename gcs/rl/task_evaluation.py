@@ -257,9 +257,7 @@ def evaluate_task(
         for mode in modes:
             note(f"tuning the baselines, field {mode}")
             rng = np.random.default_rng([seed, FIELD_MODES.index(mode)])
-            baselines = tune(
-                runner, tune_refs, mode, tuning_seeds, template.base_gain, rng, table
-            )
+            baselines = tune(runner, tune_refs, mode, tuning_seeds, template.base_gain, rng, table)
             methods: list[tuple[str, Policy]] = [
                 ("RL-Boids, trained table", TablePolicy(table, template.base_gain, name="table")),
                 *[(p.name, p) for p in baselines.values()],
