@@ -33,7 +33,8 @@ def test_every_config_loads(path: Path) -> None:
     loaded = LOADERS[kind](path)
     raw = yaml.safe_load(path.read_text())
     # what was loaded is what the file says, not just something that did not raise
-    assert raw["fileversion"] == 1
+    # (a Q-table with the swarm-state rows is fileversion 2, everything else 1)
+    assert raw["fileversion"] == (2 if kind == "qtables" and "swarm_state" in raw else 1)
     assert loaded.name == raw["name"]
     if kind == "missions":
         assert list(loaded.vehicles) == list(raw["vehicles"])
@@ -52,8 +53,9 @@ def test_every_config_loads(path: Path) -> None:
             raw["world"].get("obstacles", [])
         )
     if kind == "qtables":
-        assert loaded.values.shape == (5, 11) and np.isfinite(loaded.values).all()
-        rows = [raw["values"][f"S{i + 1}"] for i in range(5)]  # rows S1..S5 as printed
+        assert loaded.values.shape == (loaded.n_rows, 11) and np.isfinite(loaded.values).all()
+        assert loaded.n_rows == (20 if raw["fileversion"] == 2 else 5)
+        rows = [raw["values"][loaded.row_label(i)] for i in range(loaded.n_rows)]  # as printed
         np.testing.assert_allclose(loaded.values, np.array(rows, dtype=float))
 
 
