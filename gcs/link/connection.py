@@ -34,6 +34,7 @@ from pymavlink import mavutil
 from gcs.config.link_guard import LinkGuardConfig
 from gcs.config.signing import unsigned_allowance
 from gcs.link.errors import LinkOpenError, VehicleNotFound
+from gcs.link.frame_encoding import pack_v2
 from gcs.link.frame_routing import ID_BY_NAME, Frame, crc_ok, whole_v2_frames
 from gcs.link.peers import DEFAULT_GUARD, Addr, Offer, PeerTable, RateAlarm
 from gcs.link.peers import OTHERS as _OTHERS
@@ -70,6 +71,10 @@ EventListener = Callable[[str], None]
 """``listener(text)`` for every link event (a pin, a re-pin, a stranger, a spoof, a burst)."""
 
 _NEVER_TAPPED = frozenset({"SETUP_SIGNING"})
+_WIRE_V2 = float(_mav.WIRE_PROTOCOL_VERSION) == 2.0
+"""pymavlink packs MAVLink 2 (``MAVLINK20=1`` before its import); else ``send_packed`` defers."""
+_CRC_EXTRA_BY_ID = {mid: cls.crc_extra for mid, cls in _mav.mavlink_map.items()}
+_NAME_BY_ID = {mid: cls.msgname for mid, cls in _mav.mavlink_map.items()}
 _FRAME_STARTS = (0xFD, 0xFE)
 """The first byte of a MAVLink 2 and a MAVLink 1 frame."""
 _MAVLINK2_MAGIC = 0xFD
@@ -485,6 +490,46 @@ class Link:
                 self._tap("out", raw)
         if state is not None:
             state.note_sent(mtype, self.clock.now())
+
+    def send_packed(
+        self,
+        msgid: int,
+        payload: bytes,
+        state: VehicleState,
+        build: Callable[[], Any],
+    ) -> None:
+        """Send to ``state`` the message of id ``msgid`` whose packed payload is ``payload``.
+
+        The frame is packed here (``frame_encoding.pack_v2``, byte for byte pymavlink's) when
+        the link sends unsigned MAVLink 2 and no send callback watches; otherwise ``build()``
+        makes the pymavlink message and ``send`` sends it. Either way the encoder's sequence
+        and counters, the taps and the vehicle's counters see the same frame.
+        """
+        conn = self._conn
+        if conn is None:
+            raise LinkOpenError(self.url, "link is not open")
+        mav = conn.mav
+        if mav.signing.sign_outgoing or mav.send_callback is not None or not _WIRE_V2:
+            self.send(build(), state)
+            return
+        with self._lock:
+            if self._writer is not None:
+                assert self.peers is not None
+                addr = self.peers.address.get(state.sysid)
+                if addr is None:
+                    return  # that vehicle's address is not pinned yet: nothing was sent
+                self._writer.to = (addr,)
+            frame = pack_v2(
+                mav.seq, mav.srcSystem, mav.srcComponent, msgid, _CRC_EXTRA_BY_ID[msgid], payload
+            )
+            mav.file.write(frame)
+            mav.seq = (mav.seq + 1) % 256
+            mav.total_packets_sent += 1
+            mav.total_bytes_sent += len(frame)
+            mtype = _NAME_BY_ID[msgid]
+            if mtype not in _NEVER_TAPPED and self._taps:
+                self._tap("out", frame)
+        state.note_sent(mtype, self.clock.now())
 
     def send_heartbeat(self) -> None:
         self.send(

@@ -41,7 +41,8 @@ ID_BY_NAME: dict[str, int] = {cls.msgname: mid for mid, cls in _mav.mavlink_map.
 _BYTE = [bytes((b,)) for b in range(256)]
 
 
-def _crc(data: bytes | memoryview, extra: int) -> int:
+def frame_crc(data: bytes | memoryview, extra: int) -> int:
+    """The MAVLink checksum of ``data`` (a frame after its magic byte, up to its checksum)."""
     if _mcrf4xx is not None:
         return int(_mcrf4xx(_BYTE[extra], _mcrf4xx(data, 0xFFFF)))  # type: ignore[arg-type]
     crc = _mav.x25crc(bytes(data))
@@ -77,4 +78,4 @@ def crc_ok(data: bytes, frame: Frame) -> bool:
     off, size, msgid = frame
     end = off + size - 2
     want = data[end] | (data[end + 1] << 8)
-    return _crc(memoryview(data)[off + 1 : end], _CRC_EXTRA[msgid]) == want
+    return frame_crc(memoryview(data)[off + 1 : end], _CRC_EXTRA[msgid]) == want

@@ -36,6 +36,9 @@ VELOCITY_TYPE_MASK = (
 VELOCITY_YAW_RATE_TYPE_MASK = VELOCITY_TYPE_MASK & ~_mav.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
 """Velocity and yaw rate."""
 FRAME = _mav.MAV_FRAME_LOCAL_NED
+MSG_ID = _mav.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED
+_PAYLOAD = _mav.MAVLink_set_position_target_local_ned_message.unpacker
+"""pymavlink's own struct of the message's wire order (the fields sorted by size)."""
 
 
 @dataclass(frozen=True)
@@ -58,8 +61,11 @@ class VelocitySetpoint:
                 f"vehicle {vehicle!r}: velocity_ned must have shape (3,), "
                 f"got {np.shape(velocity_ned)}"
             )
-        vn, ve, vd = (float(v) for v in velocity_ned)
-        if not all(math.isfinite(v) for v in (vn, ve, vd)):
+        if isinstance(velocity_ned, np.ndarray):
+            vn, ve, vd = (float(v) for v in velocity_ned.tolist())  # one call, not three
+        else:
+            vn, ve, vd = (float(v) for v in velocity_ned)
+        if not (math.isfinite(vn) and math.isfinite(ve) and math.isfinite(vd)):
             raise ValueError(f"vehicle {vehicle!r}: non-finite velocity setpoint {velocity_ned}")
         rate = None if yaw_rate_rad_s is None else float(yaw_rate_rad_s)
         return cls(vn, ve, vd, rate)
@@ -67,6 +73,27 @@ class VelocitySetpoint:
     @property
     def type_mask(self) -> int:
         return VELOCITY_TYPE_MASK if self.yaw_rate_rad_s is None else VELOCITY_YAW_RATE_TYPE_MASK
+
+    def payload(self, target_system: int, target_component: int, time_boot_ms: int) -> bytes:
+        """The packed SET_POSITION_TARGET_LOCAL_NED payload (the fields ``encode`` sets)."""
+        return _PAYLOAD.pack(
+            time_boot_ms & 0xFFFFFFFF,
+            0.0,
+            0.0,
+            0.0,
+            self.north_m_s,
+            self.east_m_s,
+            self.down_m_s,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0 if self.yaw_rate_rad_s is None else self.yaw_rate_rad_s,
+            self.type_mask,
+            target_system,
+            target_component,
+            FRAME,
+        )
 
     def encode(self, mav: Any, target_system: int, target_component: int, time_boot_ms: int) -> Any:
         """The SET_POSITION_TARGET_LOCAL_NED message, from pymavlink encoder ``mav``."""
@@ -88,6 +115,24 @@ class VelocitySetpoint:
             0.0,
             0.0 if self.yaw_rate_rad_s is None else self.yaw_rate_rad_s,
         )
+
+
+def send_velocity_setpoint(
+    link: Link,
+    state: VehicleState,
+    velocity_ned: Sequence[float] | np.ndarray,
+    yaw_rate_rad_s: float | None = None,
+    time_boot_ms: int = 0,
+) -> None:
+    """Send ``state`` the setpoint ``velocity_setpoint`` builds, packed without a message
+    object where the link allows it (``Link.send_packed``)."""
+    sp = VelocitySetpoint.from_ned(state.name, velocity_ned, yaw_rate_rad_s)
+    link.send_packed(
+        MSG_ID,
+        sp.payload(state.sysid, state.compid, time_boot_ms),
+        state,
+        lambda: sp.encode(link.mav, state.sysid, state.compid, time_boot_ms),
+    )
 
 
 def velocity_setpoint(

@@ -22,7 +22,7 @@ from gcs.link.commands import DEFAULT_POLICY, CommandPolicy
 from gcs.link.connection import Link
 from gcs.link.errors import VehicleNotFound, WrongAutopilot
 from gcs.link.params import DEFAULT_PARAM_POLICY, ParamPolicy, Progress
-from gcs.link.setpoints import velocity_setpoint
+from gcs.link.setpoints import send_velocity_setpoint
 from gcs.link.vehicle_state import ParamValue, VehicleState
 from gcs.link.waiting import wait_until
 
@@ -102,10 +102,7 @@ class Vehicle:
         time_boot_ms: int = 0,
     ) -> None:
         """One velocity setpoint (m/s, local NED); stream it above the strategy's rate."""
-        self.link.send(
-            velocity_setpoint(self.link, self.state, velocity_ned, yaw_rate_rad_s, time_boot_ms),
-            self.state,
-        )
+        send_velocity_setpoint(self.link, self.state, velocity_ned, yaw_rate_rad_s, time_boot_ms)
 
     # -- requests -------------------------------------------------------------------------------
     async def command(
