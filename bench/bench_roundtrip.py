@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import cProfile
+import gc
 import io
 import json
 import multiprocessing as mp
@@ -146,7 +147,25 @@ class ProbeRunner(MissionRunner):
             await loop.stop(0.0)
 
 
+def _gc_pauses() -> list[tuple[float, float]]:
+    """(monotonic start, wall s) of every garbage collection from now on (appended to the list)."""
+    pauses: list[tuple[float, float]] = []
+    started = [0.0]
+
+    def on_gc(phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            started[0] = time.monotonic()
+        else:
+            pauses.append((started[0], time.monotonic() - started[0]))
+
+    gc.callbacks.append(on_gc)
+    return pauses
+
+
 def gcs_client(path: str, seconds: float, profile: bool, out: Any) -> None:
+    hook: dict[str, Any] = {}
+    if os.environ.get("BENCH_HOOK"):  # a diagnostic script run in the client first
+        exec(Path(os.environ["BENCH_HOOK"]).read_text(), hook)
     mission = load_mission(path)
     notes: list[str] = []
     prof = cProfile.Profile() if profile else None
@@ -159,6 +178,7 @@ def gcs_client(path: str, seconds: float, profile: bool, out: Any) -> None:
             audit="off",
         )
         runner = ProbeRunner(mission, path, ScaledClock(1.0), opts)
+        pauses = _gc_pauses()
         cpu0 = time.process_time()
         if prof is not None:
             prof.enable()
@@ -171,12 +191,27 @@ def gcs_client(path: str, seconds: float, profile: bool, out: Any) -> None:
         s = io.StringIO()
         pstats.Stats(prof, stream=s).sort_stats("tottime").print_stats(25)
         text = s.getvalue()
+    if "dump" in hook:
+        hook["dump"]()
     failsafes = [e for e in report.failsafes if "formed up" not in e]
+    lp = report.loop
+    loop = (
+        f"loop p99 {lp.latency_p99_ms:.1f} ms (median {lp.latency_median_ms:.2f})"
+        if lp is not None
+        else "no loop"
+    )
+    t0, t1 = runner.window
+    inside = [d for t, d in pauses if t0 <= t <= t1]
+    gcs_ = (
+        f"gc in the window {len(inside)}x, max {1e3 * max(inside, default=0.0):.1f} ms, "
+        f"total {1e3 * sum(inside):.0f} ms (whole run max "
+        f"{1e3 * max((d for _, d in pauses), default=0.0):.1f} ms)"
+    )
     out.put(
         {
             "window": runner.window,
             "cpu_s": cpu,
-            "note": f"{report.outcome}; failsafes: {failsafes[:3] or 'none'}",
+            "note": f"{report.outcome}; {loop}; {gcs_}; failsafes: {failsafes[:3] or 'none'}",
             "profile": text,
         }
     )
@@ -355,6 +390,26 @@ class Row:
     cpu_pct: float
     probe_late: int
     note: str
+    median_any_ms: float = float("nan")
+    p99_any_ms: float = float("nan")
+    stalls: int = 0
+
+
+STALL_BIN_S = 0.25
+STALL_MS = 50.0
+
+
+def stalls(samples: np.ndarray) -> int:
+    """Quarter seconds in which the whole fleet's median round trip exceeded ``STALL_MS``: a
+    process (the client or the probe) kept off the cores, not one slow vehicle."""
+    if samples.shape[0] == 0:
+        return 0
+    bins = np.floor((samples[:, 0] - samples[0, 0]) / STALL_BIN_S).astype(int)
+    count = 0
+    for b in np.unique(bins):
+        if np.median(samples[bins == b, 1]) * 1e3 > STALL_MS:
+            count += 1
+    return count
 
 
 def run_case(client: str, n: int, rate: float, seconds: float, profile: bool) -> tuple[Row, str]:
@@ -397,7 +452,13 @@ def run_case(client: str, n: int, rate: float, seconds: float, profile: bool) ->
     t0, t1 = res["window"]
     s = pr["samples"]
     inside = s[(s[:, 0] >= t0) & (s[:, 0] <= t1)] if s.size else s
+    dump = os.environ.get("BENCH_SAMPLES")  # a folder: every sample (t, s, vehicle) of the case
+    if dump:
+        np.save(Path(dump) / f"{client}-{n}.npy", inside)
     lat = inside[:, 1] * 1e3 if inside.size else np.array([np.nan])
+    sa = pr["samples_any"]
+    any_in = sa[(sa[:, 0] >= t0) & (sa[:, 0] <= t1)] if sa.size else sa
+    lat_any = any_in[:, 1] * 1e3 if any_in.size else np.array([np.nan])
     span = max(t1 - t0, 1e-9)
     per_vehicle = np.bincount(inside[:, 2].astype(int), minlength=n) / span if inside.size else [0]
     # poses the probe sent inside the window (for the answered share)
@@ -414,8 +475,28 @@ def run_case(client: str, n: int, rate: float, seconds: float, profile: bool) ->
         100.0 * res["cpu_s"] / max(pr["wall_s"], 1e-9),
         int(pr["late_ticks"]),
         res["note"],
+        float(np.median(lat_any)),
+        float(np.percentile(lat_any, 99)),
+        stalls(inside),
     )
     return row, res["profile"]
+
+
+def _median_row(rows: list[Row]) -> Row:
+    """The median of each figure over repeated runs of one case (``--repeat``)."""
+    if len(rows) == 1:
+        return rows[0]
+
+    def med(f: str) -> float:
+        return float(np.median([getattr(r, f) for r in rows]))
+
+    r0 = rows[0]
+    return Row(
+        r0.client, r0.vehicles, med("median_ms"), med("p99_ms"), med("max_ms"),
+        int(med("answered")), int(med("sent")), med("slowest_hz"), med("cpu_pct"),
+        int(med("probe_late")), f"median of {len(rows)} runs", med("median_any_ms"),
+        med("p99_any_ms"), int(med("stalls")),
+    )  # fmt: skip
 
 
 def main() -> int:
@@ -424,6 +505,9 @@ def main() -> int:
     ap.add_argument("--rate", type=float, default=50.0, help="loop rate and pose rate, Hz")
     ap.add_argument("--seconds", type=float, default=15.0, help="measured time per case, s")
     ap.add_argument("--only", nargs="+", choices=CLIENTS, default=list(CLIENTS))
+    ap.add_argument(
+        "--repeat", type=int, default=1, help="runs of each case, the clients taking turns"
+    )
     ap.add_argument("--profile", action="store_true", help="cProfile each client (top functions)")
     args = ap.parse_args()
     print(
@@ -432,31 +516,38 @@ def main() -> int:
         f"{os.cpu_count()} cores, load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg()),
         flush=True,
     )
-    rows: dict[tuple[str, int], Row] = {}
+    runs: dict[tuple[str, int], list[Row]] = {}
     for n in args.vehicles:
-        for client in args.only:
-            t0 = time.monotonic()
-            row, prof = run_case(client, n, args.rate, args.seconds, args.profile)
-            rows[(client, n)] = row
-            print(
-                f"  {client:9s} {n:3d} vehicles: median {row.median_ms:.2f} p99 {row.p99_ms:.2f} "
-                f"max {row.max_ms:.1f} ms, {row.answered}/{row.sent} poses answered, slowest "
-                f"{row.slowest_hz:.1f}/s, client CPU {row.cpu_pct:.0f}%, probe late ticks "
-                f"{row.probe_late}; {time.monotonic() - t0:.0f} s; load "
-                f"{os.getloadavg()[0]:.1f} {row.note}",
-                flush=True,
-            )
-            if prof:
-                print(prof.split("\n   ncalls", 1)[-1].rstrip()[:6000])
+        for rep in range(args.repeat):
+            for client in args.only:
+                t0 = time.monotonic()
+                row, prof = run_case(client, n, args.rate, args.seconds, args.profile)
+                runs.setdefault((client, n), []).append(row)
+                print(
+                    f"  {client:9s} {n:3d} vehicles (run {rep + 1}): median {row.median_ms:.2f} "
+                    f"p99 {row.p99_ms:.2f} max {row.max_ms:.1f} ms (any setpoint: median "
+                    f"{row.median_any_ms:.2f} p99 {row.p99_any_ms:.2f}), stalls {row.stalls}, "
+                    f"{row.answered}/{row.sent} poses answered, slowest {row.slowest_hz:.1f}/s, "
+                    f"client CPU {row.cpu_pct:.0f}%, probe late ticks {row.probe_late}; "
+                    f"{time.monotonic() - t0:.0f} s; load {os.getloadavg()[0]:.1f} {row.note}",
+                    flush=True,
+                )
+                if prof:
+                    print(prof.split("\n   ncalls", 1)[-1].rstrip()[:6000])
+    rows = {k: _median_row(v) for k, v in runs.items()}
     print()
+    if args.repeat > 1:
+        print(f"(each figure the median of {args.repeat} runs)")
     print(
-        "| client | vehicles | median ms | p99 ms | max ms | poses answered | slowest vehicle "
-        "answers/s | client CPU % |"
+        "| client | vehicles | median ms | p99 ms | max ms | any setpoint: median / p99 ms | "
+        f"stalls (fleet median > {STALL_MS:g} ms for {STALL_BIN_S:g} s) | poses answered | "
+        "slowest vehicle answers/s | client CPU % |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for (_, _), r in sorted(rows.items(), key=lambda kv: (kv[0][1], CLIENTS.index(kv[0][0]))):
         print(
             f"| {r.client} | {r.vehicles} | {r.median_ms:.2f} | {r.p99_ms:.2f} | {r.max_ms:.1f} "
+            f"| {r.median_any_ms:.2f} / {r.p99_any_ms:.2f} | {r.stalls} "
             f"| {r.answered}/{r.sent} | {r.slowest_hz:.1f} | {r.cpu_pct:.0f} |"
         )
     print()
@@ -466,9 +557,15 @@ def main() -> int:
             o = rows.get((other, n))
             if g is None or o is None:
                 continue
+            extra = (
+                f"; any setpoint: median {g.median_any_ms / o.median_any_ms:.2f}x, "
+                f"p99 {g.p99_any_ms / o.p99_any_ms:.2f}x"
+                if other == "pymavlink"  # MAVSDK's own re-sends would count as answers
+                else ""
+            )
             print(
                 f"{n:3d} vehicles: gcs/{other} median {g.median_ms / o.median_ms:.2f}x, "
-                f"p99 {g.p99_ms / o.p99_ms:.2f}x, max {g.max_ms / o.max_ms:.2f}x"
+                f"p99 {g.p99_ms / o.p99_ms:.2f}x, max {g.max_ms / o.max_ms:.2f}x{extra}"
             )
     print("load average at the end: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     return 0

@@ -15,10 +15,12 @@ are. Frames are packed here with precomputed headers (the probe must cost little
 two cores with the ground station it measures).
 
 Round trip: every LOCAL_POSITION_NED is stamped (``time.monotonic``) as its datagram leaves.
-The first SET_POSITION_TARGET_LOCAL_NED to that vehicle that arrives after it and carries a
-velocity different from the previous setpoint's answers it (and every older pose still
-unanswered). A repeat of the previous velocity answers nothing: MAVSDK re-sends its last
-setpoint at 20 Hz by itself, and a re-send is no answer to a pose. The vehicle flies the
+Two measures are kept. ``samples_any``: the first SET_POSITION_TARGET_LOCAL_NED to that vehicle
+after the pose answers it (and every older one still unanswered). ``samples``:
+the first one that carries a velocity different from the previous setpoint's. A repeat of
+the previous velocity answers nothing there: MAVSDK re-sends its last setpoint at 20 Hz by
+itself, and a re-send is no answer to a pose; but a client whose control law gives the same
+velocity twice (the safety filter stopping a closing pair at zero) also looks late by it. The vehicle flies the
 velocity it was last given (first-order lag, 0.2 s), so poses change and so do the answers.
 
 COMMAND_LONG gets COMMAND_ACK accepted (rate requests, message requests); nothing else is
@@ -156,6 +158,7 @@ class ProbeVehicle:
         self.cmd = np.zeros(3)
         self.last_cmd: tuple[float, float, float] | None = None
         self.pending: list[float] = []  # send times of poses not yet answered
+        self.pending_any: list[float] = []  # ... by any setpoint, a repeat too
         self.ticks = 0
         self.boot_ms = random.randrange(10_000, 20_000)
         self.periods: dict[int, int] = {}  # message id -> period in ticks (0: off)
@@ -205,6 +208,7 @@ def run_probe(
         v.periods = dict(defaults)
     by_fd = {v.sock.fileno(): v for v in vehicles}
     samples: list[tuple[float, float, int]] = []
+    samples_any: list[tuple[float, float, int]] = []
     superseded = 0
     repeats = 0
     late = 0
@@ -240,6 +244,9 @@ def run_probe(
                         if target != v.sysid:
                             continue
                         setpoints[v.index] += 1
+                        for ts in v.pending_any:
+                            samples_any.append((ts, t_rx - ts, v.index))
+                        v.pending_any.clear()
                         if vel == v.last_cmd:
                             repeats += 1
                             continue
@@ -304,10 +311,12 @@ def run_probe(
                     superseded += len(v.pending)
                     # the older ones stay pending: the next answer answers them too
                 v.pending.append(with_ts)
+                v.pending_any.append(with_ts)
             now = time.monotonic()
     out.put(
         {
             "samples": np.array(samples, dtype=float).reshape(-1, 3),
+            "samples_any": np.array(samples_any, dtype=float).reshape(-1, 3),
             "superseded": superseded,
             "sent": sent_poses,
             "setpoints": setpoints,
