@@ -15,7 +15,10 @@ the same rate). One line per case:
 - late ticks: ticks more than two periods after the previous one, formation phase;
 - all landed: every vehicle on the ground and disarmed at the end;
 - sim lag: the simulator's physics clock behind real time (median / max over the run), as its
-  own process saw it.
+  own process saw it;
+- CPU: the GCS process's CPU seconds per wall second over the formation phase, and the
+  simulator process's over its whole run (cores; load-independent as long as each process
+  gets what it asks for, so the share of two cores each needs).
 
     .venv/bin/python bench/bench_fleet_scale.py                    # the sweep
     .venv/bin/python bench/bench_fleet_scale.py --vehicles 100 --rate 50
@@ -106,13 +109,15 @@ def _serve_fleet(path: str, ready: Any, stop: Any, out: Any) -> None:
     lags: list[float] = []
     with mission_fleet(load_mission(path), clock=ScaledClock(1.0)) as fleet:
         ready.set()
+        cpu0, wall0 = time.process_time(), time.monotonic()
         t_end = time.monotonic() + FLEET_MAX_S
         while not stop.wait(0.1) and time.monotonic() < t_end:
             t_phys = getattr(fleet, "_t_phys", None)
             if t_phys is not None:
                 lags.append(fleet.clock.now() - t_phys)
+        cpu = (time.process_time() - cpu0) / max(time.monotonic() - wall0, 1e-9)
     arr = np.array(lags) if lags else np.array([np.nan])
-    out.put((float(np.median(arr)), float(np.max(arr))))
+    out.put((float(np.median(arr)), float(np.max(arr)), cpu))
 
 
 # -- the GCS -------------------------------------------------------------------------------------
@@ -125,10 +130,16 @@ class FormationStats(LoopStats):
         self.times: list[float] = []
         self.lat: list[float] = []
         self.late = 0
+        self.cpu: list[tuple[float, float]] = []  # (wall, process CPU) at the first and last tick
 
     def tick(self, t: float, latency_s: float | None, overrun: bool) -> None:
         super().tick(t, latency_s, overrun)
         if self._phase() == "formation":
+            mark = (time.monotonic(), time.process_time())
+            if len(self.cpu) < 2:
+                self.cpu.append(mark)
+            else:
+                self.cpu[1] = mark
             self.times.append(t)
             self.late += int(overrun)
             if latency_s is not None:
@@ -149,6 +160,8 @@ class Case:
     outcome: str
     load: float
     wall_s: float
+    gcs_cpu: float = float("nan")
+    sim_cpu: float = float("nan")
 
 
 def _count_setpoints(runner: MissionRunner, counts: dict[str, int]) -> None:
@@ -219,6 +232,10 @@ def run_case(n: int, rate: float, seconds: float, profile: bool) -> tuple[Case, 
     loop_hz = (len(stats.times) - 1) / span if span > 0 else 0.0
     slowest = min(counts.values()) / span if span > 0 else 0.0
     lat = np.array(stats.lat) * 1e3
+    gcs_cpu = float("nan")
+    if len(stats.cpu) == 2 and stats.cpu[1][0] > stats.cpu[0][0]:
+        (w0, c0), (w1, c1) = stats.cpu
+        gcs_cpu = (c1 - c0) / (w1 - w0)
     case = Case(
         n,
         rate,
@@ -232,6 +249,8 @@ def run_case(n: int, rate: float, seconds: float, profile: bool) -> tuple[Case, 
         report.outcome + (f": {report.error}" if report.error else ""),
         load,
         time.monotonic() - t_wall,
+        gcs_cpu,
+        lag[2],
     )
     text = ""
     if prof is not None:
@@ -245,14 +264,16 @@ def _line(c: Case) -> str:
     return (
         f"| {c.vehicles} | {c.rate_hz:g} | {c.loop_hz:.1f} | {c.slowest_setpoint_hz:.1f} | "
         f"{c.p99_ms:.1f} | {c.late} of {c.ticks} | {'yes' if c.all_landed else 'NO'} | "
-        f"{c.sim_lag_ms[0]:.0f} / {c.sim_lag_ms[1]:.0f} | {c.load:.1f} | {c.outcome} |"
+        f"{c.sim_lag_ms[0]:.0f} / {c.sim_lag_ms[1]:.0f} | {c.gcs_cpu:.2f} | {c.sim_cpu:.2f} | "
+        f"{c.load:.1f} | {c.outcome} |"
     )
 
 
 HEADER = (
     "| N | rate Hz | loop Hz | slowest vehicle setpoint Hz | pose-to-setpoint p99 ms | late "
-    "ticks | all landed | sim lag median / max ms | load | outcome |\n"
-    "|---:|---:|---:|---:|---:|---:|---|---:|---:|---|"
+    "ticks | all landed | sim lag median / max ms | GCS CPU, cores (formation) | simulator "
+    "CPU, cores | load | outcome |\n"
+    "|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---|"
 )
 
 
