@@ -12,6 +12,8 @@ the same rate). One line per case:
   over the formation phase (counted as the runner sends them);
 - pose-to-setpoint p99: the runner's own latency figure (newest pose in hand to the end of
   that tick's sends), formation phase;
+- oldest answered pose's wait p99: from the arrival of the oldest pose a tick answered to
+  the end of its sends (vehicles out of phase: the pose that waited longest), formation phase;
 - late ticks: ticks more than two periods after the previous one, formation phase;
 - all landed: every vehicle on the ground and disarmed at the end;
 - sim lag: the simulator's physics clock behind real time (median / max over the run), as its
@@ -129,11 +131,16 @@ class FormationStats(LoopStats):
         self._phase = phase
         self.times: list[float] = []
         self.lat: list[float] = []
+        self.wait: list[float] = []
         self.late = 0
         self.cpu: list[tuple[float, float]] = []  # (wall, process CPU) at the first and last tick
 
-    def tick(self, t: float, latency_s: float | None, overrun: bool) -> None:
-        super().tick(t, latency_s, overrun)
+    def tick(
+        self, t: float, latency_s: float | None, overrun: bool, wait_s: float | None = None
+    ) -> None:
+        super().tick(t, latency_s, overrun, wait_s)
+        if self._phase() == "formation" and wait_s is not None:
+            self.wait.append(wait_s)
         if self._phase() == "formation":
             mark = (time.monotonic(), time.process_time())
             if len(self.cpu) < 2:
@@ -162,6 +169,7 @@ class Case:
     wall_s: float
     gcs_cpu: float = float("nan")
     sim_cpu: float = float("nan")
+    wait_p99_ms: float = float("nan")
 
 
 def _count_setpoints(runner: MissionRunner, counts: dict[str, int]) -> None:
@@ -251,6 +259,7 @@ def run_case(n: int, rate: float, seconds: float, profile: bool) -> tuple[Case, 
         time.monotonic() - t_wall,
         gcs_cpu,
         lag[2],
+        float(np.percentile(np.array(stats.wait) * 1e3, 99)) if stats.wait else float("nan"),
     )
     text = ""
     if prof is not None:
@@ -263,17 +272,18 @@ def run_case(n: int, rate: float, seconds: float, profile: bool) -> tuple[Case, 
 def _line(c: Case) -> str:
     return (
         f"| {c.vehicles} | {c.rate_hz:g} | {c.loop_hz:.1f} | {c.slowest_setpoint_hz:.1f} | "
-        f"{c.p99_ms:.1f} | {c.late} of {c.ticks} | {'yes' if c.all_landed else 'NO'} | "
+        f"{c.p99_ms:.1f} | {c.wait_p99_ms:.1f} | {c.late} of {c.ticks} | {'yes' if c.all_landed else 'NO'} | "
         f"{c.sim_lag_ms[0]:.0f} / {c.sim_lag_ms[1]:.0f} | {c.gcs_cpu:.2f} | {c.sim_cpu:.2f} | "
         f"{c.load:.1f} | {c.outcome} |"
     )
 
 
 HEADER = (
-    "| N | rate Hz | loop Hz | slowest vehicle setpoint Hz | pose-to-setpoint p99 ms | late "
+    "| N | rate Hz | loop Hz | slowest vehicle setpoint Hz | pose-to-setpoint p99 ms | "
+    "oldest answered pose's wait p99 ms | late "
     "ticks | all landed | sim lag median / max ms | GCS CPU, cores (formation) | simulator "
     "CPU, cores | load | outcome |\n"
-    "|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---|"
+    "|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---|"
 )
 
 

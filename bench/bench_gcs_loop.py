@@ -170,8 +170,10 @@ class FormationStats(LoopStats):
         self.times: list[float] = []
         self.lat: list[float] = []
 
-    def tick(self, t: float, latency_s: float | None, overrun: bool) -> None:
-        super().tick(t, latency_s, overrun)
+    def tick(
+        self, t: float, latency_s: float | None, overrun: bool, wait_s: float | None = None
+    ) -> None:
+        super().tick(t, latency_s, overrun, wait_s)
         if self._phase() == "formation":
             self.times.append(t)
             if latency_s is not None:

@@ -196,7 +196,8 @@ def gcs_client(path: str, seconds: float, profile: bool, out: Any) -> None:
     failsafes = [e for e in report.failsafes if "formed up" not in e]
     lp = report.loop
     loop = (
-        f"loop p99 {lp.latency_p99_ms:.1f} ms (median {lp.latency_median_ms:.2f})"
+        f"loop p99 {lp.latency_p99_ms:.1f} ms (median {lp.latency_median_ms:.2f}), oldest "
+        f"answered pose's wait p99 {lp.wait_p99_ms:.1f} ms (median {lp.wait_median_ms:.2f})"
         if lp is not None
         else "no loop"
     )

@@ -119,3 +119,67 @@ def test_a_slow_tick_spaces_the_answers_out_to_about_one_a_period(
     per_period = np.histogram(steps, bins=np.arange(1.0, 1.9, period))[0]
     # three vehicles out of phase would get up to ANSWER_SPLIT steps a period at full speed
     assert per_period.mean() <= 1.5, per_period
+
+
+@pytest.mark.parametrize("starved", [False, True])
+def test_the_wait_figure_is_the_oldest_answered_pose(
+    monkeypatch: pytest.MonkeyPatch, starved: bool
+) -> None:
+    """With vehicles out of phase the newest pose in hand understates how long a pose waited:
+    the loop's wait figure is from the oldest pose a tick answered, never below the latency
+    figure of the same tick; at full speed never above the split the answers keep to, and
+    for a starved loop (shared ticks) above the latency figure."""
+    import types
+
+    import gcs.mission.control_loop as control_loop
+    from tests.test_mission_control_loop import LockStepClock
+
+    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    probe = Rig()
+    names = probe.names
+    rate = probe.mission.flight.rate_hz
+    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
+    rig = Rig(pose_hz=rate * SLOTS, poses=_phased(names, rate, starts), with_controller=True)
+    # the loop's wall clock: the lock-step clock plus what the steps cost (nothing, or a
+    # third of a period each: a starved GCS)
+    spent = [0.0]
+    monkeypatch.setattr(
+        control_loop,
+        "time",
+        types.SimpleNamespace(perf_counter=lambda: rig.clock.now() + spent[0]),
+    )
+    assert rig.loop.controller is not None
+    step = rig.loop.controller.step
+
+    def costly(t: float, *a: Any, **kw: Any) -> Any:
+        spent[0] += 0.3 * rig.period if starved else 0.0
+        return step(t, *a, **kw)
+
+    rig.loop.controller.step = costly  # type: ignore[method-assign]
+    figures: list[tuple[float, float]] = []
+    tick = rig.loop.stats.tick
+
+    def seen(t: float, latency: float | None, overrun: bool, wait: float | None = None) -> None:
+        if latency is not None and t > 1.0:
+            assert wait is not None
+            figures.append((latency, wait))
+        tick(t, latency, overrun, wait)
+
+    rig.loop.stats.tick = seen  # type: ignore[method-assign]
+
+    async def run(r: Rig) -> None:
+        await r.clock.run_until(0.5)
+        r.loop.hover(r.names)
+        r.loop.start()
+        await r.clock.run_until(3.0)
+
+    rig.fly(run)
+    lat, wait = np.array(figures).T
+    assert lat.size > 20
+    assert np.all(wait >= lat - EPS)
+    if starved:
+        assert np.any(wait > lat + 0.1 * rig.period)  # shared ticks answer earlier poses too
+    else:
+        assert wait.max() <= rig.period / ANSWER_SPLIT + EPS, wait.max()
+    figs = rig.loop.stats.figures()
+    assert figs.wait_p99_ms >= figs.latency_p99_ms - 1e-6

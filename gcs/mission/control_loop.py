@@ -144,6 +144,8 @@ class ControlLoop:
         self._expected: set[str] = set(self.names)  # whose new poses a tick waits for
         # Per vehicle (clock s): its first unanswered pose's arrival, and its last setpoint.
         self._pending: dict[str, float] = {}
+        self._pending_wall: dict[str, float] = {}  # the same poses' arrival, wall s (the stats)
+        self._oldest_answered_wall = math.inf  # the earliest of those a tick answered
         self._expected_in = 0  # how many of ``_expected`` are pending (the burst is in when all)
         self._fresh: set[str] = set()  # flying vehicles whose poses were fresh at the last tick
         self._sent_at: dict[str, float] = dict.fromkeys(self.names, -math.inf)
@@ -216,6 +218,7 @@ class ControlLoop:
         if vehicle in pending:
             return  # a newer pose of a vehicle still waiting: the same answer covers it
         pending[vehicle] = self.clock.now()
+        self._pending_wall[vehicle] = self._newest_pose_wall
         if vehicle in self._expected:
             self._expected_in += 1
         # wake the loop to schedule the answer: at the first pose, and when the burst is in
@@ -302,10 +305,10 @@ class ControlLoop:
             answered = self.tick(now)
             if answered:  # what spaces answers out is what an answer costs, not a check-only tick
                 self._tick_wall_s += 0.2 * (time.perf_counter() - t0 - self._tick_wall_s)
-            latency = (
-                time.perf_counter() - pose_wall if pose_wall is not None and answered else None
-            )
-            self.stats.tick(now, latency, overrun)
+            done = time.perf_counter()
+            latency = done - pose_wall if pose_wall is not None and answered else None
+            waited = done - self._oldest_answered_wall if answered else None
+            self.stats.tick(now, latency, overrun, waited)
             self.hooks.on_tick(now)
 
     def tick(self, now: float) -> bool:
@@ -344,6 +347,8 @@ class ControlLoop:
         starved = split > period / ANSWER_SPLIT + eps
         pull = self._pull
         answered = False
+        oldest = math.inf
+        pending_wall = self._pending_wall
         for name, age in since.items():
             fresh = name in pending and age >= fast
             along = due_tick and age >= align and (starved or name not in self._fresh)
@@ -352,16 +357,21 @@ class ControlLoop:
             if not fresh and not along and age < period - eps:
                 continue
             pending.pop(name, None)
-            answered |= fresh
+            arrived = pending_wall.pop(name, math.inf)
+            if fresh:
+                answered = True
+                oldest = min(oldest, arrived)
             self._sent_at[name] = now
             try:
                 local = self.frames.velocity_to_local(name, self._last_sent[name])
                 self._vehicle(name).send_velocity(local)
             except LinkError as exc:
                 self.hooks.note(f"{name}: setpoint not sent: {exc}", False)
+        self._oldest_answered_wall = oldest
         for name in list(pending):
             if name not in self._streaming:
                 del pending[name]  # nothing to answer it with: the tick has read it
+                pending_wall.pop(name, None)
         hold = self.stale_pose_hold_s
         fresh_poses = {nm for nm in self.monitor.flying() if poses.is_fresh(nm, now, hold)}
         self._fresh = fresh_poses

@@ -65,8 +65,9 @@ def print_summary(report: FlightReport, console: Console | None = None) -> None:
         lp = report.loop
         console.print(
             f"control loop: {lp.ticks} ticks at {lp.rate_hz:.1f} Hz, pose-to-setpoint latency "
-            f"median {lp.latency_median_ms:.2f} ms, p99 {lp.latency_p99_ms:.2f} ms, "
-            f"{lp.overruns} late ticks"
+            f"median {lp.latency_median_ms:.2f} ms, p99 {lp.latency_p99_ms:.2f} ms (the oldest "
+            f"answered pose's wait: median {lp.wait_median_ms:.2f} ms, p99 "
+            f"{lp.wait_p99_ms:.2f} ms), {lp.overruns} late ticks"
         )
     if report.link_drops or report.signing_drops:
         console.print("dropped at the links (not from a pinned vehicle address, or not signed):")
