@@ -269,12 +269,20 @@ def run_case(n: int, rate: float, seconds: float, profile: bool) -> tuple[Case, 
     return case, text
 
 
+def _short(outcome: str) -> str:
+    """The outcome's first line, and how many more lines it has (a preflight refusal names
+    every vehicle)."""
+    lines = outcome.splitlines() or [""]
+    more = f" (+{len(lines) - 1} lines: {lines[1].strip()} ...)" if len(lines) > 1 else ""
+    return lines[0] + more
+
+
 def _line(c: Case) -> str:
     return (
         f"| {c.vehicles} | {c.rate_hz:g} | {c.loop_hz:.1f} | {c.slowest_setpoint_hz:.1f} | "
         f"{c.p99_ms:.1f} | {c.wait_p99_ms:.1f} | {c.late} of {c.ticks} | {'yes' if c.all_landed else 'NO'} | "
         f"{c.sim_lag_ms[0]:.0f} / {c.sim_lag_ms[1]:.0f} | {c.gcs_cpu:.2f} | {c.sim_cpu:.2f} | "
-        f"{c.load:.1f} | {c.outcome} |"
+        f"{c.load:.1f} | {_short(c.outcome)} |"
     )
 
 
