@@ -18,11 +18,18 @@ process of its own and with the same control law (``Controller.step`` of the sam
   ``Offboard.set_velocity_ned`` for every vehicle whose pose was new (MAVSDK sends it at once,
   and re-sends the last one at 20 Hz by itself; the probe counts no repeat as an answer).
 
-Prints, per fleet size: median, p99 and max round trip, the poses answered, the slowest
-vehicle's rate of answers, the client's CPU, and the ratios gcs/pymavlink and gcs/mavsdk.
+Prints, per fleet size: median, p99 and max round trip (to the first setpoint with a new
+velocity), the same to the first setpoint of any velocity, the whole-fleet stalls (quarter
+seconds in which the fleet's median exceeded 50 ms: a process kept off the cores), the poses
+answered, the slowest vehicle's rate of answers, the client's CPU, and the ratios gcs/pymavlink
+and gcs/mavsdk; with ``--repeat R`` each case runs R times, the clients taking turns, and the
+table holds the medians. The GCS client's note adds its loop's own figures and the garbage
+collections inside the measured window. ``BENCH_SAMPLES=folder`` saves every sample (pose
+time, round trip, vehicle) of each case; ``BENCH_HOOK=script.py`` runs a diagnostic script in
+the GCS client before it starts (its ``dump()``, if any, after the flight).
 
     .venv/bin/python bench/bench_roundtrip.py [--vehicles 3 32 100] [--rate 50] [--seconds 15]
-        [--only gcs pymavlink mavsdk] [--profile]
+        [--only gcs pymavlink mavsdk] [--repeat R] [--profile]
 """
 
 from __future__ import annotations
