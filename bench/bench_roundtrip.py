@@ -202,9 +202,11 @@ def gcs_client(path: str, seconds: float, profile: bool, out: Any) -> None:
         hook["dump"]()
     failsafes = [e for e in report.failsafes if "formed up" not in e]
     lp = report.loop
+    nan = float("nan")  # an older checkout (PYTHONPATH) has no wait figure
     loop = (
         f"loop p99 {lp.latency_p99_ms:.1f} ms (median {lp.latency_median_ms:.2f}), oldest "
-        f"answered pose's wait p99 {lp.wait_p99_ms:.1f} ms (median {lp.wait_median_ms:.2f})"
+        f"answered pose's wait p99 {getattr(lp, 'wait_p99_ms', nan):.1f} ms (median "
+        f"{getattr(lp, 'wait_median_ms', nan):.2f})"
         if lp is not None
         else "no loop"
     )
