@@ -85,10 +85,14 @@ def test_a_slow_tick_spaces_the_answers_out_to_about_one_a_period(
 
     # a clock that runs at wall speed for the loop's arithmetic (still lock-step for the test)
     monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
-    # The loop's wall clock (what it measures a tick with) advances only by what the test says
+    # The loop's clocks (wall and CPU, what it measures a tick with) advance only by what the test says
     # a step costs: the test is about how the loop answers a slow tick, not about this machine.
     wall = [0.0]
-    monkeypatch.setattr(control_loop, "time", types.SimpleNamespace(perf_counter=lambda: wall[0]))
+    monkeypatch.setattr(
+        control_loop,
+        "time",
+        types.SimpleNamespace(perf_counter=lambda: wall[0], thread_time=lambda: wall[0]),
+    )
     probe = Rig()
     names = probe.names
     rate = probe.mission.flight.rate_hz
@@ -146,7 +150,9 @@ def test_the_wait_figure_is_the_oldest_answered_pose(
     monkeypatch.setattr(
         control_loop,
         "time",
-        types.SimpleNamespace(perf_counter=lambda: rig.clock.now() + spent[0]),
+        types.SimpleNamespace(
+            perf_counter=lambda: rig.clock.now() + spent[0], thread_time=lambda: spent[0]
+        ),
     )
     assert rig.loop.controller is not None
     step = rig.loop.controller.step

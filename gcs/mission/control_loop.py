@@ -20,8 +20,8 @@ has a new pose (vehicles that report in bursts get one tick for the whole burst)
 first unanswered pose has waited ``period / BURST_SPLIT`` for the rest of its burst (vehicles
 that report out of phase, as independent autopilots do, are not held for the slowest one);
 pose-driven ticks come at most every ``period / ANSWER_SPLIT``, and never more often than the
-tick's own recent duration over ``TICK_SHARE`` (a starved GCS answers once a period: it
-also pulls vehicles out of phase into shared ticks, ``_pull_in``). A tick sends to each vehicle
+tick's own recent CPU time over ``TICK_SHARE`` (a GCS whose ticks are costly answers once a period:
+it also pulls vehicles out of phase into shared ticks, ``_pull_in``). A tick sends to each vehicle
 whose new pose it answers, and to each vehicle whose last setpoint is about a period old (the
 stream goes on without poses, and those sends fall into shared ticks); no vehicle gets two
 setpoints less than ``period / FAST_BOUND`` apart. So every vehicle's setpoint rate stays
@@ -62,8 +62,9 @@ ANSWER_SPLIT = 3.0
 """Pose-driven ticks come at most every ``period / ANSWER_SPLIT`` (the controller steps at most
 this many times a period), so a fresh pose waits at most that long."""
 TICK_SHARE = 0.25
-"""Pose-driven ticks are also spaced by the tick's own (wall) duration over this share, so a GCS
-that gets too little CPU falls back towards one tick a period by itself."""
+"""Pose-driven ticks are also spaced by the tick's own CPU time over this share, so a GCS
+whose ticks are costly (a large fleet, a slow computer) falls back towards one tick a period by
+itself."""
 BURST_SPLIT = 10.0
 """The first pose of an incomplete burst waits ``period / BURST_SPLIT`` for the rest of it
 (vehicles in phase, a simulator's fleet, arrive within a few milliseconds)."""
@@ -149,7 +150,7 @@ class ControlLoop:
         self._expected_in = 0  # how many of ``_expected`` are pending (the burst is in when all)
         self._fresh: set[str] = set()  # flying vehicles whose poses were fresh at the last tick
         self._sent_at: dict[str, float] = dict.fromkeys(self.names, -math.inf)
-        self._tick_wall_s = 0.0  # recent wall time of an answering tick (moving average)
+        self._tick_cpu_s = 0.0  # recent CPU time of an answering tick (moving average)
         self._split = self.period_s / ANSWER_SPLIT  # the spacing of answers _next_tick last used
         self._pull: frozenset[str] = frozenset()  # vehicles to send early (``_pull_in``)
 
@@ -235,7 +236,7 @@ class ControlLoop:
         split = period / ANSWER_SPLIT
         speed = self.clock.speed
         if math.isfinite(speed) and speed > 0:  # a lock-step clock's ticks take no time
-            split = min(period, max(split, self._tick_wall_s * speed / TICK_SHARE))
+            split = min(period, max(split, self._tick_cpu_s * speed / TICK_SHARE))
         self._split = split
         due = last + period  # the checks run at least every period
         for name in self._streaming:
@@ -301,10 +302,13 @@ class ControlLoop:
             pose_wall = self._newest_pose_wall if self._pending else None
             overrun = now - last > 2.0 * period
             last = now
-            t0 = time.perf_counter()
+            cpu0 = time.thread_time()
             answered = self.tick(now)
-            if answered:  # what spaces answers out is what an answer costs, not a check-only tick
-                self._tick_wall_s += 0.2 * (time.perf_counter() - t0 - self._tick_wall_s)
+            # What spaces answers out is what an answer costs this thread, not a check-only
+            # tick, nor the time a loaded machine kept the process off the cores meanwhile
+            # (measured in wall time, a busy machine made every loop look starved).
+            if answered:
+                self._tick_cpu_s += 0.2 * (time.thread_time() - cpu0 - self._tick_cpu_s)
             done = time.perf_counter()
             latency = done - pose_wall if pose_wall is not None and answered else None
             waited = done - self._oldest_answered_wall if answered else None
