@@ -152,7 +152,11 @@ def test_indoor_circle_mission_holds_the_circle_and_contracts_through_the_gate(
     opts = RunOptions(
         flight_root=tmp_path / "flights", notify=lambda s: None, install_signals=False
     )
-    result = dry_run(mission, speed=6.0, options=opts)
+    # x3, not the x6 of the other flights: the circle is the tightest formation flown (0.69 m
+    # between slots in the gate, 0.45 m of hard separation), and at x6 the simulator and the
+    # loop in one process cannot hold the loop's rate on two cores (ticks up to 0.2 s apart
+    # in flight time), which a real loop at its rate never sees.
+    result = dry_run(mission, speed=3.0, options=opts)
     assert result.report.outcome == "completed", result.report.error
     assert result.collisions == []
     folder = result.report.folder
