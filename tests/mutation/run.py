@@ -107,6 +107,9 @@ TARGETS: tuple[Target, ...] = (
             "tests/test_sitl_refusals.py",
             "tests/test_sitl_failsafe_actions.py",
             "tests/test_sitl_vehicle.py",
+            "tests/test_sitl_battery_levels.py",
+            "tests/test_sitl_rc.py",
+            "tests/test_sitl_boot.py",
         ),
         # the arming, takeoff, mode and failsafe logic; telemetry, parameters, physics glue and
         # message parsing are covered by the wire and end-to-end tests instead
@@ -128,6 +131,7 @@ TARGETS: tuple[Target, ...] = (
             "VehicleWire._cmd_set_mode",
             "SimVehicle.update",
             "VehicleFailsafes._check_battery",
+            "VehicleFailsafes._check_rc",
             "VehicleFailsafes._check_setpoint_loss",
             "VehicleFailsafes._check_vision",
             "VehicleFailsafes._check_gcs",

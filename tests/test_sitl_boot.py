@@ -1,0 +1,69 @@
+"""An autopilot that reboots in the air (a brown-out, ``sim.faults.reboot_at_s``) stops its motors.
+
+While it boots the flight controller runs nothing: no motor output, no telemetry, so the
+vehicle falls like any unpowered body and comes back disarmed on the ground in its boot mode.
+A simulator that kept the motors spinning through the boot would let it hover instead. In
+lock-step.
+"""
+
+from __future__ import annotations
+
+import pytest
+from pymavlink import mavutil
+
+from sitl.fleet import Fleet
+from sitl.testing import run_for
+from tests.test_sitl_refusals import (  # the autouse fixture fails a test on simulator errors
+    events_of,
+    lockstep,
+    no_simulator_errors,  # noqa: F401
+)
+from tests.test_sitl_vehicle import take_off
+
+M = mavutil.mavlink
+REBOOT_AT_S = 6.0  # after the 2 m takeoff (about 4 s)
+BOOT_S = 2.0  # sitl.config: the silence after a reboot
+G = 9.81
+BOOT_MODE = {"px4": "AUTO_LOITER", "ardupilot": "STABILIZE"}
+
+
+def booted_in_the_air(autopilot: str) -> Fleet:
+    f = lockstep(autopilot, faults={"reboot_at_s": REBOOT_AT_S})
+    take_off(f)
+    now = f["v"].vehicle._last_update
+    run_for(f, REBOOT_AT_S - now - 0.05)
+    st = f["v"].state()
+    assert st.armed and st.position[2] == pytest.approx(-2.0, abs=0.15)
+    f.take_sent("v")
+    run_for(f, 0.1)
+    (e,) = events_of(f, "reboot")
+    assert e.time == pytest.approx(REBOOT_AT_S, abs=0.02)
+    f.take_sent("v")  # what went out before the reboot, and its "Rebooting"
+    return f
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_vehicle_rebooting_in_the_air_falls_unpowered_and_boots_on_the_ground(
+    autopilot: str,
+) -> None:
+    f = booted_in_the_air(autopilot)
+    body = f["v"].vehicle.body
+    t0 = f["v"].vehicle._last_update
+    z0, vz0 = float(body.pos[2]), float(body.vel[2])
+    fall = 0.3
+    run_for(f, fall)
+    # free fall from where the reboot left it: about the drop in vacuum (drag slows it a little,
+    # the physics' step-wise integration adds a few per cent)
+    dt = f["v"].vehicle._last_update - t0
+    vacuum = vz0 * dt + 0.5 * G * dt * dt
+    dropped = float(body.pos[2]) - z0
+    assert 0.8 * vacuum < dropped < 1.1 * vacuum
+    assert float(body.vel[2]) > 0.8 * G * fall
+    run_for(f, 0.6)  # 2 m falls in about 0.64 s
+    assert float(body.pos[2]) == pytest.approx(0.0, abs=1e-6), "on the ground while booting"
+    assert not f.take_sent("v"), "silent while booting"
+    run_for(f, BOOT_S)
+    st = f["v"].state()
+    assert not st.armed and st.mode == BOOT_MODE[autopilot]
+    assert st.position[2] == pytest.approx(0.0, abs=1e-6)
+    assert any(m.get_type() == "HEARTBEAT" for m in f.take_sent("v")), "back after the boot"
