@@ -1,9 +1,10 @@
-"""An autopilot that reboots in the air (a brown-out, ``sim.faults.reboot_at_s``) stops its motors.
+"""What a reboot does to the simulated autopilot, in lock-step.
 
-While it boots the flight controller runs nothing: no motor output, no telemetry, so the
-vehicle falls like any unpowered body and comes back disarmed on the ground in its boot mode.
-A simulator that kept the motors spinning through the boot would let it hover instead. In
-lock-step.
+One that reboots in the air (a brown-out, ``sim.faults.reboot_at_s``) stops its motors: while
+it boots the flight controller runs nothing, no motor output and no telemetry, so the vehicle
+falls like any unpowered body and comes back disarmed on the ground in its boot mode (a
+simulator that kept the motors spinning through the boot would let it hover instead). After a
+reboot, PX4's timers count from the new boot.
 """
 
 from __future__ import annotations
@@ -12,13 +13,14 @@ import pytest
 from pymavlink import mavutil
 
 from sitl.fleet import Fleet
+from sitl.personality_px4 import PX4_CUSTOM_MAIN_MODE_OFFBOARD as PX4_OFFBOARD
 from sitl.testing import run_for
 from tests.test_sitl_refusals import (  # the autouse fixture fails a test on simulator errors
     events_of,
     lockstep,
     no_simulator_errors,  # noqa: F401
 )
-from tests.test_sitl_vehicle import take_off
+from tests.test_sitl_vehicle import CUSTOM, command, take_off, velocity
 
 M = mavutil.mavlink
 REBOOT_AT_S = 6.0  # after the 2 m takeoff (about 4 s)
@@ -67,3 +69,24 @@ def test_a_vehicle_rebooting_in_the_air_falls_unpowered_and_boots_on_the_ground(
     assert not st.armed and st.mode == BOOT_MODE[autopilot]
     assert st.position[2] == pytest.approx(0.0, abs=1e-6)
     assert any(m.get_type() == "HEARTBEAT" for m in f.take_sent("v")), "back after the boot"
+
+
+@pytest.mark.parametrize(("age_s", "accepted"), [(0.2, True), (0.4, False)])
+def test_after_a_reboot_offboard_still_wants_a_setpoint_younger_than_com_of_loss_t(
+    age_s: float, accepted: bool
+) -> None:
+    # PX4 compares the setpoint's stamp with the time since boot: a reboot 10 s into the run
+    # restarts both, so a setpoint 0.4 s old is stale for a 0.3 s COM_OF_LOSS_T (though younger
+    # than the 0.5 s period of a 2 Hz stream) and one 0.2 s old is fresh.
+    f = lockstep("px4", params={"COM_OF_LOSS_T": 0.3})
+    run_for(f, 10.0)
+    assert command(f, M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1) == M.MAV_RESULT_ACCEPTED
+    run_for(f, BOOT_S + 0.5)
+    assert f["v"].vehicle.boot_time > 9.0, "booted again"
+    take_off(f)
+    velocity(f, 0.0, 0.0, 0.0)
+    run_for(f, age_s)
+    result = command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD)
+    expected = M.MAV_RESULT_ACCEPTED if accepted else M.MAV_RESULT_TEMPORARILY_REJECTED
+    assert result == expected
+    assert (f["v"].state().mode == "OFFBOARD") is accepted
