@@ -90,6 +90,8 @@ TARGETS: tuple[Target, ...] = (
             "tests/test_check_audit_text.py",
             "tests/test_check_rules.py",
             "tests/test_check_enums.py",
+            "tests/test_check_nonfinite.py",
+            "tests/test_check_rc.py",
         ),
         table="gcs/check/rules.py",
     ),
