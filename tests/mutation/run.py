@@ -92,6 +92,7 @@ TARGETS: tuple[Target, ...] = (
             "tests/test_check_enums.py",
             "tests/test_check_nonfinite.py",
             "tests/test_check_rc.py",
+            "tests/test_check_failing_rows.py",
         ),
         table="gcs/check/rules.py",
     ),
