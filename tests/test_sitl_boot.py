@@ -20,7 +20,7 @@ from tests.test_sitl_refusals import (  # the autouse fixture fails a test on si
     lockstep,
     no_simulator_errors,  # noqa: F401
 )
-from tests.test_sitl_vehicle import CUSTOM, command, take_off, velocity
+from tests.test_sitl_vehicle import CUSTOM, command, failsafe_events, take_off, velocity
 
 M = mavutil.mavlink
 REBOOT_AT_S = 6.0  # after the 2 m takeoff (about 4 s)
@@ -90,3 +90,25 @@ def test_after_a_reboot_offboard_still_wants_a_setpoint_younger_than_com_of_loss
     expected = M.MAV_RESULT_ACCEPTED if accepted else M.MAV_RESULT_TEMPORARILY_REJECTED
     assert result == expected
     assert (f["v"].state().mode == "OFFBOARD") is accepted
+
+
+def test_after_a_reboot_the_offboard_loss_fires_com_of_loss_t_after_the_last_setpoint() -> None:
+    f = lockstep("px4", params={"COM_OF_LOSS_T": 1.0, "COM_OBL_RC_ACT": 4})  # 4 = Land
+    run_for(f, 10.0)
+    assert command(f, M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1) == M.MAV_RESULT_ACCEPTED
+    run_for(f, BOOT_S + 0.5)
+    assert f["v"].vehicle.boot_time > 9.0, "booted again"
+    take_off(f)
+    velocity(f, 0.0, 0.0, 0.0)
+    assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == M.MAV_RESULT_ACCEPTED
+    for _ in range(40):  # 2 s of a 20 Hz stream: no loss while it flows
+        velocity(f, 0.0, 0.0, 0.0)
+        run_for(f, 0.05)
+    assert f["v"].state().mode == "OFFBOARD" and not failsafe_events(f)
+    last = f["v"].vehicle.last_setpoint_time
+    run_for(f, 0.9)
+    assert f["v"].state().mode == "OFFBOARD"
+    run_for(f, 0.2)
+    assert f["v"].state().mode == "AUTO_LAND"
+    (fs,) = failsafe_events(f)
+    assert fs.time - last == pytest.approx(1.0, abs=0.02)
