@@ -567,3 +567,25 @@ def test_px4_com_disarm_land_zero_never_disarms_after_touchdown() -> None:
     assert events_of(f, "landed")
     run_for(f, 3.0)
     assert f["v"].state().armed and not events_of(f, "disarmed")
+
+
+# -- the battery's health bit in SYS_STATUS ------------------------------------------------------
+@pytest.mark.parametrize(
+    ("autopilot", "params"),
+    [("px4", {}), ("ardupilot", {"BATT_CRT_VOLT": 14.0})],
+)
+def test_sys_status_reports_the_battery_unhealthy_once_a_level_is_reached(
+    autopilot: str, params: dict
+) -> None:
+    f = lockstep(autopilot, params=params)
+    battery = M.MAV_SYS_STATUS_SENSOR_BATTERY
+
+    def health() -> int:
+        run_for(f, 1.5)
+        (last, *_) = reversed([m for m in f.take_sent("v") if m.get_type() == "SYS_STATUS"])
+        return int(last.onboard_control_sensors_health)
+
+    assert health() & battery, "a charged pack is healthy"
+    f["v"].fail_battery()
+    assert not health() & battery, "a pack at a failsafe level is not"
+    assert events_of(f, "battery"), "the level was reached"
