@@ -15,6 +15,7 @@ from gcs.rl.qlearning import (
     epsilon,
     epsilon_greedy,
     td_update,
+    terminal_update,
     train,
 )
 
@@ -220,3 +221,69 @@ def test_the_session_start_draws_from_the_training_generator() -> None:
     res = train(Random(), QLearningParams(sessions=4), rng)
     assert seen == [rng] * 4
     assert res.visits.dtype.kind == "i" and int(res.visits.sum()) == 4
+
+
+def test_a_failure_ends_the_session_with_its_reward_alone() -> None:
+    # session 0 from state 1 earns 4 (so Q[1] = 2 at alpha 0.5); sessions 1-2 start in state 0,
+    # whose step is a failure (-1) into state 1 that would go on. With failure_ends the session
+    # stops there and Q[0] moves towards -1 without the 0.5 * Q[1] a bootstrap would add.
+    steps = [(-1.0, 1, False), (7.0, 0, True)]
+    env = Script(2, 1, [(1, [(4.0, 0, True)]), (0, steps), (0, steps)])
+    on = QLearningParams(alpha=0.5, gamma=0.5, sessions=3, failure_ends=True)
+    res = train(env, on, np.random.default_rng(0))
+    assert res.returns == [4.0, -1.0, -1.0]  # each failing session ended at its failure
+    assert res.decisions == 3
+    # alpha 0.5 towards -1 twice, from 0: -0.5, then -0.5 + 0.5 * (-1 - -0.5) = -0.75
+    assert res.q[0, 0] == pytest.approx(-0.75)
+    assert res.q[1, 0] == pytest.approx(2.0)  # the failing sessions never reached state 1's step
+    # Algorithm 1 as written: the failure bootstraps and the session goes on to its next step.
+    env = Script(2, 1, [(1, [(4.0, 0, True)]), (0, steps), (0, steps)])
+    off = QLearningParams(alpha=0.5, gamma=0.5, sessions=3)
+    res = train(env, off, np.random.default_rng(0))
+    assert res.returns == [4.0, 6.0, 6.0] and res.decisions == 5
+
+
+def test_only_the_failure_reward_ends_a_session() -> None:
+    steps = [(-1.0, 1, False), (7.0, 0, True)]
+    env = Script(2, 1, [(0, steps)])
+    params = QLearningParams(
+        alpha=1.0, gamma=0.5, sessions=1, failure_ends=True, failure_reward=-5.0
+    )
+    res = train(env, params, np.random.default_rng(0))
+    assert res.returns == [6.0] and res.decisions == 2  # -1 is no failure here
+
+
+def test_the_terminal_update_moves_one_cell_towards_the_reward_in_floating_point() -> None:
+    q = [[0, 3], [2, 0]]  # an integer table: the update must not truncate
+    out = terminal_update(q, 0, 1, -1, 0.25)
+    assert out.dtype == float
+    assert out[0, 1] == pytest.approx(3 + 0.25 * (-1 - 3))
+    assert np.array_equal(np.delete(out.ravel(), 1), [0.0, 2.0, 0.0])
+    assert q == [[0, 3], [2, 0]]
+    with pytest.raises(ValueError, match=r"q: expected a \(states, actions\) table"):
+        terminal_update(np.zeros(3), 0, 0, 1.0, 0.5)
+
+
+def test_a_state_never_met_keeps_no_policy() -> None:
+    env = Script(3, 2, [(0, [(1.0, 1, False), (1.0, 0, True)])])  # state 2 is never reached
+    res = train(env, QLearningParams(sessions=3), np.random.default_rng(0))
+    assert res.policy[2] == -1 and res.policy.dtype.kind == "i"
+    assert res.visits[2].sum() == 0
+
+
+def test_a_unique_maximum_draws_nothing_from_the_generator() -> None:
+    # ties alone are broken at random, so a training run's draws do not depend on unique maxima
+    rng = np.random.default_rng(5)
+    before = rng.bit_generator.state
+    assert argmax_random(np.array([0.0, 2.0, 1.0]), rng) == 1
+    assert rng.bit_generator.state == before
+
+
+def test_a_failure_updates_only_the_cell_it_was_met_in() -> None:
+    env = Script(2, 2, [(1, [(-1.0, 0, False), (3.0, 1, True)])])
+    params = QLearningParams(alpha=1.0, gamma=0.5, sessions=1, failure_ends=True)
+    res = train(env, params, np.random.default_rng(0))
+    assert res.decisions == 1
+    (a,) = env.actions[0]
+    assert res.q[1, a] == -1.0
+    assert res.q[1, 1 - a] == 0.0 and not res.q[0].any()

@@ -27,7 +27,8 @@ class Abort:
         self.level = AbortLevel.NONE
         self.reason = ""
         self.changed = asyncio.Event()
-        self._notify = notify or (lambda text: print(text, file=sys.stderr, flush=True))
+        # stderr is line-buffered (Python 3.9+), so each notice shows at once
+        self._notify = notify or (lambda text: print(text, file=sys.stderr))
         self._installed: list[int] = []
         self.on_request: Callable[[], None] | None = None
 

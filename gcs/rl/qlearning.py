@@ -82,7 +82,7 @@ def epsilon(num: int) -> float:
     """Eq 24 for the 0-based session index ``num``."""
     if num < 0:
         raise ValueError(f"num: session index must be >= 0, got {num!r}")
-    return min(1.0, max(0.0, 1.0 - 0.1 * math.floor(num / 10)))
+    return max(0.0, 1.0 - 0.1 * math.floor(num / 10))  # <= 1 for num >= 0 (checked above)
 
 
 def td_update(

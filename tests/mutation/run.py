@@ -66,7 +66,11 @@ TARGETS: tuple[Target, ...] = (
     Target(
         "failsafe",
         ("gcs/mission/failsafe.py", "gcs/mission/abort.py"),
-        ("tests/test_mission_failsafe.py", "tests/test_mission_failsafe_bounds.py"),
+        (
+            "tests/test_mission_failsafe.py",
+            "tests/test_mission_failsafe_bounds.py",
+            "tests/test_mission_failsafe_frames.py",
+        ),
     ),
     Target(
         "commands",
