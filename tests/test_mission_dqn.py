@@ -81,7 +81,7 @@ def test_the_indoor_mission_flies_a_dqn_lands_and_reruns(tmp_path: Path) -> None
     opts = RunOptions(
         flight_root=tmp_path / "flights", notify=lambda s: None, install_signals=False
     )
-    result = dry_run(mission, speed=6.0, options=opts)
+    result = dry_run(mission, speed=4.0, options=opts)
     assert result.report.outcome == "completed", result.report.error
     assert result.ok and result.collisions == []
     for name, v in result.report.vehicles.items():

@@ -28,7 +28,10 @@ from tests.flight_helpers import mission_variant
 
 ROOT = MISSIONS.parent
 
-SPEED = 6.0
+# x4, as `make dry-run` flies: at x6 the simulator, the mocap server and the GCS in one
+# process fell behind on two cores under moderate load (mocap forwarded late enough for the
+# simulated PX4's external-vision failsafe to land every vehicle).
+SPEED = 4.0
 pytestmark = pytest.mark.slow
 
 

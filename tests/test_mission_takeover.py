@@ -20,7 +20,10 @@ from gcs.mission.takeover import TakeoverWatch
 from tests.flight_helpers import dry_run_on_a_busy_machine as dry_run
 from tests.flight_helpers import mission_variant
 
-SPEED = 6.0
+# x4, as `make dry-run` flies: at x6 the simulator, the mocap server and the GCS in one
+# process fell behind on two cores under moderate load (mocap forwarded late enough for the
+# simulated PX4's external-vision failsafe to land every vehicle).
+SPEED = 4.0
 AT_S = 14.0  # sim seconds: well into the formation flight of the indoor mission
 HEARTBEAT_S = 1.0  # the simulated vehicles' HEARTBEAT period: how late a switch can be seen
 

@@ -65,3 +65,12 @@ def test_the_filter_is_bit_for_bit_the_same_on_either_path(seed: int, n: int) ->
     assert tree.too_close == full.too_close and len(tree.too_close) > 0
     np.testing.assert_array_equal(tree.velocity, full.velocity)
     assert tree.fence_limited == full.fence_limited
+
+
+def test_a_large_swarm_with_no_close_pair_gets_empty_index_arrays() -> None:
+    n = DENSE_MAX + 5
+    p = np.zeros((n, 3))
+    p[:, 0] = 10.0 * np.arange(n)  # 10 m apart on a line
+    iu, ju, diff, dist = close_pairs(p, 1.0)
+    assert iu.shape == ju.shape == (0,) and iu.dtype == ju.dtype == np.intp
+    assert diff.shape == (0, 3) and dist.shape == (0,)

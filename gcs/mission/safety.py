@@ -38,10 +38,11 @@ def close_pairs(
     if n <= DENSE_MAX:
         iu, ju = np.triu_indices(n, k=1)
     else:
-        found = cKDTree(p).query_pairs(radius, output_type="ndarray")  # distance <= radius
-        found = found[np.lexsort((found[:, 1], found[:, 0]))] if len(found) else found
-        iu = found[:, 0].astype(np.intp) if len(found) else np.zeros(0, dtype=np.intp)
-        ju = found[:, 1].astype(np.intp) if len(found) else np.zeros(0, dtype=np.intp)
+        # distance <= radius, as a (pairs, 2) array: (0, 2) when there are none
+        found = cKDTree(p).query_pairs(radius, output_type="ndarray")
+        found = found[np.lexsort((found[:, 1], found[:, 0]))]
+        iu = found[:, 0].astype(np.intp)
+        ju = found[:, 1].astype(np.intp)
     diff = p[ju] - p[iu]
     dist = np.linalg.norm(diff, axis=1)
     close = dist < radius

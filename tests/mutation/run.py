@@ -61,7 +61,11 @@ TARGETS: tuple[Target, ...] = (
     Target(
         "safety",
         ("gcs/mission/safety.py",),
-        ("tests/test_mission_controller.py", "tests/test_safety_walls.py"),
+        (
+            "tests/test_mission_controller.py",
+            "tests/test_safety_walls.py",
+            "tests/test_safety_close_pairs.py",
+        ),
     ),
     Target(
         "failsafe",
