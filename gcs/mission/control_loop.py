@@ -242,8 +242,9 @@ class ControlLoop:
         for name in self._streaming:
             due = min(due, self._sent_at[name] + period)
         self._pull = frozenset()
-        if split > period / ANSWER_SPLIT + 1e-9:
-            due = min(due, self._pull_in())
+        if self._starved:
+            pull_at, self._pull = self._pull_in()
+            due = min(due, pull_at)
         pending = self._pending
         if not pending:
             return due
@@ -255,9 +256,15 @@ class ControlLoop:
             answer = min(answer, max(t + wait, bound))
         return min(due, max(answer, last + split))
 
-    def _pull_in(self) -> float:
-        """For a loop short of CPU: the clock time to send early the vehicles that no other
-        vehicle's due tick can carry (``period / FAST_BOUND`` after their last setpoint), or inf.
+    @property
+    def _starved(self) -> bool:
+        """Answers are spaced out beyond the nominal split (the ticks are costly)."""
+        return self._split > self.period_s / ANSWER_SPLIT + 1e-9
+
+    def _pull_in(self) -> tuple[float, frozenset[str]]:
+        """For a loop short of CPU: the vehicles that no other vehicle's due tick can carry and
+        the clock time to send them early (``period / FAST_BOUND`` after their last setpoint);
+        (inf, none) when there are none.
 
         A vehicle sent ``d`` after another rides on that one's due tick only if ``d`` is at most
         a third of a period, and the other rides on its tick only if ``d`` is at least two
@@ -265,19 +272,17 @@ class ControlLoop:
         earlier one once at the earliest the rate bound allows brings it within a third of a
         period of the later one; from then on they share every tick.
         """
-        self._pull = frozenset()
         sent = self._sent_at
         streaming = self._streaming
         if len(streaming) < 2:
-            return math.inf
+            return math.inf, frozenset()
         period = self.period_s
         newest = max(sent[n] for n in streaming)
         behind = newest - period * (1.0 - 1.0 / FAST_BOUND) - 1e-9
         pulled = frozenset(n for n in streaming if sent[n] < behind)
         if not pulled:
-            return math.inf
-        self._pull = pulled
-        return min(sent[n] for n in pulled) + period / FAST_BOUND
+            return math.inf, pulled
+        return min(sent[n] for n in pulled) + period / FAST_BOUND, pulled
 
     async def run(self) -> None:
         """Tick until cancelled (see the module docstring for when)."""
@@ -346,18 +351,18 @@ class ControlLoop:
         # A GCS short of CPU, whose answers are already spaced out beyond the nominal split,
         # sends the fresh ones along too: otherwise vehicles out of phase keep a due tick each.
         due_tick = any(s >= period - eps for s in since.values())
-        split = self._split
-        align = max(period - split, period / FAST_BOUND) - eps  # never above the rate bound
-        starved = split > period / ANSWER_SPLIT + eps
+        align = max(period - self._split, period / FAST_BOUND) - eps  # never above the rate bound
+        starved = self._starved
         pull = self._pull
         answered = False
         oldest = math.inf
         pending_wall = self._pending_wall
         for name, age in since.items():
             fresh = name in pending and age >= fast
-            along = due_tick and age >= align and (starved or name not in self._fresh)
-            if name in pull and age >= fast:
-                along = True  # pulled in towards the other vehicles' ticks (``_pull_in``)
+            # or pulled in towards the other vehicles' ticks (``_pull_in``)
+            along = (due_tick and age >= align and (starved or name not in self._fresh)) or (
+                name in pull and age >= fast
+            )
             if not fresh and not along and age < period - eps:
                 continue
             pending.pop(name, None)
