@@ -121,9 +121,12 @@ class FailsafeMonitor:
                     self.status[name] = Status.HOLDING
                     out.append(Decision(name, Action.HOLD, f"{why}: holding, then landing"))
                 continue
-            # nothing heard since about the last pose: the link died with the pose
-            link_quiet = obs.heard_age + p.stale_pose_hold_s >= obs.pose_age
-            if obs.pose_age > p.stale_pose_land_s and not link_quiet:
+            # still heard more than a hold period after its last pose: the pose, not the link,
+            # is what stopped (else the link-loss rule above decides, in time)
+            if (
+                obs.pose_age > p.stale_pose_land_s
+                and obs.heard_age + p.stale_pose_hold_s < obs.pose_age
+            ):
                 self.status[name] = Status.LANDING
                 out.append(
                     Decision(name, Action.LAND, f"pose stale for {obs.pose_age:.1f} s: landing")
