@@ -279,6 +279,23 @@ def test_run_episode_reads_the_rows_of_the_policy_it_flies() -> None:
     assert env.swarm_state is None and all(d.row == d.state for d in env.timeline)
 
 
+def test_run_episode_classifies_with_the_thresholds_of_the_table_it_flies() -> None:
+    """A table flies the states it was trained with (as in flight), not the scenario's."""
+    sc = generate(7, TEMPLATE).scenario
+    plain = FixedGains(2.0, 1.0)
+    env = SwarmEnv(sc, field="last-resort", kernel=KERNEL)
+    run_episode(sc, plain, np.random.default_rng(0), coverage=False, env=env)
+    assert len({d.state for d in env.timeline}) > 1  # the scenario's thresholds see several
+    # A classifier whose narrow width is wider than any arena sees a narrow passage everywhere.
+    wide = StateParams(narrow_width=1e4)
+    table = QTable.from_file(build_table_file("t", np.zeros((5, 11)), 2.0, wide, PROV))
+    run_episode(sc, TablePolicy(table, 2.0), np.random.default_rng(0), coverage=False, env=env)
+    assert {d.state for d in env.timeline} == {1}
+    # The same environment flies a fixed gain with the scenario's thresholds again.
+    run_episode(sc, plain, np.random.default_rng(0), coverage=False, env=env)
+    assert env.state_params == sc.state_params() and len({d.state for d in env.timeline}) > 1
+
+
 def test_the_flight_controller_reads_the_swarm_row_of_the_vehicles_flying() -> None:
     mission = load_mission(ROOT / "missions" / "indoor-px4.yaml")
     values = np.zeros((20, 11))

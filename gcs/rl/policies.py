@@ -111,8 +111,17 @@ def run_episode(
 ) -> Episode:
     """Fly ``scenario`` once with ``policy``; spawn jitter comes from ``rng``."""
     env = env if env is not None else SwarmEnv(scenario, record=record, coverage=coverage)
-    # The state space is the policy's: a table with the swarm extension reads 20 rows.
+    # The state space is the policy's: a table with the swarm extension reads 20 rows, and a
+    # table (or network) classifies with the thresholds it was trained with, as it does in
+    # flight (gcs.mission.controller), not with the scenario's. The environment may be shared
+    # between policies, so both are set for every run.
     env.swarm_state = policy.swarm_state if isinstance(policy, TablePolicy) else None
+    if isinstance(policy, TablePolicy):
+        env.state_params = policy.table.state_params
+    elif isinstance(policy, DQNPolicy):
+        env.state_params = policy.state_params
+    else:
+        env.state_params = env.scenario.state_params()
     env.reset(rng)
     times: list[float] = []
     max_decisions = int(np.ceil(scenario.duration / scenario.decision_period)) + 1
