@@ -24,6 +24,7 @@ from gcs.rl.actions import (
     PAPER_ACTIONS,
     STATE_RATIOS,
     TASK_ACTIONS,
+    TASK_PAPER_S4_ACTIONS,
     action_table,
     gains,
 )
@@ -138,6 +139,10 @@ def test_the_task_set_is_milder_in_s2_to_s4_and_the_paper_elsewhere() -> None:
         assert [a.dominant for a in task[s]] == [a.dominant for a in ACTION_TABLE[s]]
     kc, kr = gains(1, 0, 2.0, action_set=TASK_ACTIONS)
     assert (kc, kr) == pytest.approx((2.0, 2.0 / 1.5))
+    # The task set with the paper's S4 row: near a wall the paper's steps, elsewhere the task's.
+    s4 = action_table(action_set=TASK_PAPER_S4_ACTIONS)
+    assert s4[3] == ACTION_TABLE[3]
+    assert all(s4[s] == task[s] for s in (0, 1, 2, 4))
     with pytest.raises(ValueError, match="action_set"):
         gains(1, 0, 2.0, action_set="other")  # type: ignore[arg-type]
 

@@ -16,10 +16,12 @@ other is ``g / ratio``. Holding the larger gain at ``g`` keeps the discrete Boid
 
 Action sets. ``paper`` (the default, above) is the set of Figure 3a and of Table A1's columns
 and never changes. ``task`` is this project's set for the layout task of issue 21, where the gains
-must do the avoiding: S1 and S5 as the paper prints them, S2-S4 ``{1.5, 2, 3, 4, 6}``. The evidence
-for it: a table trained with the paper set picked the mildest ratio offered in S2, S3 and S4
-(``k_coh = 8 / 6 k_rep``, ``k_rep = 4 k_coh``), and most of its collisions were between agents of
-a swarm contracted too hard (docs/rl-boids.md, "A task where the trade-off is real").
+must do the avoiding: S1 and S5 as the paper prints them, S2-S4 ``{1.5, 2, 3, 4, 6}``. The
+evidence for it: a table trained with the paper set picked the mildest ratio offered in S2, S3 and
+S4 (``k_coh = 8 / 6 k_rep``, ``k_rep = 4 k_coh``), and most of its collisions were between agents
+of a swarm contracted too hard (docs/rl-boids.md, "A task where the trade-off is real").
+``task-paper-s4`` is the task set with the paper's S4 row ``4 * {1..5}`` back (see
+``TASK_PAPER_S4_RATIOS``).
 
 Column order. Figure 3b labels the same columns differently from 3a: A1..A5 ``k_coh = r_5..r_1
 k_rep`` (strongest contraction first), A6 ``k_rep = k_coh``, A7..A11 ``k_rep = r_1..r_5 k_coh``,
@@ -58,11 +60,25 @@ TASK_RATIOS: tuple[tuple[float, ...], ...] = (
     (1.5, 2.0, 3.0, 4.0, 6.0),
     STATE_RATIOS[4],
 )
-ActionSet = Literal["paper", "task"]
+# The task set with the paper's S4 row: a table trained with the task set flew its strongest S4
+# expansion (k_rep = 6 k_coh) near walls and still earned a third of what the fixed 50:1 earned
+# there (docs/rl-boids.md), so near a wall the paper's stronger steps are offered again.
+TASK_PAPER_S4_RATIOS: tuple[tuple[float, ...], ...] = (
+    *TASK_RATIOS[:3],
+    STATE_RATIOS[3],
+    TASK_RATIOS[4],
+)
+
+ActionSet = Literal["paper", "task", "task-paper-s4"]
 PAPER_ACTIONS: ActionSet = "paper"
 TASK_ACTIONS: ActionSet = "task"
-ACTION_SETS: tuple[ActionSet, ...] = (PAPER_ACTIONS, TASK_ACTIONS)
-_RATIOS = {PAPER_ACTIONS: STATE_RATIOS, TASK_ACTIONS: TASK_RATIOS}
+TASK_PAPER_S4_ACTIONS: ActionSet = "task-paper-s4"
+ACTION_SETS: tuple[ActionSet, ...] = (PAPER_ACTIONS, TASK_ACTIONS, TASK_PAPER_S4_ACTIONS)
+_RATIOS = {
+    PAPER_ACTIONS: STATE_RATIOS,
+    TASK_ACTIONS: TASK_RATIOS,
+    TASK_PAPER_S4_ACTIONS: TASK_PAPER_S4_RATIOS,
+}
 
 Dominant = Literal["coh", "rep", "equal"]
 ColumnOrder = Literal["3a", "3b"]
@@ -156,7 +172,7 @@ def action_table(
 
 ACTION_TABLE: tuple[tuple[Action, ...], ...] = action_table(ORDER_3A)
 ACTION_TABLE_3B: tuple[tuple[Action, ...], ...] = action_table(ORDER_3B)
-_TABLES = {(o, a): action_table(o, a) for o in COLUMN_ORDERS for a in (PAPER_ACTIONS, TASK_ACTIONS)}
+_TABLES = {(o, a): action_table(o, a) for o in COLUMN_ORDERS for a in ACTION_SETS}
 
 
 def action(
