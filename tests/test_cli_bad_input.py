@@ -208,6 +208,9 @@ def _option_cases(f: Files) -> dict[str, tuple[list[str], str]]:
         "evaluate --tuning-seeds 0": (["evaluate", "--tuning-seeds", "0"], "--tuning-seeds"),
         "evaluate garbage --trained": (["evaluate", "--trained", garbage, "--out", f"{out}/r"], "garbage.yaml"),
         "evaluate garbage --dqn": (["evaluate", "--dqn", garbage, "--out", f"{out}/r"], "garbage.yaml"),
+        "evaluate garbage --layouts-table": (
+            ["evaluate", "--layouts-table", garbage, "--out", f"{out}/r"], "garbage.yaml"
+        ),
         "train --column-order 3c": (["train", sc, "--out", f"{out}/t.yaml", "--column-order", "3c"], "--column-order"),
         "train --method dqn --gamma 1": (["train", sc, "--out", f"{out}/t.json", "--method", "dqn", "--gamma", "1"], "--gamma"),
         "train on two scenarios": (["train", sc, sc, "--out", f"{out}/t.yaml"], "scenario"),
@@ -309,7 +312,7 @@ OPTION_CASE_NAMES = [
     "train --seed -1", "train to an unwritable folder", "simulate --seed -1",
     "simulate garbage --qtable", "simulate to an unwritable folder", "evaluate --seeds 0",
     "evaluate --tuning-seeds 0", "evaluate garbage --trained", "evaluate to an unwritable folder",
-    "evaluate garbage --dqn", "layout --seed -1", "layout --scale 0", "train --layouts 0",
+    "evaluate garbage --dqn", "evaluate garbage --layouts-table", "layout --seed -1", "layout --scale 0", "train --layouts 0",
     "train --layouts --method dqn", "evaluate --task garbage --task-table",
     "train --swarm-state without --layouts", "train --actions other",
     "train --column-order 3c", "train --method dqn --gamma 1",

@@ -116,12 +116,14 @@ def test_evaluate_end_to_end_on_cut_down_scenarios() -> None:
         for n in ("reproduce-table-a1", "reproduce-table-a1-per-state")
     ]
     dqn = load_dqn(QTABLES / "dqn-paper-32.json")  # flying it needs no PyTorch
+    layouts = load_qtable(QTABLES / "trained-layouts-32.yaml")  # 20 rows, the task action set
     report = evaluate(
         train, [held], trained, paper, eval_seeds=[5], tuning_seeds=[0], seed=1,
         ga={"population": 2, "generations": 1, "elite": 1}, pso={"particles": 2, "iterations": 1},
         aco={"archive": 2, "ants": 1, "iterations": 1}, dqn=dqn, reproduction=reproduction,
+        layouts=layouts,
     )  # fmt: skip
-    assert len(report.rows) == 14 and {r.scenario for r in report.rows} == {"paper-32", "forest-32"}
+    assert len(report.rows) == 16 and {r.scenario for r in report.rows} == {"paper-32", "forest-32"}
     assert report.tuning_evaluations == {"best fixed ratio": 33, "GA": 2, "ACO": 3, "PSO": 2}
     for r in report.rows:
         assert len(r.runs) == 1 and 0 < r.coverage <= 1
@@ -129,6 +131,7 @@ def test_evaluate_end_to_end_on_cut_down_scenarios() -> None:
         assert (r.us_per_decision > 0) if r.adaptive else (r.tuning_seconds > 0)
     md = results_markdown(report, "gcs evaluate")
     assert md.count("| RL-Boids, paper Table A1 |") == 2
+    assert md.count("| RL-Boids, trained on generated layouts |") == 2
     assert md.count("| ACO-tuned gains |") == 2 and md.count("| Deep Q-learning (ours) |") == 2
     assert "### reproduce-table-a1 (column order 3b)" in md
     assert "### reproduce-table-a1-per-state (column order 3b)" in md

@@ -47,6 +47,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--trained", default=str(CONFIGS / "qtables" / "trained-paper-32.yaml"))
     p.add_argument("--paper", default=str(CONFIGS / "qtables" / "paper-table-a1.yaml"))
     p.add_argument(
+        "--layouts-table",
+        default=str(CONFIGS / "qtables" / "trained-layouts-32.yaml"),
+        help="a table trained over generated layouts, flown as one more method ('' to leave it out)",
+    )
+    p.add_argument(
         "--reproduction",
         nargs="*",
         default=[
@@ -123,12 +128,13 @@ def evaluate_command(args: argparse.Namespace, console: Console, argv: list[str]
     trained, paper = load_qtable(args.trained), load_qtable(args.paper)
     reproduction = [load_qtable(p) for p in args.reproduction or [] if p]
     dqn = load_dqn(args.dqn) if args.dqn else None
+    layouts = load_qtable(args.layouts_table) if args.layouts_table else None
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     with console.status("evaluating") as status:
         report = evaluate(
             train, held, trained, paper, seeds, list(range(args.tuning_seeds)), seed=args.seed,
             on_step=lambda msg: status.update(f"evaluating: {msg}"),
-            dqn=dqn, reproduction=reproduction,
+            dqn=dqn, reproduction=reproduction, layouts=layouts,
         )  # fmt: skip
     command = "gcs evaluate " + " ".join(shlex.quote(a) for a in argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")

@@ -117,8 +117,13 @@ def evaluate(
     on_step: Callable[[str], None] | None = None,
     dqn: DQNFile | None = None,
     reproduction: QTable | Sequence[QTable] | None = None,
+    layouts: QTable | None = None,
 ) -> Report:
-    """Tune the baselines, fly every method on every scenario and seed, and tabulate."""
+    """Tune the baselines, fly every method on every scenario and seed, and tabulate.
+
+    ``layouts``: a table trained over generated layouts (``gcs train --layouts``), flown here as
+    one more method: the same swarm on the paper's two scenarios, neither of which it trained on.
+    """
     t0 = time.perf_counter()
     note = on_step or (lambda _msg: None)
     rng = np.random.default_rng(seed)
@@ -135,6 +140,19 @@ def evaluate(
             lambda sc: TablePolicy(trained, sc.base_gain, name="RL-Boids, trained table"),
             "per state",
             0.0,
+        ),
+        *(
+            [
+                (
+                    lambda sc: TablePolicy(
+                        layouts, sc.base_gain, name="RL-Boids, trained on generated layouts"
+                    ),
+                    "per state",
+                    0.0,
+                )
+            ]
+            if layouts is not None
+            else []
         ),
         (
             lambda sc: TablePolicy(paper, sc.base_gain, name="RL-Boids, paper Table A1"),
@@ -238,7 +256,9 @@ def results_markdown(report: Report, command: str, context: str = "") -> str:
         "Both scenarios here leave the avoiding to the potential field, so one strong expansion "
         "wins. The task where the gains must do it (generated layouts, a last-resort field, "
         "stragglers, 95% intervals, paired tests) is evaluated by `gcs evaluate --task` in "
-        "`docs/results-task.md`.",
+        '`docs/results-task.md`. The table trained there, over generated layouts ("trained on '
+        'generated layouts", its own classifier thresholds and action set), is flown here too: '
+        "both scenarios are new to it.",
         "",
     ]
     for sc in [report.train_scenario, *report.held_out]:
