@@ -10,13 +10,14 @@ The score, higher is better, compared in this order:
 2. fewer collisions per run;
 3. more coverage.
 
-One line per candidate; the last line is the best, and ``--out`` writes its table (trained with
-the first ``--train-seeds`` seed, as every candidate was). More training seeds for the best are
-flown with ``--train-seeds 0 1 2``: the spread says how much of a difference between candidates
-is the seed's.
+With ``--score-seeds K`` a candidate is trained from each of the first K ``--train-seeds`` and
+scored by the means over the K tables: one training seed's luck moves completions by more than
+most threshold changes do (docs/rl-boids.md). One line per candidate; then the best, each of its
+``--train-seeds`` tables alone, and ``--out`` writes the best of those (by the same score).
 
     python bench/tune_states.py --swarm-state --actions task --gamma 0.9 \
-        --narrow-width 6 8 10 --wall-distance 3 4 5 --out /tmp/tuned.yaml
+        --narrow-width 6 10 --wall-distance 3 5 --train-seeds 0 1 2 --score-seeds 3 \
+        --out /tmp/tuned.yaml
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import numpy as np
 
 from gcs.commands._train_layouts import swarm_state_for
 from gcs.rl.actions import ACTION_SETS
+from gcs.rl.metrics import RunMetrics
 from gcs.rl.policies import TablePolicy
 from gcs.rl.qtable import QTable, QTableFile, save_qtable
 from gcs.rl.scenario import ScenarioConfig, load_scenario
@@ -37,7 +39,7 @@ from gcs.rl.task_evaluation import LayoutRef, Runner
 from gcs.rl.task_training import TaskTrainingParams, table_file, train_on_layouts
 from gcs.rl.threshold_search import coordinate_search
 
-Score = tuple[int, float, float]
+Score = tuple[float, float, float]
 
 
 def _range(text: str) -> list[int]:
@@ -66,6 +68,12 @@ def main() -> None:
         "--fields", nargs="+", default=["last-resort", "full"], choices=("full", "last-resort")
     )
     ap.add_argument("--train-seeds", type=int, nargs="+", default=[0])
+    ap.add_argument(
+        "--score-seeds",
+        type=int,
+        default=1,
+        help="score a candidate by the mean over its first K training seeds' tables",
+    )
     ap.add_argument("--passes", type=int, default=2)
     for name in ("lookahead", "narrow_width", "field_radius", "wall_distance"):
         ap.add_argument("--" + name.replace("_", "-"), type=float, nargs="+", default=[])
@@ -95,23 +103,30 @@ def main() -> None:
     files: dict[tuple[StateParams, int], QTableFile] = {}
     t0 = time.perf_counter()
 
-    def train(p: StateParams, seed: int) -> QTable:
-        if (p, seed) not in files:
+    flown: dict[tuple[StateParams, int], list[RunMetrics]] = {}
+
+    def fly_one(p: StateParams, seed: int) -> list[RunMetrics]:
+        """Train ``p``'s table from ``seed`` (as gcs train does) and fly it on validation."""
+        if (p, seed) not in flown:
             sc = with_states(template, p)
             result = train_on_layouts(sc, layouts, params, seed)
             files[p, seed] = table_file(sc, result, params, seed, layouts, f"tuned-{template.name}")
-        return QTable.from_file(files[p, seed])
+            pol = TablePolicy(QTable.from_file(files[p, seed]), template.base_gain)
+            jobs = [(r, mode, pol, s, True) for mode in args.fields for r in refs for s in spawn]
+            flown[p, seed] = [f.metrics for f in runner.fly(jobs)]
+        return flown[p, seed]
 
-    def fly(table: QTable) -> tuple[Score, str]:
-        pol = TablePolicy(table, template.base_gain)
-        jobs = [(r, mode, pol, s, True) for mode in args.fields for r in refs for s in spawn]
-        m = [f.metrics for f in runner.fly(jobs)]
-        completed = sum(x.completed for x in m)
-        collided = sum(x.collisions > 0 for x in m)
-        per_run = float(np.mean([x.collisions for x in m]))
-        cover = float(np.mean([x.coverage for x in m]))
+    def fly(p: StateParams, seeds: list[int]) -> tuple[Score, str]:
+        """The score of ``p``'s tables trained from ``seeds``: means over the tables."""
+        got = [fly_one(p, seed) for seed in seeds]
+        n = len(got[0])
+        completed = float(np.mean([sum(x.completed for x in m) for m in got]))
+        collided = float(np.mean([sum(x.collisions > 0 for x in m) for m in got]))
+        per_run = float(np.mean([[x.collisions for x in m] for m in got]))
+        cover = float(np.mean([[x.coverage for x in m] for m in got]))
+        each = ", ".join(str(sum(x.completed for x in m)) for m in got)
         text = (
-            f"completed {completed}/{len(m)} collided {collided}/{len(m)} "
+            f"completed {completed:.1f}/{n} ({each}) collided {collided:.1f}/{n} "
             f"collisions/run {per_run:.1f} coverage {cover:.3f}"
         )
         return (completed - collided, -per_run, cover), text
@@ -119,7 +134,7 @@ def main() -> None:
     lines: dict[StateParams, str] = {}
 
     def score(p: StateParams) -> Score:
-        s, text = fly(train(p, args.train_seeds[0]))
+        s, text = fly(p, args.train_seeds[: args.score_seeds])
         lines[p] = text
         return s
 
@@ -135,20 +150,21 @@ def main() -> None:
             template.state_params(), grid, score, passes=args.passes, on_score=report
         )
         print(f"BEST {asdict(res.best)} {lines[res.best]}")
-        for seed in args.train_seeds[1:]:
-            _, text = fly(train(res.best, seed))
+        for seed in args.train_seeds:
+            _, text = fly(res.best, [seed])
             print(f"BEST, training seed {seed}: {text}", flush=True)
     finally:
         runner.close()
     if args.out:
-        f = files[res.best, args.train_seeds[0]]
+        seed = max(args.train_seeds, key=lambda k: fly(res.best, [k])[0])
+        f = files[res.best, seed]
         best = res.best
         header = (
             f"Tuned by: bench/tune_states.py (coordinate search on validation layouts "
             f"{args.validation}, fields {' '.join(args.fields)}); classifier {asdict(best)}; "
             f"training as gcs train {args.template} --layouts {args.layouts} --episodes "
             f"{args.episodes} --field {args.train_field} --alpha {args.alpha:g} --gamma "
-            f"{args.gamma:g} --seed {args.train_seeds[0]}"
+            f"{args.gamma:g} --seed {seed}"
             + (" --swarm-state" if args.swarm_state else "")
             + (f" --actions {args.actions}" if args.actions != "paper" else "")
         )
