@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from pymavlink import mavutil
 
 from gcs.link import LinkManager, ParamError, ParamPolicy, Vehicle
-from gcs.link.param_codec import decode_param, encode_param
+from gcs.link.param_codec import decode_param, encode_param, encoding_for
 from spacetime.clock import ScaledClock
 from tests.test_link_peer import PeerVehicle, ScriptedPeer, free_udp_port, running_peer
 
@@ -27,6 +27,31 @@ FAST = ParamPolicy(timeout=1.0, attempts=3, list_quiet=0.5, list_timeout=20.0)
 _SNAN = st.integers(-(2**31), 2**31 - 1).filter(
     lambda i: not (0x7F800001 <= (i & 0x7FFFFFFF) <= 0x7FBFFFFF)
 )
+
+
+
+BYTEWISE_BIT = _mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+C_CAST_BIT = _mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+
+
+@given(st.integers(0, 2**64 - 1), st.sampled_from(["bytewise", "c_cast"]))
+def test_the_encoding_is_what_the_capabilities_say_and_else_the_autopilots(
+    capabilities: int, fallback: str
+) -> None:
+    """AUTOPILOT_VERSION's encoding bits decide (bytewise first); without either, or with no
+    AUTOPILOT_VERSION heard, the autopilot's own convention does."""
+    got = encoding_for(capabilities, fallback)  # type: ignore[arg-type]
+    if capabilities & BYTEWISE_BIT:
+        assert got == "bytewise"
+    elif capabilities & C_CAST_BIT:
+        assert got == "c_cast"
+    else:
+        assert got == fallback
+    assert encoding_for(None, fallback) == fallback  # type: ignore[arg-type]
+    # Neither bit: the fallback, whichever it is.
+    plain = capabilities & ~(BYTEWISE_BIT | C_CAST_BIT)
+    assert encoding_for(plain, "bytewise") == "bytewise"
+    assert encoding_for(plain, "c_cast") == "c_cast"
 
 
 @given(_SNAN)
