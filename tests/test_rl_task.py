@@ -46,11 +46,15 @@ def test_full_field_is_the_scenarios_own_and_last_resort_only_shortens_its_reach
 
 
 def test_paper_32_flies_as_before_with_the_defaults() -> None:
-    # task-32 differs from paper-32 only by its name, header and the new reward key.
+    # task-32 differs from paper-32 only by its name, header, the new reward key and the
+    # classifier thresholds tuned for it (bench/tune_states.py).
     paper = load_scenario(SCENARIOS / "paper-32.yaml")
     assert paper.reward_params().safe_obstacle_distance == 0.0
     assert TEMPLATE.reward_params().safe_obstacle_distance == 0.5
-    same = TEMPLATE.model_copy(update={"name": paper.name, "rewards": paper.rewards})
+    assert TEMPLATE.state_params() != paper.state_params()
+    same = TEMPLATE.model_copy(
+        update={"name": paper.name, "rewards": paper.rewards, "states": paper.states}
+    )
     assert same.model_dump(exclude={"description"}) == paper.model_dump(exclude={"description"})
 
 

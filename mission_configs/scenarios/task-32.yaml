@@ -45,7 +45,9 @@ swarm:
   limits: {max_speed: 3.5, max_vertical_speed: 1.0, max_accel: 5.0}
   leader_gain: 2.0
   leader_max_speed: 2.5
-states: {lookahead: 8.0, samples: 4, narrow_width: 8.0, field_radius: 4.0, wall_distance: 4.0}
+# Tuned on validation layouts by bench/tune_states.py (docs/rl-boids.md, "Tuned classifier
+# thresholds"); paper-32's were narrow_width 8, field_radius 4, wall_distance 4.
+states: {lookahead: 8.0, samples: 4, narrow_width: 6.0, field_radius: 5.0, wall_distance: 5.0}
 rewards: {safe_wall_distance: 0.6, expansion_ratio: 0.6, safe_obstacle_distance: 0.5}
 dt: 0.1
 decision_period: 1.0
