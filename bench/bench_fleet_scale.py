@@ -24,7 +24,7 @@ the same rate). One line per case:
 
     .venv/bin/python bench/bench_fleet_scale.py                    # the sweep
     .venv/bin/python bench/bench_fleet_scale.py --vehicles 100 --rate 50
-        [--seconds S] [--profile]
+        [--seconds S] [--profile]      # --profile: the GCS in the formation phase only
 """
 
 from __future__ import annotations
@@ -126,9 +126,11 @@ def _serve_fleet(path: str, ready: Any, stop: Any, out: Any) -> None:
 class FormationStats(LoopStats):
     """The runner's loop figures, kept apart for the formation phase."""
 
-    def __init__(self, phase: Callable[[], str]) -> None:
+    def __init__(self, phase: Callable[[], str], prof: cProfile.Profile | None = None) -> None:
         super().__init__()
         self._phase = phase
+        self._prof = prof  # on from the first formation tick to the first tick after it
+        self._profiling = False
         self.times: list[float] = []
         self.lat: list[float] = []
         self.wait: list[float] = []
@@ -139,6 +141,13 @@ class FormationStats(LoopStats):
         self, t: float, latency_s: float | None, overrun: bool, wait_s: float | None = None
     ) -> None:
         super().tick(t, latency_s, overrun, wait_s)
+        formation = self._phase() == "formation"
+        if self._prof is not None and formation != self._profiling:
+            self._profiling = formation
+            if formation:
+                self._prof.enable()
+            else:
+                self._prof.disable()
         if self._phase() == "formation" and wait_s is not None:
             self.wait.append(wait_s)
         if self._phase() == "formation":
@@ -208,7 +217,7 @@ def run_case(n: int, rate: float, seconds: float, profile: bool) -> tuple[Case, 
                 flight_root=Path(tmp), notify=lambda s: None, install_signals=False, audit="off"
             )
             runner = MissionRunner(mission, path, ScaledClock(1.0), opts)
-            stats = FormationStats(lambda: runner.phase)
+            stats = FormationStats(lambda: runner.phase, prof)
             runner.stats = stats
             if hasattr(runner, "loop"):  # the ControlLoop keeps the figures it ticks
                 runner.loop.stats = stats
@@ -224,11 +233,7 @@ def run_case(n: int, rate: float, seconds: float, profile: bool) -> tuple[Case, 
             return await runner.run()
 
         try:
-            if prof is not None:
-                prof.enable()
             report = asyncio.run(fly())
-            if prof is not None:
-                prof.disable()
         finally:
             stop.set()
             lag = sim_out.get(timeout=60)
@@ -302,7 +307,9 @@ def main() -> int:
     ap.add_argument(
         "--seconds", type=float, default=60.0, help="flight.mission_timeout_s of each case"
     )
-    ap.add_argument("--profile", action="store_true", help="cProfile the GCS process")
+    ap.add_argument(
+        "--profile", action="store_true", help="cProfile the GCS process in the formation phase"
+    )
     args = ap.parse_args()
     sizes = [args.vehicles] if args.vehicles else list(SIZES)
     rates = [args.rate] if args.rate else list(RATES)
