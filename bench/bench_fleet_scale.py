@@ -148,9 +148,9 @@ class FormationStats(LoopStats):
                 self._prof.enable()
             else:
                 self._prof.disable()
-        if self._phase() == "formation" and wait_s is not None:
-            self.wait.append(wait_s)
-        if self._phase() == "formation":
+        if formation:
+            if wait_s is not None:
+                self.wait.append(wait_s)
             mark = (time.monotonic(), time.process_time())
             if len(self.cpu) < 2:
                 self.cpu.append(mark)

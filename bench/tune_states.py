@@ -120,11 +120,12 @@ def main() -> None:
         """The score of ``p``'s tables trained from ``seeds``: means over the tables."""
         got = [fly_one(p, seed) for seed in seeds]
         n = len(got[0])
-        completed = float(np.mean([sum(x.completed for x in m) for m in got]))
+        completed_each = [sum(x.completed for x in m) for m in got]
+        completed = float(np.mean(completed_each))
         collided = float(np.mean([sum(x.collisions > 0 for x in m) for m in got]))
         per_run = float(np.mean([[x.collisions for x in m] for m in got]))
         cover = float(np.mean([[x.coverage for x in m] for m in got]))
-        each = ", ".join(str(sum(x.completed for x in m)) for m in got)
+        each = ", ".join(map(str, completed_each))
         text = (
             f"completed {completed:.1f}/{n} ({each}) collided {collided:.1f}/{n} "
             f"collisions/run {per_run:.1f} coverage {cover:.3f}"

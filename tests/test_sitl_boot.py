@@ -44,6 +44,18 @@ def booted_in_the_air(autopilot: str) -> Fleet:
     return f
 
 
+def rebooted_and_flying(params: dict[str, float]) -> Fleet:
+    """A PX4 vehicle rebooted 10 s into the run, then taken off and sent one zero setpoint."""
+    f = lockstep("px4", params=params)
+    run_for(f, 10.0)
+    assert command(f, M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1) == M.MAV_RESULT_ACCEPTED
+    run_for(f, BOOT_S + 0.5)
+    assert f["v"].vehicle.boot_time > 9.0, "booted again"
+    take_off(f)
+    velocity(f, 0.0, 0.0, 0.0)
+    return f
+
+
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_a_vehicle_rebooting_in_the_air_falls_unpowered_and_boots_on_the_ground(
     autopilot: str,
@@ -78,13 +90,7 @@ def test_after_a_reboot_offboard_still_wants_a_setpoint_younger_than_com_of_loss
     # PX4 compares the setpoint's stamp with the time since boot: a reboot 10 s into the run
     # restarts both, so a setpoint 0.4 s old is stale for a 0.3 s COM_OF_LOSS_T (though younger
     # than the 0.5 s period of a 2 Hz stream) and one 0.2 s old is fresh.
-    f = lockstep("px4", params={"COM_OF_LOSS_T": 0.3})
-    run_for(f, 10.0)
-    assert command(f, M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1) == M.MAV_RESULT_ACCEPTED
-    run_for(f, BOOT_S + 0.5)
-    assert f["v"].vehicle.boot_time > 9.0, "booted again"
-    take_off(f)
-    velocity(f, 0.0, 0.0, 0.0)
+    f = rebooted_and_flying({"COM_OF_LOSS_T": 0.3})
     run_for(f, age_s)
     result = command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD)
     expected = M.MAV_RESULT_ACCEPTED if accepted else M.MAV_RESULT_TEMPORARILY_REJECTED
@@ -93,13 +99,7 @@ def test_after_a_reboot_offboard_still_wants_a_setpoint_younger_than_com_of_loss
 
 
 def test_after_a_reboot_the_offboard_loss_fires_com_of_loss_t_after_the_last_setpoint() -> None:
-    f = lockstep("px4", params={"COM_OF_LOSS_T": 1.0, "COM_OBL_RC_ACT": 4})  # 4 = Land
-    run_for(f, 10.0)
-    assert command(f, M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1) == M.MAV_RESULT_ACCEPTED
-    run_for(f, BOOT_S + 0.5)
-    assert f["v"].vehicle.boot_time > 9.0, "booted again"
-    take_off(f)
-    velocity(f, 0.0, 0.0, 0.0)
+    f = rebooted_and_flying({"COM_OF_LOSS_T": 1.0, "COM_OBL_RC_ACT": 4})  # 4 = Land
     assert command(f, M.MAV_CMD_DO_SET_MODE, CUSTOM, PX4_OFFBOARD) == M.MAV_RESULT_ACCEPTED
     for _ in range(40):  # 2 s of a 20 Hz stream: no loss while it flows
         velocity(f, 0.0, 0.0, 0.0)
