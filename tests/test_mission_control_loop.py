@@ -20,7 +20,7 @@ import pytest
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.link.errors import LinkError
 from gcs.link.vehicle_state import VehicleState
-from gcs.mission.control_loop import FAST_BOUND, ControlLoop, LoopHooks
+from gcs.mission.control_loop import BURST_SPLIT, FAST_BOUND, ControlLoop, LoopHooks
 from gcs.mission.controller import Controller, load_mission_qtable
 from gcs.mission.failsafe import FailsafeMonitor
 from gcs.mission.takeover import TakeoverWatch
@@ -164,7 +164,8 @@ def gaps_within_bounds(times: np.ndarray, period: float) -> None:
     gaps = np.diff(times)
     assert gaps.size > 0
     assert gaps.min() >= period / FAST_BOUND - EPS, "faster than the rate bound"
-    assert gaps.max() <= period + EPS, "a setpoint came later than one period"
+    # a setpoint due when the pose it would answer is due too waits a moment for that pose
+    assert gaps.max() <= period * (1 + 1 / BURST_SPLIT) + EPS, "a setpoint came too late"
 
 
 @pytest.mark.parametrize("pose_hz", [5.0, 37.0, 50.0, 200.0])

@@ -189,3 +189,46 @@ def test_the_wait_figure_is_the_oldest_answered_pose(
         assert wait.max() <= rig.period / ANSWER_SPLIT + EPS, wait.max()
     figs = rig.loop.stats.figures()
     assert figs.wait_p99_ms >= figs.latency_p99_ms - 1e-6
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_pose_a_little_late_for_its_setpoint_is_answered_not_kept_waiting(seed: int) -> None:
+    """Poses at the stream rate, each up to 1.5 ms late or not (as a real autopilot's jitter),
+    so that a vehicle's setpoint falls due about when its next pose arrives: the setpoint waits
+    for that pose rather than repeating the last one and holding the pose back for the rate
+    bound (``period / FAST_BOUND``). Every pose is answered within the split, and the stream
+    keeps its bounds."""
+    probe = Rig()
+    names = probe.names
+    rate = probe.mission.flight.rate_hz
+    grid_hz = 1000.0  # the pose source's tick: a millisecond
+    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
+    rng = np.random.default_rng(seed)
+    per_period = round(grid_hz / rate)
+    # vehicle i reports in ms slot i of each period, plus 0 or 1 ms of jitter
+    arrivals = {
+        n: {k * per_period + i + int(rng.integers(0, 2)) for k in range(int(4.0 * rate))}
+        for i, n in enumerate(names)
+    }
+
+    def script(t: float) -> Mapping[str, ScriptPose]:
+        ms = round(t * grid_hz)
+        return {n: (starts[n], None) for n in names if ms in arrivals[n]}
+
+    rig = Rig(pose_hz=grid_hz, poses=script)
+    pose_times: dict[str, list[float]] = {n: [] for n in names}
+    rig.poses.on_pose(lambda name, s: pose_times[name].append(s.t_received))
+
+    async def run(r: Rig) -> None:
+        await r.clock.run_until(0.5)
+        r.loop.hover(r.names)
+        await r.clock.run_until(3.5)
+
+    rig.fly(run)
+    period = rig.period
+    for name, veh in rig.vehicles.items():
+        sent = veh.times()
+        gaps_within_bounds(sent, period)
+        waits = [sent[sent >= p - EPS][0] - p for p in pose_times[name] if 1.0 <= p <= 3.4]
+        assert len(waits) > 100, name
+        assert max(waits) <= period / ANSWER_SPLIT + EPS, (name, max(waits))

@@ -15,18 +15,23 @@ lost: its own offboard-loss failsafe takes over) and when someone takes it over;
 stays in the stream at zero velocity. ``hold()`` keeps the controller running (and logged) but
 sends every vehicle zero (``rc.on_takeover: hold``).
 
-Timing: a fresh pose is answered at once. A tick runs as soon as every vehicle it waits for
-has a new pose (vehicles that report in bursts get one tick for the whole burst), or when the
-first unanswered pose has waited ``period / BURST_SPLIT`` for the rest of its burst (vehicles
-that report out of phase, as independent autopilots do, are not held for the slowest one);
-pose-driven ticks come at most every ``period / ANSWER_SPLIT``, and never more often than the
-tick's own recent CPU time over ``TICK_SHARE`` (a GCS whose ticks are costly answers once a period:
-it also pulls vehicles out of phase into shared ticks, ``_pull_in``). A tick sends to each vehicle
+Timing: a fresh pose is answered at once. The loop learns when each vehicle's next pose is
+due (its last arrival plus its recent interval between poses). The first pose of a burst waits
+up to ``period / BURST_SPLIT`` for the poses due within that long of it (vehicles that report in
+phase, a simulator's fleet, get one tick for the whole burst), and not at all when none is due
+so soon (vehicles that report out of phase, as independent autopilots do, are answered one by
+one, and never held for the slowest); a vehicle whose poses have no rhythm yet is always
+waited for. Pose-driven ticks come at most every ``period / ANSWER_SPLIT``, and never more often
+than the tick's own recent CPU time over ``TICK_SHARE`` (a GCS whose ticks are costly answers
+once a period: it also pulls vehicles out of phase into shared ticks, ``_pull_in``). A tick sends to each vehicle
 whose new pose it answers, and to each vehicle whose last setpoint is about a period old (the
 stream goes on without poses, and those sends fall into shared ticks); no vehicle gets two
-setpoints less than ``period / FAST_BOUND`` apart. So every vehicle's setpoint rate stays
-within ``[rate_hz, FAST_BOUND rate_hz]`` whatever the poses do, and the controller steps at
-most ``ANSWER_SPLIT`` times a period. Every wait is on the injected clock.
+setpoints less than ``period / FAST_BOUND`` apart. A setpoint that falls due when the
+vehicle's next pose is due too waits up to ``period / BURST_SPLIT`` for that pose and answers
+it. So no two setpoints to a vehicle come less than ``period / FAST_BOUND`` or more than
+``period (1 + 1 / BURST_SPLIT)`` apart whatever the poses do (with poses at the stream rate,
+its rate is theirs), and the controller steps at most ``ANSWER_SPLIT`` times a period. Every
+wait is on the injected clock.
 
 One tick reads one snapshot of the pose source: positions and velocities in the mission frame
 (``PoseSample``); setpoints are mission-frame velocities, turned into each vehicle's local NED
@@ -58,16 +63,25 @@ from spacetime.clock import Clock
 
 FAST_BOUND = 1.5
 """A vehicle's setpoints come at most this many times the stream rate."""
-ANSWER_SPLIT = 3.0
+ANSWER_SPLIT = 10.0
 """Pose-driven ticks come at most every ``period / ANSWER_SPLIT`` (the controller steps at most
-this many times a period), so a fresh pose waits at most that long."""
+this many times a period), so a fresh pose waits at most that long, plus its burst's wait. What
+holds a fleet's ticks to its CPU is ``TICK_SHARE``; this bounds a cheap tick's rate."""
+STARVED_SPLIT = 3.0
+"""A loop whose ticks' CPU time spaces its answers more than ``period / STARVED_SPLIT`` apart is
+short of CPU: it sends vehicles along in shared ticks and pulls them into phase (``_pull_in``)."""
 TICK_SHARE = 0.25
 """Pose-driven ticks are also spaced by the tick's own CPU time over this share, so a GCS
 whose ticks are costly (a large fleet, a slow computer) falls back towards one tick a period by
 itself."""
 BURST_SPLIT = 10.0
-"""The first pose of an incomplete burst waits ``period / BURST_SPLIT`` for the rest of it
-(vehicles in phase, a simulator's fleet, arrive within a few milliseconds)."""
+"""The first pose of a burst waits up to ``period / BURST_SPLIT`` for the rest of it: the poses
+due within that long of it (vehicles in phase, a simulator's fleet, arrive within a few
+milliseconds)."""
+RHYTHM_GAIN = 0.2
+"""Weight of the newest interval between two of a vehicle's poses in its recent interval."""
+RHYTHM_MAX_PERIODS = 4.0
+"""A gap between two poses over this many periods is a pause, not the vehicle's rhythm."""
 
 
 class StreamedVehicle(Protocol):
@@ -142,12 +156,18 @@ class ControlLoop:
         # Wake-ups
         self._wake = asyncio.Event()
         self._newest_pose_wall = 0.0
-        self._expected: set[str] = set(self.names)  # whose new poses a tick waits for
+        self._expected: set[str] = set(self.names)  # whose new poses a tick may wait for
+        # Each vehicle's rhythm (clock s): its last pose's arrival, its recent interval between
+        # poses (absent until two poses came close enough together), and the vehicles the first
+        # pending pose waits for (``_awaited``) with how many of them are in.
+        self._last_pose_at: dict[str, float] = {}
+        self._interval: dict[str, float] = {}
+        self._awaited: frozenset[str] = frozenset()
+        self._awaited_in = 0
         # Per vehicle (clock s): its first unanswered pose's arrival, and its last setpoint.
         self._pending: dict[str, float] = {}
         self._pending_wall: dict[str, float] = {}  # the same poses' arrival, wall s (the stats)
         self._oldest_answered_wall = math.inf  # the earliest of those a tick answered
-        self._expected_in = 0  # how many of ``_expected`` are pending (the burst is in when all)
         self._fresh: set[str] = set()  # flying vehicles whose poses were fresh at the last tick
         self._sent_at: dict[str, float] = dict.fromkeys(self.names, -math.inf)
         self._tick_cpu_s = 0.0  # recent CPU time of an answering tick (moving average)
@@ -215,16 +235,55 @@ class ControlLoop:
     # -- the loop ------------------------------------------------------------------------------
     def _on_pose(self, vehicle: str, sample: PoseSample) -> None:
         self._newest_pose_wall = time.perf_counter()
+        now = self.clock.now()
+        self._learn_rhythm(vehicle, now)
         pending = self._pending
         if vehicle in pending:
             return  # a newer pose of a vehicle still waiting: the same answer covers it
-        pending[vehicle] = self.clock.now()
+        pending[vehicle] = now
         self._pending_wall[vehicle] = self._newest_pose_wall
-        if vehicle in self._expected:
-            self._expected_in += 1
+        if len(pending) == 1:
+            self._await_burst(now)
+        elif vehicle in self._awaited:
+            self._awaited_in += 1
         # wake the loop to schedule the answer: at the first pose, and when the burst is in
-        if len(pending) == 1 or self._expected_in >= len(self._expected):
+        if len(pending) == 1 or self._awaited_in >= len(self._awaited):
             self._wake.set()
+
+    def _learn_rhythm(self, vehicle: str, now: float) -> None:
+        """Fold the gap since ``vehicle``'s last pose into its recent interval between poses."""
+        last = self._last_pose_at.get(vehicle)
+        self._last_pose_at[vehicle] = now
+        if last is None:
+            return
+        gap = now - last
+        if gap <= 0.0:
+            return  # two poses in one instant (one datagram): no interval to learn
+        if gap > RHYTHM_MAX_PERIODS * self.period_s:
+            self._interval.pop(vehicle, None)  # a pause: learn the rhythm anew
+            return
+        interval = self._interval.get(vehicle)
+        self._interval[vehicle] = (
+            gap if interval is None else interval + RHYTHM_GAIN * (gap - interval)
+        )
+
+    def _await_burst(self, first: float) -> None:
+        """The vehicles the first pending pose (arrived at ``first``) waits for: those of
+        ``_expected`` not in yet whose next pose is due within ``period / BURST_SPLIT`` of it
+        either way (a late one is still coming), and those with no rhythm yet."""
+        window = self.period_s / BURST_SPLIT
+        pending = self._pending
+        last, interval = self._last_pose_at, self._interval
+        awaited = []
+        for name in self._expected:
+            if name in pending:
+                continue
+            gap = interval.get(name)
+            seen = last.get(name)
+            if gap is None or seen is None or abs(seen + gap - first) <= window:
+                awaited.append(name)
+        self._awaited = frozenset(awaited)
+        self._awaited_in = 0
 
     async def _alarm(self, wait_s: float) -> None:
         await self.clock.sleep(wait_s)
@@ -240,7 +299,7 @@ class ControlLoop:
         self._split = split
         due = last + period  # the checks run at least every period
         for name in self._streaming:
-            due = min(due, self._sent_at[name] + period)
+            due = min(due, self._due_at(name))
         self._pull = frozenset()
         if self._starved:
             pull_at, self._pull = self._pull_in()
@@ -249,17 +308,32 @@ class ControlLoop:
         if not pending:
             return due
         # a burst not complete yet: its first poses wait a moment (from their arrival) for the rest
-        wait = 0.0 if self._expected_in >= len(self._expected) else period / BURST_SPLIT
+        wait = 0.0 if self._awaited_in >= len(self._awaited) else period / BURST_SPLIT
         answer = math.inf
         for name, t in pending.items():
             bound = self._sent_at[name] + period / FAST_BOUND if name in self._streaming else t
             answer = min(answer, max(t + wait, bound))
         return min(due, max(answer, last + split))
 
+    def _due_at(self, name: str) -> float:
+        """When ``name``'s setpoint falls due without a new pose: a period after its last one,
+        or up to ``period / BURST_SPLIT`` later when its next pose is due about then (its
+        answer, a moment later, then replaces a repeat that would have kept that pose waiting
+        ``period / FAST_BOUND`` for its answer)."""
+        period = self.period_s
+        due = self._sent_at[name] + period
+        gap = self._interval.get(name)
+        seen = self._last_pose_at.get(name)
+        if gap is not None and seen is not None and name not in self._pending:
+            window = period / BURST_SPLIT
+            if abs(seen + gap - due) <= window:
+                return due + window
+        return due
+
     @property
     def _starved(self) -> bool:
-        """Answers are spaced out beyond the nominal split (the ticks are costly)."""
-        return self._split > self.period_s / ANSWER_SPLIT + 1e-9
+        """Answers are spaced out beyond ``period / STARVED_SPLIT`` (the ticks are costly)."""
+        return self._split > self.period_s / STARVED_SPLIT + 1e-9
 
     def _pull_in(self) -> tuple[float, frozenset[str]]:
         """For a loop short of CPU: the vehicles that no other vehicle's due tick can carry and
@@ -345,12 +419,13 @@ class ControlLoop:
         fast = period / FAST_BOUND - eps
         pending = self._pending
         since = {name: now - self._sent_at[name] for name in self._streaming}
+        overdue = {name for name in since if now >= self._due_at(name) - eps}
         # When one vehicle's setpoint falls due (no new pose for a period), every vehicle without
         # fresh poses that would fall due before the next answer goes along: their ticks are
         # shared. (One with fresh poses is not sent early: its next pose would have to wait.)
         # A GCS short of CPU, whose answers are already spaced out beyond the nominal split,
         # sends the fresh ones along too: otherwise vehicles out of phase keep a due tick each.
-        due_tick = any(s >= period - eps for s in since.values())
+        due_tick = bool(overdue)
         align = max(period - self._split, period / FAST_BOUND) - eps  # never above the rate bound
         starved = self._starved
         pull = self._pull
@@ -363,7 +438,7 @@ class ControlLoop:
             along = (due_tick and age >= align and (starved or name not in self._fresh)) or (
                 name in pull and age >= fast
             )
-            if not fresh and not along and age < period - eps:
+            if not fresh and not along and name not in overdue:
                 continue
             pending.pop(name, None)
             arrived = pending_wall.pop(name, math.inf)
@@ -385,7 +460,10 @@ class ControlLoop:
         fresh_poses = {nm for nm in self.monitor.flying() if poses.is_fresh(nm, now, hold)}
         self._fresh = fresh_poses
         self._expected = fresh_poses or set(self.names)
-        self._expected_in = sum(1 for nm in pending if nm in self._expected)
+        if pending:  # poses the rate bound kept waiting: the first of them starts the next burst
+            self._await_burst(min(pending.values()))
+        else:
+            self._awaited, self._awaited_in = frozenset(), 0
         return answered
 
     def _step(self, now: float, positions: np.ndarray, velocities: np.ndarray) -> None:
