@@ -20,7 +20,13 @@ import pytest
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.link.errors import LinkError
 from gcs.link.vehicle_state import VehicleState
-from gcs.mission.control_loop import BURST_SPLIT, FAST_BOUND, ControlLoop, LoopHooks
+from gcs.mission.control_loop import (
+    BURST_SPLIT,
+    FAST_BOUND,
+    MIN_GAP_SPLIT,
+    ControlLoop,
+    LoopHooks,
+)
 from gcs.mission.controller import Controller, load_mission_qtable
 from gcs.mission.failsafe import FailsafeMonitor
 from gcs.mission.takeover import TakeoverWatch
@@ -163,7 +169,11 @@ class Rig:
 def gaps_within_bounds(times: np.ndarray, period: float) -> None:
     gaps = np.diff(times)
     assert gaps.size > 0
-    assert gaps.min() >= period / FAST_BOUND - EPS, "faster than the rate bound"
+    assert gaps.min() >= period / MIN_GAP_SPLIT - EPS, "two setpoints too close together"
+    # on average no faster than the rate bound: in any ten periods at most 10 FAST_BOUND + 1
+    window = 10 * period
+    ahead = np.searchsorted(times, times + window - EPS, side="left") - np.arange(times.size)
+    assert ahead.max() <= 10 * FAST_BOUND + 1, "faster than the rate bound"
     # a setpoint due when the pose it would answer is due too waits a moment for that pose
     assert gaps.max() <= period * (1 + 1 / BURST_SPLIT) + EPS, "a setpoint came too late"
 

@@ -21,17 +21,21 @@ up to ``period / BURST_SPLIT`` for the poses due within that long of it (vehicle
 phase, a simulator's fleet, get one tick for the whole burst), and not at all when none is due
 so soon (vehicles that report out of phase, as independent autopilots do, are answered one by
 one, and never held for the slowest); a vehicle whose poses have no rhythm yet is always
-waited for. Pose-driven ticks come at most every ``period / ANSWER_SPLIT``, and never more often
-than the tick's own recent CPU time over ``TICK_SHARE`` (a GCS whose ticks are costly answers
-once a period: it also pulls vehicles out of phase into shared ticks, ``_pull_in``). A tick sends to each vehicle
+waited for. A burst is not waited for at all while the CPU budget below pays for answering
+its poses one by one. Pose-driven ticks come at most every ``period / ANSWER_SPLIT``, and the answering
+ticks take at most ``TICK_SHARE`` of the time in CPU (a leaky bucket: a small fleet's poses are
+answered at once; a GCS whose ticks are costly answers about once a period, and also pulls
+vehicles out of phase into shared ticks, ``_pull_in``). A tick sends to each vehicle
 whose new pose it answers, and to each vehicle whose last setpoint is about a period old (the
-stream goes on without poses, and those sends fall into shared ticks); no vehicle gets two
-setpoints less than ``period / FAST_BOUND`` apart. A setpoint that falls due when the
-vehicle's next pose is due too waits up to ``period / BURST_SPLIT`` for that pose and answers
-it. So no two setpoints to a vehicle come less than ``period / FAST_BOUND`` or more than
-``period (1 + 1 / BURST_SPLIT)`` apart whatever the poses do (with poses at the stream rate,
-its rate is theirs), and the controller steps at most ``ANSWER_SPLIT`` times a period. Every
-wait is on the injected clock.
+stream goes on without poses, and those sends fall into shared ticks). The poses a vehicle's
+answers cover arrived at least ``period / FAST_BOUND`` apart, and no two of its setpoints come
+less than ``period / MIN_GAP_SPLIT`` apart: a pose that comes on time after a late answer is
+answered at once, not held back to keep the late answer's spacing. A setpoint that falls due
+when the vehicle's next pose is due too waits up to ``period / BURST_SPLIT`` for that pose and
+answers it. So a vehicle's setpoints average at most ``FAST_BOUND rate_hz``, never come less
+than ``period / MIN_GAP_SPLIT`` or more than ``period (1 + 1 / BURST_SPLIT)`` apart whatever the
+poses do (with poses at the stream rate, its rate is theirs), and the controller steps at most
+``ANSWER_SPLIT`` times a period. Every wait is on the injected clock.
 
 One tick reads one snapshot of the pose source: positions and velocities in the mission frame
 (``PoseSample``); setpoints are mission-frame velocities, turned into each vehicle's local NED
@@ -62,7 +66,10 @@ from gcs.record.controller_log import ControllerLogWriter
 from spacetime.clock import Clock
 
 FAST_BOUND = 1.5
-"""A vehicle's setpoints come at most this many times the stream rate."""
+"""A vehicle's setpoints come at most this many times the stream rate, on average: the poses
+its answers cover arrived at least ``period / FAST_BOUND`` apart."""
+MIN_GAP_SPLIT = 3.0
+"""No two setpoints to one vehicle come less than ``period / MIN_GAP_SPLIT`` apart."""
 ANSWER_SPLIT = 10.0
 """Pose-driven ticks come at most every ``period / ANSWER_SPLIT`` (the controller steps at most
 this many times a period), so a fresh pose waits at most that long, plus its burst's wait. What
@@ -71,9 +78,11 @@ STARVED_SPLIT = 3.0
 """A loop whose ticks' CPU time spaces its answers more than ``period / STARVED_SPLIT`` apart is
 short of CPU: it sends vehicles along in shared ticks and pulls them into phase (``_pull_in``)."""
 TICK_SHARE = 0.25
-"""Pose-driven ticks are also spaced by the tick's own CPU time over this share, so a GCS
+"""The answering ticks take at most this share of the time in CPU time, so a GCS
 whose ticks are costly (a large fleet, a slow computer) falls back towards one tick a period by
-itself."""
+itself, and its receive path keeps the rest."""
+BURST_TICKS = 2.0
+"""How many answers' worth of CPU the answering ticks may save up (``_budget_at``)."""
 BURST_SPLIT = 10.0
 """The first pose of a burst waits up to ``period / BURST_SPLIT`` for the rest of it: the poses
 due within that long of it (vehicles in phase, a simulator's fleet, arrive within a few
@@ -148,7 +157,8 @@ class ControlLoop:
         # The stream's state: written here only.
         self._streaming: set[str] = set()
         self._last_sent: dict[str, np.ndarray] = {n: np.zeros(3) for n in self.names}
-        self._checking = False  # takeover and failsafe checks each tick
+        self._checking = False  # takeover and failsafe checks, a few times a period
+        self._checked_at = -math.inf  # clock time of the last checks
         self._driving = False  # the controller's setpoints go out
         self._held = False  # the controller runs, every vehicle is sent zero
         self._stopped = False
@@ -170,7 +180,12 @@ class ControlLoop:
         self._oldest_answered_wall = math.inf  # the earliest of those a tick answered
         self._fresh: set[str] = set()  # flying vehicles whose poses were fresh at the last tick
         self._sent_at: dict[str, float] = dict.fromkeys(self.names, -math.inf)
+        # the arrival (clock s) of the newest pose a setpoint to the vehicle has covered
+        self._covered_at: dict[str, float] = dict.fromkeys(self.names, -math.inf)
         self._tick_cpu_s = 0.0  # recent CPU time of an answering tick (moving average)
+        # the answering ticks' CPU budget (clock s of CPU), as of ``_budget_t`` (``_budget_at``)
+        self._budget = 0.0
+        self._budget_t = -math.inf
         self._split = self.period_s / ANSWER_SPLIT  # the spacing of answers _next_tick last used
         self._pull: frozenset[str] = frozenset()  # vehicles to send early (``_pull_in``)
 
@@ -237,6 +252,8 @@ class ControlLoop:
         self._newest_pose_wall = time.perf_counter()
         now = self.clock.now()
         self._learn_rhythm(vehicle, now)
+        if now < self._covered_at.get(vehicle, -math.inf) + self.period_s / FAST_BOUND - 1e-9:
+            return  # too soon after the pose its last setpoint covered: the rate bound
         pending = self._pending
         if vehicle in pending:
             return  # a newer pose of a vehicle still waiting: the same answer covers it
@@ -297,7 +314,14 @@ class ControlLoop:
         if math.isfinite(speed) and speed > 0:  # a lock-step clock's ticks take no time
             split = min(period, max(split, self._tick_cpu_s * speed / TICK_SHARE))
         self._split = split
-        due = last + period  # the checks run at least every period
+        earliest = last + period / ANSWER_SPLIT
+        rich = False  # the budget pays for this answer and the next one at once
+        if math.isfinite(speed) and speed > 0:
+            cost = self._tick_cpu_s * speed
+            earliest = max(earliest, self._budget_at(cost))
+            rich = self._budget >= BURST_TICKS * cost - 1e-12
+        # the checks run at least every period
+        due = (min(last, self._checked_at) if self._checking else last) + period
         for name in self._streaming:
             due = min(due, self._due_at(name))
         self._pull = frozenset()
@@ -307,13 +331,39 @@ class ControlLoop:
         pending = self._pending
         if not pending:
             return due
-        # a burst not complete yet: its first poses wait a moment (from their arrival) for the rest
-        wait = 0.0 if self._awaited_in >= len(self._awaited) else period / BURST_SPLIT
+        # a burst not complete yet: its first poses wait a moment (from their arrival) for the
+        # rest, unless the budget pays for answering them one by one (a small fleet)
+        burst_in = rich or self._awaited_in >= len(self._awaited)
+        wait = 0.0 if burst_in else period / BURST_SPLIT
         answer = math.inf
         for name, t in pending.items():
-            bound = self._sent_at[name] + period / FAST_BOUND if name in self._streaming else t
+            bound = self._answer_bound(name) if name in self._streaming else t
             answer = min(answer, max(t + wait, bound))
-        return min(due, max(answer, last + split))
+        return min(due, max(answer, earliest))
+
+    def _budget_at(self, cost: float) -> float:
+        """The earliest clock time for an answer costing ``cost`` (CPU, in clock s).
+
+        A leaky bucket: the answers earn ``TICK_SHARE`` of the clock's time in CPU, and keep up
+        to ``BURST_TICKS`` answers' worth. A small fleet's poses are answered at once; a
+        costly tick's answers come evenly spaced, ``cost / TICK_SHARE`` apart (never bunched
+        at the start of a period with the rest of it waiting)."""
+        now = self.clock.now()
+        self._refill(now, cost)
+        if self._budget >= cost:
+            return -math.inf
+        return now + (cost - self._budget) / TICK_SHARE
+
+    def _refill(self, now: float, cost: float) -> None:
+        earned = TICK_SHARE * (now - self._budget_t) if math.isfinite(self._budget_t) else math.inf
+        self._budget = min(BURST_TICKS * cost, self._budget + earned)
+        self._budget_t = now
+
+    def _answer_bound(self, name: str) -> float:
+        """The earliest clock time ``name``'s pending pose may be answered. (Its arrival at
+        least ``period / FAST_BOUND`` after the pose its last setpoint covered is checked when
+        it comes, ``_on_pose``.)"""
+        return self._sent_at[name] + self.period_s / MIN_GAP_SPLIT
 
     def _due_at(self, name: str) -> float:
         """When ``name``'s setpoint falls due without a new pose: a period after its last one,
@@ -387,7 +437,12 @@ class ControlLoop:
             # tick, nor the time a loaded machine kept the process off the cores meanwhile
             # (measured in wall time, a busy machine made every loop look starved).
             if answered:
-                self._tick_cpu_s += 0.2 * (time.thread_time() - cpu0 - self._tick_cpu_s)
+                used = time.thread_time() - cpu0
+                self._tick_cpu_s += 0.2 * (used - self._tick_cpu_s)
+                speed = self.clock.speed
+                if math.isfinite(speed) and speed > 0:
+                    self._refill(now, self._tick_cpu_s * speed)
+                    self._budget -= used * speed
             done = time.perf_counter()
             latency = done - pose_wall if pose_wall is not None and answered else None
             waited = done - self._oldest_answered_wall if answered else None
@@ -409,7 +464,10 @@ class ControlLoop:
                 velocities[i] = sample.velocity_ned_m_s
         # an unknown velocity (NaN) is taken as still, as a missing one always was
         np.nan_to_num(velocities, copy=False, nan=0.0)
-        if self._checking:
+        if self._checking and now >= self._checked_at + self.period_s / STARVED_SPLIT - 1e-9:
+            # a few times a period is all a failsafe needs (their times are tenths of seconds):
+            # a fleet's answers, many ticks a period, do not pay for them every time
+            self._checked_at = now
             self._takeovers(now)
             self._failsafes(now)
         if self._driving:
@@ -433,14 +491,16 @@ class ControlLoop:
         oldest = math.inf
         pending_wall = self._pending_wall
         for name, age in since.items():
-            fresh = name in pending and age >= fast
+            fresh = name in pending and now >= self._answer_bound(name) - eps
             # or pulled in towards the other vehicles' ticks (``_pull_in``)
             along = (due_tick and age >= align and (starved or name not in self._fresh)) or (
                 name in pull and age >= fast
             )
             if not fresh and not along and name not in overdue:
                 continue
-            pending.pop(name, None)
+            if pending.pop(name, None) is not None:
+                # it covers every pose in hand, the newest too
+                self._covered_at[name] = self._last_pose_at.get(name, now)
             arrived = pending_wall.pop(name, math.inf)
             if fresh:
                 answered = True
