@@ -232,3 +232,73 @@ def test_a_pose_a_little_late_for_its_setpoint_is_answered_not_kept_waiting(seed
         waits = [sent[sent >= p - EPS][0] - p for p in pose_times[name] if 1.0 <= p <= 3.4]
         assert len(waits) > 100, name
         assert max(waits) <= period / ANSWER_SPLIT + EPS, (name, max(waits))
+
+
+@pytest.mark.parametrize("busy", [False, True])
+def test_a_thread_with_no_cpu_to_spare_answers_about_once_a_period(
+    monkeypatch: pytest.MonkeyPatch, busy: bool
+) -> None:
+    """Cheap ticks, vehicles out of phase: while the loop's thread has CPU to spare each pose
+    gets its own answer (several ticks a period); when the thread is busy all the time (its
+    receive path), the answers fall back to about one tick a period, and the stream keeps
+    its bounds either way."""
+    import types
+
+    import gcs.mission.control_loop as control_loop
+    from tests.test_mission_control_loop import LockStepClock
+
+    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    probe = Rig()
+    names = probe.names
+    rate = probe.mission.flight.rate_hz
+    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
+    rig = Rig(pose_hz=rate * SLOTS, poses=_phased(names, rate, starts), with_controller=True)
+    spent = [0.0]  # the CPU the steps cost: a twentieth of a period each (cheap)
+
+    def thread_time() -> float:
+        # busy: the thread runs all the time (the clock's time); else only for the steps
+        return (rig.clock.now() if busy else 0.0) + spent[0]
+
+    monkeypatch.setattr(
+        control_loop,
+        "time",
+        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=thread_time),
+    )
+    rig.loop = control_loop.ControlLoop(
+        rig.names,
+        rig.mission.flight.rate_hz,
+        rig.mission.safety.stale_pose_hold_s,
+        rig.clock,
+        rig.vehicles.__getitem__,
+        rig.loop.frames,
+        rig.monitor,
+        rig.loop.watch,
+        rig.loop.controller,
+    )
+    rig.loop.attach(rig.poses)
+    assert rig.loop.controller is not None
+    step = rig.loop.controller.step
+    steps: list[float] = []
+
+    def cheap(t: float, *a: Any, **kw: Any) -> Any:
+        spent[0] += 0.05 * rig.period
+        steps.append(t)
+        return step(t, *a, **kw)
+
+    rig.loop.controller.step = cheap  # type: ignore[method-assign]
+
+    async def run(r: Rig) -> None:
+        await r.clock.run_until(0.5)
+        r.loop.hover(r.names)
+        r.loop.start()
+        await r.clock.run_until(3.0)
+
+    rig.fly(run)
+    period = rig.period
+    for veh in rig.vehicles.values():
+        gaps_within_bounds(veh.times(), period)
+    per_period = np.histogram(steps, bins=np.arange(2.0, 2.9, period))[0]
+    if busy:
+        assert per_period.mean() <= 1.5, per_period
+    else:
+        assert per_period.mean() >= 2.5, per_period  # three vehicles, an answer each

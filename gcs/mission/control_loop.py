@@ -24,8 +24,9 @@ one, and never held for the slowest); a vehicle whose poses have no rhythm yet i
 waited for. A burst is not waited for at all while the CPU budget below pays for answering
 its poses one by one. Pose-driven ticks come at most every ``period / ANSWER_SPLIT``, and the answering
 ticks take at most ``TICK_SHARE`` of the time in CPU (a leaky bucket: a small fleet's poses are
-answered at once; a GCS whose ticks are costly answers about once a period, and also pulls
-vehicles out of phase into shared ticks, ``_pull_in``). A tick sends to each vehicle
+answered at once; a GCS whose ticks are costly, or whose thread has no CPU to spare
+(``BUSY_SHARE``), answers about once a period, and also pulls vehicles out of phase into
+shared ticks, ``_pull_in``). A tick sends to each vehicle
 whose new pose it answers, and to each vehicle whose last setpoint is about a period old (the
 stream goes on without poses, and those sends fall into shared ticks). The poses a vehicle's
 answers cover arrived at least ``period / FAST_BOUND`` apart, and no two of its setpoints come
@@ -81,6 +82,13 @@ TICK_SHARE = 0.25
 """The answering ticks take at most this share of the time in CPU time, so a GCS
 whose ticks are costly (a large fleet, a slow computer) falls back towards one tick a period by
 itself, and its receive path keeps the rest."""
+BUSY_SHARE = 0.85
+"""A loop thread that used more than this share of a core (reading datagrams, ticking) over
+``BUSY_WINDOW_S`` is busy: its answers fall back to about one a period, in shared ticks,
+until it uses less than ``IDLE_SHARE``. (Answering sooner would take the CPU its receive
+path needs: the poses would queue in the socket instead.)"""
+IDLE_SHARE = 0.7
+BUSY_WINDOW_S = 0.5
 BURST_TICKS = 2.0
 """How many answers' worth of CPU the answering ticks may save up (``_budget_at``)."""
 BURST_SPLIT = 10.0
@@ -186,6 +194,10 @@ class ControlLoop:
         # the answering ticks' CPU budget (clock s of CPU), as of ``_budget_t`` (``_budget_at``)
         self._budget = 0.0
         self._budget_t = -math.inf
+        # whether the loop's thread has no CPU to spare (``_watch_busy``), and since when
+        self._busy = False
+        self._busy_wall = time.perf_counter()
+        self._busy_cpu = time.thread_time()
         self._split = self.period_s / ANSWER_SPLIT  # the spacing of answers _next_tick last used
         self._pull: frozenset[str] = frozenset()  # vehicles to send early (``_pull_in``)
 
@@ -352,10 +364,13 @@ class ControlLoop:
         self._refill(now, cost)
         if self._budget >= cost:
             return -math.inf
-        return now + (cost - self._budget) / TICK_SHARE
+        share = min(TICK_SHARE, cost / self.period_s) if self._busy else TICK_SHARE
+        return now + (cost - self._budget) / share if share > 0 else now
 
     def _refill(self, now: float, cost: float) -> None:
-        earned = TICK_SHARE * (now - self._budget_t) if math.isfinite(self._budget_t) else math.inf
+        # a thread with no CPU to spare (its receive path) earns one answer a period, no more
+        share = min(TICK_SHARE, cost / self.period_s) if self._busy else TICK_SHARE
+        earned = share * (now - self._budget_t) if math.isfinite(self._budget_t) else math.inf
         self._budget = min(BURST_TICKS * cost, self._budget + earned)
         self._budget_t = now
 
@@ -382,8 +397,9 @@ class ControlLoop:
 
     @property
     def _starved(self) -> bool:
-        """Answers are spaced out beyond ``period / STARVED_SPLIT`` (the ticks are costly)."""
-        return self._split > self.period_s / STARVED_SPLIT + 1e-9
+        """Answers are spaced out beyond ``period / STARVED_SPLIT`` (the ticks are costly), or
+        the thread has no CPU to spare (``_busy``)."""
+        return self._busy or self._split > self.period_s / STARVED_SPLIT + 1e-9
 
     def _pull_in(self) -> tuple[float, frozenset[str]]:
         """For a loop short of CPU: the vehicles that no other vehicle's due tick can carry and
@@ -444,10 +460,25 @@ class ControlLoop:
                     self._refill(now, self._tick_cpu_s * speed)
                     self._budget -= used * speed
             done = time.perf_counter()
+            self._watch_busy(done)
             latency = done - pose_wall if pose_wall is not None and answered else None
             waited = done - self._oldest_answered_wall if answered else None
             self.stats.tick(now, latency, overrun, waited)
             self.hooks.on_tick(now)
+
+    def _watch_busy(self, wall: float) -> None:
+        """Every ``BUSY_WINDOW_S``: whether this thread (the loop's, which also reads every
+        datagram) used more than ``BUSY_SHARE`` of a core, until it uses under ``IDLE_SHARE``."""
+        span = wall - self._busy_wall
+        if span < BUSY_WINDOW_S:
+            return
+        speed = self.clock.speed
+        if not (math.isfinite(speed) and speed > 0):
+            return  # a lock-step clock: the thread's own pace says nothing of the loop's
+        cpu = time.thread_time()
+        used = (cpu - self._busy_cpu) / span
+        self._busy_wall, self._busy_cpu = wall, cpu
+        self._busy = used > BUSY_SHARE or (self._busy and used > IDLE_SHARE)
 
     def tick(self, now: float) -> bool:
         """One tick at clock time ``now``: read the poses, check, step, send; True if it
