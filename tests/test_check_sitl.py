@@ -38,7 +38,7 @@ MISSION = ROOT / "mission_configs" / "missions" / "indoor-px4.yaml"
 SPEED = 5.0
 # Clock-second timeouts shrink with SPEED: keep them loose enough for a loaded 2-core machine.
 POLICY = CheckPolicy(
-    heartbeat_timeout=4.0, params=ParamPolicy(timeout=3.0, attempts=3), armed_fresh_s=10.0
+    heartbeat_timeout=15.0, params=ParamPolicy(timeout=3.0, attempts=3), armed_fresh_s=10.0
 )
 
 

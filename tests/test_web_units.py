@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -124,12 +125,17 @@ def test_a_reader_holding_the_feed_never_sees_a_torn_write() -> None:
 
     reader = threading.Thread(target=read)
     reader.start()
-    for i in range(5000):
+    # write until the reader has read a good many times (a loaded machine may not run it at
+    # all during the first thousands of writes), within a generous bound
+    deadline = time.monotonic() + 30.0
+    i = 0
+    while i < 5000 or (len(seen) < 200 and time.monotonic() < deadline):
         feed.put({"a": i, "b": i})
+        i += 1
     stop.set()
     reader.join(10)
-    assert seen and all(s["a"] == s["b"] for s in seen)
-    assert feed.read().snapshot == {"a": 4999, "b": 4999}
+    assert len(seen) >= 200 and all(s["a"] == s["b"] for s in seen)
+    assert feed.read().snapshot == {"a": i - 1, "b": i - 1}
 
 
 # -- snapshot helpers ------------------------------------------------------------------------------
