@@ -23,7 +23,7 @@ from gcs.link.autopilot import ArduPilotStrategy, Px4Strategy
 from gcs.link.vehicle_state import VehicleState
 from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
 from gcs.mission.preflight import check_separation, check_vehicle
-from gcs.pose.mission_frames import MissionFrames, home_origin
+from gcs.pose.mission_frames import MissionFrames, home_origin, reported_origin
 from spacetime.loader import ConfigError
 
 M = mavutil.mavlink
@@ -310,3 +310,57 @@ def test_a_silent_origin_move_shows_as_global_and_local_disagreeing() -> None:
     assert got[:4] == [None] * 4  # one glitch is not a move: five in a row are
     move = frames.moved("alpha")
     assert move is not None and "GLOBAL_POSITION_INT is 3.0 m" in move.reason
+
+
+def _home_msg(home: Geodetic, local: tuple[float, float, float]) -> Any:
+    return M.MAVLink_home_position_message(
+        round(home.lat_deg * 1e7),
+        round(home.lon_deg * 1e7),
+        round(home.alt_amsl_m * 1e3),
+        *local,
+        [1, 0, 0, 0],
+        0,
+        0,
+        0,
+    )
+
+
+STEP = st.tuples(st.sampled_from(["origin", "home", "global"]), st.floats(0.0, 6.0))
+
+
+@given(st.lists(STEP, max_size=12))
+@example([("global", 0.0), ("home", 0.5), ("global", 0.0), ("origin", 4.0)])
+@example([("home", 4.0), ("global", 0.0), ("global", 0.0)])
+def test_a_moved_origin_is_seen_on_the_first_pose_after_it_whatever_came_between(
+    steps: list[tuple[str, float]],
+) -> None:
+    """``watch`` keeps the origin and home checks it has passed (they cost ~0.1 ms a pose); a
+    new GPS_GLOBAL_ORIGIN or HOME_POSITION is checked afresh, however many GLOBAL_POSITION_INTs
+    came between: the move is reported at the first watch where an unremembered check
+    (``home_origin``/``reported_origin`` against the frame) says so."""
+    m = field()
+    tol = m.site.origin_tolerance_m
+    frames = MissionFrames(m)
+    s = state_at(SITE, (1.0, 2.0, 0.0), SITE)
+    frame = frames.learn("alpha", s)
+    assert frame is not None
+    here = ned_to_geodetic((1.0, 2.0, 0.0), SITE)
+    expected_at = None
+    for k, (kind, shift) in enumerate(steps):
+        t = float(k + 1)
+        moved_origin = ned_to_geodetic((shift, 0.0, 0.0), SITE)  # an origin ``shift`` m north
+        if kind == "origin":
+            s.handle(_origin_msg(moved_origin), t)
+        elif kind == "home":  # a home whose local coordinates imply that origin
+            local = (0.3, -0.2, 0.0)
+            s.handle(_home_msg(ned_to_geodetic(local, moved_origin), local), t)
+        else:  # the fused position, in agreement with the local one
+            _global(s, here, 5000, t)
+        got = frames.watch("alpha", s, t)
+        if expected_at is None:
+            origin, implied = reported_origin(s), home_origin(s)
+            far = [g for g in (origin, implied) if g is not None and frame.origin_distance(g) > tol]
+            expected_at = t if far else None
+        assert (got is not None) == (expected_at is not None)
+        if got is not None:
+            assert got.since == expected_at  # latched at the first

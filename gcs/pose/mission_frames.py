@@ -33,6 +33,7 @@ DISAGREE_SAMPLES = 5
 """GLOBAL_POSITION_INT samples in a row that must disagree before the frame counts as moved."""
 SAME_INSTANT_MS = 60
 """Local and global samples this close in boot time are compared (at 5 m/s: 0.3 m apart)."""
+_UNCHECKED = object()
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,10 @@ class MissionFrames:
         self._seen: dict[str, tuple[object, object, int, object]] = {}
         self._disagree: dict[str, int] = dict.fromkeys(self.names, 0)
         self._moved: dict[str, FrameMove] = {}
+        # the GPS_GLOBAL_ORIGIN and HOME_POSITION snapshots last checked and found in the frame:
+        # the frame stays until ``learn``, so a snapshot found in it once is in it for good, and
+        # the ellipsoid maths (``home_origin``: ~0.1 ms) is not redone on every pose
+        self._checked: dict[str, tuple[object, object]] = {}
 
     @property
     def outdoor(self) -> bool:
@@ -107,6 +112,7 @@ class MissionFrames:
         self._source[name] = source
         self._seen[name] = (state.origin, state.home, state.reboots, state.global_position)
         self._moved.pop(name, None)
+        self._checked.pop(name, None)
         self._disagree[name] = 0
         return frame
 
@@ -126,15 +132,19 @@ class MissionFrames:
         reason = ""
         if last is not None and state.reboots != last[2]:
             reason = "the autopilot rebooted (its local frame starts afresh)"
-        origin = reported_origin(state)
-        if not reason and origin is not None and (d := frame.origin_distance(origin)) > tol:
-            reason = f"EKF origin moved {d:.1f} m (GPS_GLOBAL_ORIGIN)"
-        implied = home_origin(state)
-        if not reason and implied is not None and (d := frame.origin_distance(implied)) > tol:
-            reason = f"EKF origin moved {d:.1f} m (HOME_POSITION implies a new frame)"
+        checked_origin, checked_home = self._checked.get(name, (_UNCHECKED, _UNCHECKED))
+        if not reason and state.origin is not checked_origin:
+            origin = reported_origin(state)
+            if origin is not None and (d := frame.origin_distance(origin)) > tol:
+                reason = f"EKF origin moved {d:.1f} m (GPS_GLOBAL_ORIGIN)"
+        if not reason and state.home is not checked_home:
+            implied = home_origin(state)
+            if implied is not None and (d := frame.origin_distance(implied)) > tol:
+                reason = f"EKF origin moved {d:.1f} m (HOME_POSITION implies a new frame)"
         if not reason:
             reason = self._global_disagrees(name, frame, state)
         if not reason:
+            self._checked[name] = (state.origin, state.home)
             return None
         move = FrameMove(reason, now)
         self._moved[name] = move
