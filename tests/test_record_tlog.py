@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import struct
+import tempfile
 import threading
 from collections import Counter
 from pathlib import Path
@@ -214,3 +215,47 @@ def test_raw_reader_skips_garbage_and_reads_mavlink1(tmp_path: Path) -> None:
         (7, "HEARTBEAT"),
     ]
     assert scan.skipped_bytes >= sum(map(len, junk)) and scan.bad_crc >= 1
+
+
+def _packet(kind: str, k: int) -> bytes:
+    mav = encoder(1 + k % 3)
+    if kind == "position":
+        return local_position(mav, 10 * k, np.array([k, 1.0, -2.0]), np.zeros(3))
+    if kind == "status":
+        return statustext(mav, 4, f"line {k}")
+    if kind == "signing":
+        return setup_signing(mav, 1, bytes(range(32)))
+    if kind == "v1":
+        return bytes.fromhex("fe0900010100") + bytes(9) + b"\x00\x00"  # a v1 HEARTBEAT's shape
+    good = local_position(mav, 10 * k, np.zeros(3), np.zeros(3))
+    return good[:-1] if kind == "short" else good + b"\x00"  # cut short / junk after it
+
+
+KINDS = st.sampled_from(["position", "status", "signing", "v1", "short", "long"])
+
+
+@given(st.lists(KINDS, max_size=10), st.floats(0.0, 2e9))
+def test_a_datagrams_frames_written_at_once_are_each_written_alone(
+    kinds: list[str], t: float
+) -> None:
+    """``write_frames`` (a link's tap, one datagram at a time) leaves the same bytes, counters
+    and listener calls as ``write`` of each frame in turn with the same time."""
+    frames = [_packet(kind, k) for k, kind in enumerate(kinds)]
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for batch in (False, True):
+            heard: list[tuple[int, bytes, float]] = []
+            path = Path(tmp) / f"{batch}.tlog"
+            listeners = {
+                ML.MAVLINK_MSG_ID_STATUSTEXT: lambda h, raw, t, _h=heard: _h.append(
+                    (h.sysid, raw, t)
+                )
+            }
+            with TlogWriter(path, listeners=listeners) as w:
+                n = w.write_frames(frames, t) if batch else sum(w.write(f, t) for f in frames)
+                counts = (n, w.records, w.refused_signing, w.refused_malformed, w.dropped)
+            results.append((path.read_bytes(), counts, heard))
+    assert results[0] == results[1]
+    logged, (n, *_), _ = results[0]
+    assert n == sum(k in ("position", "status", "v1") for k in kinds)
+    assert bytes(range(32)) not in logged

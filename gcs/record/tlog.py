@@ -15,7 +15,7 @@ import os
 import struct
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,6 +42,26 @@ FrameListener = Callable[[FrameHeader, bytes, float], None]
 """Called with (header, frame, t_wall) for each frame written; must be quick and not raise."""
 
 
+class TlogTap:
+    """A ``TlogWriter``'s link-layer tap: ``tap(direction, raw, t_wall)`` for one packet, and
+    ``tap.frames(direction, frames, t_wall)`` for the frames of one datagram in one call (the
+    link offers a tap that has it a datagram's frames at once). A tlog does not record the
+    direction; a failing disk must not take the link down (``TlogWriter.error`` keeps it)."""
+
+    __slots__ = ("_writer",)
+
+    def __init__(self, writer: TlogWriter) -> None:
+        self._writer = writer
+
+    def __call__(self, direction: str, raw_bytes: bytes, t_wall: float) -> None:
+        with contextlib.suppress(RecordingError):
+            self._writer.write(raw_bytes, t_wall)
+
+    def frames(self, direction: str, frames: Sequence[bytes], t_wall: float) -> None:
+        with contextlib.suppress(RecordingError):
+            self._writer.write_frames(frames, t_wall)
+
+
 class TlogWriter(DurableWriter):
     """Thread-safe appender of tlog records; pass ``writer.tap`` to ``link.add_tap``.
 
@@ -64,6 +84,8 @@ class TlogWriter(DurableWriter):
         self.refused_malformed = 0
         self.listener_errors = 0
         self.dropped = 0  # packets lost to a failing disk
+        self.tap = TlogTap(self)
+        """The link-layer tap (``link.add_tap(writer.tap)``)."""
 
     def write(self, raw: bytes | bytearray, t_wall: float | None = None) -> bool:
         """Append one packet (or whole frames back to back) stamped ``t_wall`` UNIX seconds.
@@ -112,11 +134,44 @@ class TlogWriter(DurableWriter):
                 off += f.length
         return True
 
-    def tap(self, direction: str, raw_bytes: bytes, t_wall: float) -> None:
-        """The link-layer tap: ``direction`` is 'in' or 'out'; a tlog does not record it."""
-        # A failing disk must not take the link down; the error is kept and shown by ``error``.
-        with contextlib.suppress(RecordingError):
-            self.write(raw_bytes, t_wall)
+    def write_frames(self, frames: Sequence[bytes], t_wall: float | None = None) -> int:
+        """Append each of ``frames`` (one whole MAVLink frame each) as its own record, all
+        stamped ``t_wall``: what ``write`` does for each in turn, under one lock and in one
+        append. A frame that is not one whole frame, or is SETUP_SIGNING, is refused alone (and
+        counted); returns how many were written."""
+        ids = [single_frame_msgid(f) for f in frames]
+        t = time.time() if t_wall is None else t_wall
+        stamp = _STAMP.pack(max(0, round(t * 1e6)))
+        parts: list[bytes] = []
+        with self._lock:
+            for f, msgid in zip(frames, ids, strict=True):
+                if msgid is None:
+                    self.refused_malformed += 1
+                elif msgid == _SETUP_SIGNING:
+                    self.refused_signing += 1
+                else:
+                    parts.append(stamp)
+                    parts.append(f)
+            n = len(parts) // 2
+            if not n:
+                return 0
+            if self._out.failing and not self._out.closed:
+                self.dropped += n
+                return 0
+            self._out.append(b"".join(parts))
+            self.records += n
+        if self._listeners:
+            for f, msgid in zip(frames, ids, strict=True):
+                if msgid is None or msgid == _SETUP_SIGNING:
+                    continue
+                listener = self._listeners.get(msgid)
+                header = parse_header(f) if listener is not None else None
+                if listener is not None and header is not None:
+                    try:
+                        listener(header, bytes(f), t)
+                    except Exception:  # the packet is logged; a side channel must not break that
+                        self.listener_errors += 1
+        return n
 
 
 @dataclass
