@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from gcs.link.connection import Link
 from gcs.link.frame_routing import MAX_FRAMES, crc_ok, whole_v2_frames
 from gcs.link.vehicle_state import VehicleState
 from gcs.record.mavframe import single_frame_msgid, split_frames
+from gcs.record.tlog import TlogWriter
 from sitl.fuzz import HostileFrames
 from sitl.testing import free_udp_ports
 from spacetime.clock import ManualClock
@@ -164,20 +166,37 @@ def _snapshot(s: VehicleState) -> dict[str, Any]:
 
 
 def _pair(feed: list[tuple[bytes, tuple[str, int]]]) -> tuple[list[Any], list[Any]]:
-    """Feed ``feed`` to a routing and a decoding link; their snapshots, counters and taps."""
+    """Feed ``feed`` to a routing and a decoding link; their snapshots, counters, what the
+    subscribers got in which order, the per-frame tap's frames and the tlog's bytes."""
 
-    async def main() -> list[list[Any]]:
+    async def main(tmp: Path) -> list[list[Any]]:
         ports = free_udp_ports(2)
         out = []
         for i, port in enumerate(ports):
             clock = ManualClock()  # each link its own, both read the same times
             link = Link(f"udpin:127.0.0.1:{port}", clock=clock, heartbeat_hz=0)
+            tlog = TlogWriter(tmp / f"{i}.tlog")
             await link.open()
             try:
                 state = link.attach(1, "alpha")
                 link.attach(2, "bravo")
                 tapped: list[bytes] = []
                 link.add_tap(lambda d, raw, t, _t=tapped: _t.append(bytes(raw)))
+                link.add_tap(tlog.tap)  # takes a datagram's frames in one call
+                # in order, each after the state took it in (the datagram's counts come first)
+                delivered: list[tuple[str, int, int, bool]] = []
+                for t in ("LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "HEARTBEAT"):
+                    link.subscribe(
+                        t,
+                        lambda s, m, _d=delivered: _d.append(
+                            (
+                                m.get_type(),
+                                m.get_srcSystem(),
+                                m.get_seq(),
+                                s.last[m.get_type()] is m,
+                            )
+                        ),
+                    )
                 link.receive(packed(M.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3)), ALPHA_AT)
                 if i == 1:
                     link.subscribe("*", lambda s, m: None)  # every frame decoded, as before
@@ -187,12 +206,16 @@ def _pair(feed: list[tuple[bytes, tuple[str, int]]]) -> tuple[list[Any], list[An
                     link.receive(data, addr)
                 counters = (link.bad_packets, link.early_drops, dict(link.unknown_systems),
                     link.dropped, link.reads)  # fmt: skip
-                out.append([_snapshot(state), counters, tapped])
+                tlog.close()
+                logged = (tmp / f"{i}.tlog").read_bytes()
+                out.append([_snapshot(state), counters, tapped, delivered, logged])
             finally:
                 await link.close()
+                tlog.close()
         return out
 
-    routed, decoded = asyncio.run(main())
+    with tempfile.TemporaryDirectory() as tmp:
+        routed, decoded = asyncio.run(main(Path(tmp)))
     return routed, decoded
 
 
@@ -205,6 +228,7 @@ def test_a_real_px4s_traffic_routed_as_decoded() -> None:
     snap = routed[0]
     assert snap["position"] is not None and snap["heartbeat"] is not None
     assert len(routed[2]) == len(frames) + 1  # every frame tapped (and the first HEARTBEAT)
+    assert routed[3] and routed[4]
 
 
 def test_corrupted_px4_traffic_and_hostile_frames_routed_as_decoded() -> None:

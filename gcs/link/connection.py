@@ -35,7 +35,7 @@ from gcs.config.link_guard import LinkGuardConfig
 from gcs.config.signing import unsigned_allowance
 from gcs.link.errors import LinkOpenError, VehicleNotFound
 from gcs.link.frame_encoding import pack_v2
-from gcs.link.frame_routing import ID_BY_NAME, Frame, crc_ok, whole_v2_frames
+from gcs.link.frame_routing import ID_BY_NAME, crc_ok, whole_v2_frames
 from gcs.link.peers import DEFAULT_GUARD, Addr, Offer, PeerTable, RateAlarm
 from gcs.link.peers import OTHERS as _OTHERS
 from gcs.link.peers import heartbeat_sysids as _heartbeat_sysids
@@ -377,6 +377,8 @@ class Link:
 
         Incoming packets are tapped on the loop thread; outgoing ones on the sending thread, in
         send order. A tap must be quick and must not raise (errors are logged and swallowed).
+        A tap with a ``frames(direction, frames, t_wall)`` method (``TlogWriter.tap``) gets the
+        frames of one datagram in one call, in order, each a whole frame.
         """
         self._taps.append(tap)
 
@@ -393,6 +395,23 @@ class Link:
                 tap(direction, raw, t)
             except Exception:
                 log.exception("link %s: tap %r failed", self.url, tap)
+
+    def _tap_frames(self, direction: str, frames: list[bytes]) -> None:
+        """``_tap`` for each of ``frames`` (one datagram's), one call per tap that takes them."""
+        t = self.clock.wall()
+        for tap in list(self._taps):
+            batch = getattr(tap, "frames", None)
+            if batch is not None:
+                try:
+                    batch(direction, frames, t)
+                except Exception:
+                    log.exception("link %s: tap %r failed", self.url, tap)
+                continue
+            for raw in frames:
+                try:
+                    tap(direction, raw, t)
+                except Exception:
+                    log.exception("link %s: tap %r failed", self.url, tap)
 
     def add_event_listener(self, listener: EventListener) -> Callable[[], None]:
         """``listener(text)`` for every link event from now on (called on the loop thread)."""
@@ -692,46 +711,65 @@ class Link:
     def _route(self, parser: Any, data: bytes, addr: Addr | None) -> bool:
         """Decode only the frames someone reads (``gcs.link.frame_routing``); False, with nothing
         done, when ``data`` is not whole unsigned MAVLink 2 frames or this link must see every
-        packet decoded (signing checks every one; a ``"*"`` subscriber reads every one)."""
+        packet decoded (signing checks every one; a ``"*"`` subscriber reads every one).
+
+        The datagram is handled in two passes: every frame is checked, admitted and counted
+        first, the admitted frames go to the taps in one call (one timestamp: they arrived
+        together), then the decoded ones update the vehicle state and reach the subscribers in
+        order. So whatever a subscriber sends in answer is logged after the datagram it
+        answers, as it was sent after it."""
         if self._verifier is not None or self._read_all:
             return False
         frames = whole_v2_frames(data)
         if frames is None:
             return False
         read = self._read_ids
+        vehicles = self._vehicles
+        pinned = None if addr is None or self.peers is None else self.peers.address
+        admitted = -1  # a system id found pinned at ``addr`` in this datagram
+        tapped: list[bytes] = []
+        decoded: list[tuple[VehicleState, Any, str]] = []
+        now = self.clock.now()
         for fr in frames:
             off, size, msgid = fr
+            raw = data[off : off + size]
             if msgid in read:
                 try:
-                    msg = parser.decode(bytearray(data[off : off + size]))
+                    msg = parser.decode(bytearray(raw))
                 except _mav.MAVError:  # its checksum (or length) is wrong
                     self.bad_packets += 1
                     continue
-                self._dispatch(msg, addr)
+                mtype = msg.get_type()
+                if mtype == "HEARTBEAT":
+                    admitted = -1  # it may pin or re-pin: ask again
+                state = self._accept(msg, mtype, addr)
+                if state is None:
+                    continue
+                if mtype not in _NEVER_TAPPED:
+                    tapped.append(raw)
+                state.stats.on_packet(raw[6], raw[4], now)
+                decoded.append((state, msg, mtype))
             elif crc_ok(data, fr):
-                self._dispatch_unread(data, fr, addr)
+                sysid = raw[5]
+                state = vehicles.get(sysid)
+                if state is None:
+                    self._unattached(sysid, addr)
+                    continue
+                if pinned is not None and sysid != admitted:
+                    # never a HEARTBEAT (always read), so ``_admit`` needs no message
+                    assert addr is not None
+                    if pinned.get(sysid) != addr and not self._admit(None, "", sysid, addr):
+                        continue
+                    admitted = sysid
+                tapped.append(raw)
+                state.stats.on_packet(raw[6], raw[4], now)
             else:
                 self.bad_packets += 1
+        if tapped and self._taps:
+            self._tap_frames("in", tapped)
+        for state, msg, mtype in decoded:
+            self._deliver(state, msg, mtype, now)
         return True
-
-    def _dispatch_unread(self, data: bytes, frame: Frame, addr: Addr | None) -> None:
-        """A checked frame of a type nobody reads: ``_dispatch`` without the decode. It is
-        admitted (or dropped) the same way, counted for its vehicle and tapped as it came."""
-        off, size, _ = frame
-        sysid = data[off + 5]
-        state = self._vehicles.get(sysid)
-        if state is None:
-            if addr is not None and self.peers is not None and self.peers.sysids_at(addr) is None:
-                return
-            if sysid != self.source_system:
-                self.unknown_systems[sysid] = self.unknown_systems.get(sysid, 0) + 1
-            return
-        # never a HEARTBEAT (always read), so ``_admit`` needs no message
-        if addr is not None and self.peers is not None and not self._admit(None, "", sysid, addr):
-            return
-        if self._taps:
-            self._tap("in", data[off : off + size])
-        state.stats.on_packet(data[off + 6], data[off + 4], self.clock.now())
 
     def _from_unpinned(self, addr: Addr, data: bytes | memoryview, now: float) -> None:
         """A datagram from an address no vehicle is pinned at: dropped unread, unless it may
@@ -849,37 +887,54 @@ class Link:
     def _dispatch(self, msg: Any, addr: Addr | None) -> bool:
         """Route one decoded packet; True if it reached an attached vehicle."""
         mtype = msg.get_type()
-        if mtype == "BAD_DATA":
-            self.bad_packets += 1
-            return False
-        unknown = isinstance(msg, _mav.MAVLink_unknown)
-        if unknown:
-            _unknown_header(msg)
-        if self._verifier is not None and not self._signature_ok(msg, mtype, addr):
-            return False
-        sysid = msg.get_srcSystem()
-        state = self._vehicles.get(sysid)
+        state = self._accept(msg, mtype, addr)
         if state is None:
-            if addr is not None and self.peers is not None and self.peers.sysids_at(addr) is None:
-                return False  # an unpinned address's other traffic: counted as its datagram
-            if sysid != self.source_system:  # another GCS, or our own echo: not a vehicle
-                self.unknown_systems[sysid] = self.unknown_systems.get(sysid, 0) + 1
-            return False
-        if addr is not None and self.peers is not None and not self._admit(msg, mtype, sysid, addr):
             return False
         if mtype not in _NEVER_TAPPED and self._taps:
             self._tap("in", bytes(msg.get_msgbuf()))
         now = self.clock.now()
-        stats = state.stats
-        stats.on_packet(msg.get_srcComponent(), msg.get_seq(), now)
-        if msg.get_signed():
-            stats.signed += 1
-        elif msg.get_msgbuf()[0] != _MAVLINK2_MAGIC:
-            stats.mavlink1 += 1
-        if unknown:
+        state.stats.on_packet(msg.get_srcComponent(), msg.get_seq(), now)
+        if isinstance(msg, _mav.MAVLink_unknown):
             return True  # the vehicle's, counted; nothing in it this GCS can decode
+        self._deliver(state, msg, mtype, now)
+        return True
+
+    def _accept(self, msg: Any, mtype: str, addr: Addr | None) -> VehicleState | None:
+        """The attached vehicle a decoded packet is from, if it may reach it (its signature,
+        its address); None, counted where it is counted, if not. Marks it signed or v1."""
+        if mtype == "BAD_DATA":
+            self.bad_packets += 1
+            return None
+        if isinstance(msg, _mav.MAVLink_unknown):
+            _unknown_header(msg)
+        if self._verifier is not None and not self._signature_ok(msg, mtype, addr):
+            return None
+        sysid = msg.get_srcSystem()
+        state = self._vehicles.get(sysid)
+        if state is None:
+            self._unattached(sysid, addr)
+            return None
+        if addr is not None and self.peers is not None and not self._admit(msg, mtype, sysid, addr):
+            return None
+        if msg.get_signed():
+            state.stats.signed += 1
+        elif msg.get_msgbuf()[0] != _MAVLINK2_MAGIC:
+            state.stats.mavlink1 += 1
+        return state
+
+    def _unattached(self, sysid: int, addr: Addr | None) -> None:
+        """A packet of a system id no vehicle of this link has: counted as such, unless it came
+        from an unpinned address (then it counts as that address's datagram)."""
+        if addr is not None and self.peers is not None and self.peers.sysids_at(addr) is None:
+            return
+        if sysid != self.source_system:  # another GCS, or our own echo: not a vehicle
+            self.unknown_systems[sysid] = self.unknown_systems.get(sysid, 0) + 1
+
+    def _deliver(self, state: VehicleState, msg: Any, mtype: str, now: float) -> None:
+        """An admitted, counted packet: the vehicle's state, then the subscribers."""
         if not state.handle(msg, now):
-            return False  # no autopilot sends such values: it reaches no subscriber
+            return  # no autopilot sends such values: it reaches no subscriber
+        sysid = state.sysid
         for key in (mtype, "*"):
             subs = self._subs.get(key)
             if not subs:
@@ -890,4 +945,3 @@ class Link:
                         handler(state, msg)
                     except Exception:
                         log.exception("link %s: handler for %s failed", self.url, mtype)
-        return True
