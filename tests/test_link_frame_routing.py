@@ -24,7 +24,7 @@ from pymavlink import mavutil
 
 from gcs.link.connection import Link
 from gcs.link.frame_routing import MAX_FRAMES, crc_ok, whole_v2_frames
-from gcs.link.vehicle_state import VehicleState
+from gcs.link.vehicle_state import HANDLERS, SANE, VehicleState
 from gcs.record.mavframe import single_frame_msgid, split_frames
 from gcs.record.tlog import TlogWriter
 from sitl.fuzz import HostileFrames
@@ -131,6 +131,9 @@ def test_single_frame_id_agrees_with_the_header_walk(buf: bytes) -> None:
 
 
 # -- a routing link against a decoding one ------------------------------------------------------
+READ = {*HANDLERS, *SANE, "HEARTBEAT"}
+
+
 def _snapshot(s: VehicleState) -> dict[str, Any]:
     def arr(x: Any) -> Any:
         return None if x is None else [float(v) for v in np.ravel(x)]
@@ -162,6 +165,12 @@ def _snapshot(s: VehicleState) -> dict[str, Any]:
             s.stats.mavlink1,
         ),
         "reboots": s.reboots,
+        # the last message of each type, as its subscribers saw it (a forged NaN: by its text)
+        "last": {
+            k: (type(m), repr(m.to_dict()), bytes(m.get_msgbuf()), m.get_seq(), m.get_signed())
+            for k, m in s.last.items()
+            if k in READ  # the decoding link's has every type
+        },
     }
 
 

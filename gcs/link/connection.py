@@ -34,6 +34,7 @@ from pymavlink import mavutil
 from gcs.config.link_guard import LinkGuardConfig
 from gcs.config.signing import unsigned_allowance
 from gcs.link.errors import LinkOpenError, VehicleNotFound
+from gcs.link.frame_decoding import PLAIN, decode_plain
 from gcs.link.frame_encoding import pack_v2
 from gcs.link.frame_routing import ID_BY_NAME, crc_ok, whole_v2_frames
 from gcs.link.peers import DEFAULT_GUARD, Addr, Offer, PeerTable, RateAlarm
@@ -724,6 +725,7 @@ class Link:
         if frames is None:
             return False
         read = self._read_ids
+        plain = PLAIN
         vehicles = self._vehicles
         pinned = None if addr is None or self.peers is None else self.peers.address
         admitted = -1  # a system id found pinned at ``addr`` in this datagram
@@ -734,9 +736,15 @@ class Link:
             off, size, msgid = fr
             raw = data[off : off + size]
             if msgid in read:
-                try:
-                    msg = parser.decode(bytearray(raw))
-                except _mav.MAVError:  # its checksum (or length) is wrong
+                plan = plain.get(msgid)
+                if plan is not None:
+                    msg = decode_plain(raw, plan)
+                else:
+                    try:
+                        msg = parser.decode(bytearray(raw))
+                    except _mav.MAVError:
+                        msg = None
+                if msg is None:  # its checksum (or length) is wrong
                     self.bad_packets += 1
                     continue
                 mtype = msg.get_type()
