@@ -36,6 +36,7 @@ from gcs.record.mavframe import (
 
 _STAMP = struct.Struct(">Q")
 _SETUP_SIGNING: int = mavutil.mavlink.MAVLINK_MSG_ID_SETUP_SIGNING
+_MIN_V2 = mavutil.mavlink.HEADER_LEN_V2 + 2  # header and checksum: an empty payload's frame
 
 
 FrameListener = Callable[[FrameHeader, bytes, float], None]
@@ -58,8 +59,10 @@ class TlogTap:
             self._writer.write(raw_bytes, t_wall)
 
     def frames(self, direction: str, frames: Sequence[bytes], t_wall: float) -> None:
-        with contextlib.suppress(RecordingError):
+        try:  # noqa: SIM105 - not contextlib.suppress: this runs for every datagram
             self._writer.write_frames(frames, t_wall)
+        except RecordingError:
+            pass
 
 
 class TlogWriter(DurableWriter):
@@ -139,7 +142,13 @@ class TlogWriter(DurableWriter):
         stamped ``t_wall``: what ``write`` does for each in turn, under one lock and in one
         append. A frame that is not one whole frame, or is SETUP_SIGNING, is refused alone (and
         counted); returns how many were written."""
-        ids = [single_frame_msgid(f) for f in frames]
+        ids: list[int | None] = []
+        for f in frames:
+            # an unsigned MAVLink 2 frame (what links tap) read inline; others as ``write`` does
+            if len(f) >= _MIN_V2 and f[0] == MARKER_V2 and not f[2] and len(f) == f[1] + _MIN_V2:
+                ids.append(f[7] | (f[8] << 8) | (f[9] << 16))
+            else:
+                ids.append(single_frame_msgid(f))
         t = time.time() if t_wall is None else t_wall
         stamp = _STAMP.pack(max(0, round(t * 1e6)))
         parts: list[bytes] = []
@@ -160,7 +169,7 @@ class TlogWriter(DurableWriter):
                 return 0
             self._out.append(b"".join(parts))
             self.records += n
-        if self._listeners:
+        if self._listeners and not self._listeners.keys().isdisjoint(ids):
             for f, msgid in zip(frames, ids, strict=True):
                 if msgid is None or msgid == _SETUP_SIGNING:
                     continue
