@@ -72,6 +72,8 @@ EventListener = Callable[[str], None]
 """``listener(text)`` for every link event (a pin, a re-pin, a stranger, a spoof, a burst)."""
 
 _NEVER_TAPPED = frozenset({"SETUP_SIGNING"})
+_NEVER_TAPPED_IDS = frozenset(ID_BY_NAME[t] for t in _NEVER_TAPPED)
+_HEARTBEAT_ID = _mav.MAVLINK_MSG_ID_HEARTBEAT
 _WIRE_V2 = float(_mav.WIRE_PROTOCOL_VERSION) == 2.0
 """pymavlink packs MAVLink 2 (``MAVLINK20=1`` before its import); else ``send_packed`` defers."""
 _CRC_EXTRA_BY_ID = {mid: cls.crc_extra for mid, cls in _mav.mavlink_map.items()}
@@ -647,7 +649,9 @@ class Link:
         if self._udpout and _drop_partial_frame(self._parser):
             self.bad_packets += 1
         # a stream chunk is routed frame by frame only when no frame of the last chunk is open
-        if self._parser.buf_len() == 0 and self._route(self._parser, bytes(data), None):
+        if self._parser.buf_len() == 0 and self._route(
+            self._parser, bytes(data), None, self.clock.now()
+        ):
             return
         for m in self._parser.parse_buffer(data) or ():
             self._dispatch(m, None)
@@ -667,8 +671,6 @@ class Link:
         sock, peers = self._udp, self.peers
         if sock is None or peers is None or self._conn is None:
             return
-        # one clock reading per wake-up: a batch takes well under a millisecond
-        now = self.clock.now()
         # into one buffer: recvfrom(65535) allocates (and shrinks) 64 kB per datagram, which
         # was most of what a stranger's junk cost; it is copied only when it is to be parsed
         buf, view = self._rxbuf, self._rxview
@@ -680,7 +682,9 @@ class Link:
                     return
                 except ConnectionRefusedError:
                     continue  # ICMP for an earlier send to an address that has gone
-                self._datagram(addr, view[:n], now)
+                # a clock reading per datagram: a full batch of a large fleet's takes milliseconds,
+                # and the vehicle state stamps its telemetry with it
+                self._datagram(addr, view[:n], self.clock.now())
         except Exception as e:
             self._read_failed(e)
 
@@ -704,12 +708,12 @@ class Link:
             parser.robust_parsing = True
         elif _drop_partial_frame(parser):
             self.bad_packets += 1
-        if self._route(parser, data, addr):
+        if self._route(parser, data, addr, now):
             return
         for m in parser.parse_buffer(data) or ():
             self._dispatch(m, addr)
 
-    def _route(self, parser: Any, data: bytes, addr: Addr | None) -> bool:
+    def _route(self, parser: Any, data: bytes, addr: Addr | None, now: float) -> bool:
         """Decode only the frames someone reads (``gcs.link.frame_routing``); False, with nothing
         done, when ``data`` is not whole unsigned MAVLink 2 frames or this link must see every
         packet decoded (signing checks every one; a ``"*"`` subscriber reads every one).
@@ -730,53 +734,54 @@ class Link:
         pinned = None if addr is None or self.peers is None else self.peers.address
         admitted = -1  # a system id found pinned at ``addr`` in this datagram
         tapped: list[bytes] = []
-        decoded: list[tuple[VehicleState, Any, str]] = []
-        now = self.clock.now()
+        decoded: list[tuple[VehicleState, Any]] = []
         for fr in frames:
             off, size, msgid = fr
             raw = data[off : off + size]
+            msg = None
             if msgid in read:
                 plan = plain.get(msgid)
                 if plan is not None:
                     msg = decode_plain(raw, plan)
                 else:
-                    try:
+                    with contextlib.suppress(_mav.MAVError):
                         msg = parser.decode(bytearray(raw))
-                    except _mav.MAVError:
-                        msg = None
                 if msg is None:  # its checksum (or length) is wrong
                     self.bad_packets += 1
                     continue
-                mtype = msg.get_type()
-                if mtype == "HEARTBEAT":
-                    admitted = -1  # it may pin or re-pin: ask again
-                state = self._accept(msg, mtype, addr)
-                if state is None:
-                    continue
-                if mtype not in _NEVER_TAPPED:
-                    tapped.append(raw)
-                state.stats.on_packet(raw[6], raw[4], now)
-                decoded.append((state, msg, mtype))
-            elif crc_ok(data, fr):
-                sysid = raw[5]
-                state = vehicles.get(sysid)
-                if state is None:
-                    self._unattached(sysid, addr)
-                    continue
-                if pinned is not None and sysid != admitted:
-                    # never a HEARTBEAT (always read), so ``_admit`` needs no message
-                    assert addr is not None
-                    if pinned.get(sysid) != addr and not self._admit(None, "", sysid, addr):
+                if msgid == _HEARTBEAT_ID:  # the pinning decides on its content
+                    admitted = -1  # it may pin or re-pin: ask again after it
+                    state = self._accept(msg, "HEARTBEAT", addr)
+                    if state is None:
                         continue
-                    admitted = sysid
-                tapped.append(raw)
-                state.stats.on_packet(raw[6], raw[4], now)
-            else:
+                    tapped.append(raw)
+                    state.stats.on_packet(raw[6], raw[4], now)
+                    decoded.append((state, msg))
+                    continue
+            elif not crc_ok(data, fr):
                 self.bad_packets += 1
+                continue
+            # (routed frames are unsigned MAVLink 2 of known ids: nothing else to check or count)
+            sysid = raw[5]
+            state = vehicles.get(sysid)
+            if state is None:
+                self._unattached(sysid, addr)
+                continue
+            if pinned is not None and sysid != admitted:
+                # not a HEARTBEAT, so ``_admit`` needs no message
+                assert addr is not None
+                if pinned.get(sysid) != addr and not self._admit(None, "", sysid, addr):
+                    continue
+                admitted = sysid
+            if msgid not in _NEVER_TAPPED_IDS:
+                tapped.append(raw)
+            state.stats.on_packet(raw[6], raw[4], now)
+            if msg is not None:
+                decoded.append((state, msg))
         if tapped and self._taps:
             self._tap_frames("in", tapped)
-        for state, msg, mtype in decoded:
-            self._deliver(state, msg, mtype, now)
+        for state, msg in decoded:
+            self._deliver(state, msg, msg.get_type(), now)
         return True
 
     def _from_unpinned(self, addr: Addr, data: bytes | memoryview, now: float) -> None:
