@@ -473,7 +473,7 @@ def _on_global_position(s: VehicleState, m: Any, now: float) -> None:
         longitude_deg=m.lon * 1e-7,
         altitude_amsl_m=m.alt / 1000.0,
         relative_altitude_m=m.relative_alt / 1000.0,
-        velocity=np.array([m.vx, m.vy, m.vz], dtype=float) / 100.0,
+        velocity=np.array([m.vx / 100.0, m.vy / 100.0, m.vz / 100.0]),  # cm/s
         time_boot_ms=m.time_boot_ms,
         received=now,
     )
@@ -533,7 +533,7 @@ HANDLERS: dict[str, Handler] = {
 
 
 def _finite(*values: float) -> bool:
-    return all(math.isfinite(v) for v in values)
+    return all(map(math.isfinite, values))
 
 
 SANE: dict[str, Callable[[Any], bool]] = {
