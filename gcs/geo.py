@@ -72,6 +72,28 @@ def _ned_to_ecef_rotation(origin: Geodetic) -> FloatArray:
 
 
 @dataclass(frozen=True)
+class TangentFrame:
+    """NED about a fixed ``origin`` whose ECEF position and axes are computed once: ``ned``
+    is ``geodetic_to_ned(point, origin)`` (the same WGS-84 maths, by pymap3d, summed in another
+    order: equal to micrometres) at half its cost, for an origin many points are placed about."""
+
+    origin: Geodetic
+    ecef: FloatArray
+    axes: FloatArray
+    """Columns: the N, E, D unit vectors in ECEF."""
+
+    @classmethod
+    def at(cls, origin: Geodetic) -> TangentFrame:
+        x, y, z = pymap3d.geodetic2ecef(origin.lat_deg, origin.lon_deg, origin.alt_amsl_m)
+        return cls(origin, np.array([float(x), float(y), float(z)]), _ned_to_ecef_rotation(origin))
+
+    def ned(self, point: Geodetic) -> FloatArray:
+        """``point`` as NED metres about ``origin``."""
+        x, y, z = pymap3d.geodetic2ecef(point.lat_deg, point.lon_deg, point.alt_amsl_m)
+        return (np.array([float(x), float(y), float(z)]) - self.ecef) @ self.axes
+
+
+@dataclass(frozen=True)
 class VehicleFrame:
     """A vehicle's local NED frame (about ``origin``) placed in the mission frame (``site``).
 

@@ -18,7 +18,7 @@ from pymavlink import mavutil
 
 from gcs.config.mission import MissionConfig, load_mission
 from gcs.config.safety import SafetyParams
-from gcs.geo import Geodetic, VehicleFrame, geodetic_to_ned, ned_to_geodetic
+from gcs.geo import Geodetic, TangentFrame, VehicleFrame, geodetic_to_ned, ned_to_geodetic
 from gcs.link.autopilot import ArduPilotStrategy, Px4Strategy
 from gcs.link.vehicle_state import VehicleState
 from gcs.mission.failsafe import Action, FailsafeMonitor, Observation, Status
@@ -364,3 +364,15 @@ def test_a_moved_origin_is_seen_on_the_first_pose_after_it_whatever_came_between
         assert (got is not None) == (expected_at is not None)
         if got is not None:
             assert got.since == expected_at  # latched at the first
+
+
+@given(lat=lat, lon=lon, dn=offset, de=offset, dd=st.floats(-500, 500))
+@example(lat=47.397742, lon=8.545594, dn=0.0, de=0.0, dd=0.0)
+def test_a_tangent_frame_places_points_as_geodetic_to_ned(
+    lat: float, lon: float, dn: float, de: float, dd: float
+) -> None:
+    site = Geodetic(lat, lon, 400.0)
+    point = ned_to_geodetic((dn, de, dd), site)
+    got = TangentFrame.at(site).ned(point)
+    assert np.allclose(got, geodetic_to_ned(point, site), rtol=0.0, atol=1e-6)
+    assert np.allclose(got, (dn, de, dd), rtol=0.0, atol=1e-3)

@@ -21,12 +21,13 @@ Pure bookkeeping over ``VehicleState`` snapshots; times are the caller's clock.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from gcs.config.mission import MissionConfig
-from gcs.geo import FloatArray, Geodetic, VehicleFrame, geodetic_to_ned, ned_to_geodetic
+from gcs.geo import FloatArray, Geodetic, TangentFrame, VehicleFrame, ned_to_geodetic
 from gcs.link.vehicle_state import VehicleState
 
 DISAGREE_SAMPLES = 5
@@ -71,6 +72,9 @@ class MissionFrames:
 
     def __init__(self, mission: MissionConfig) -> None:
         self.site = mission.site
+        site = self.site.origin
+        # the site's NED, set up once: GLOBAL_POSITION_INT is placed in it on every pose
+        self._tangent = None if site is None else TangentFrame.at(site)
         self.names = list(mission.vehicles)
         self._frames: dict[str, VehicleFrame | None] = {
             n: (None if self.site.outdoor else VehicleFrame.identity()) for n in self.names
@@ -151,19 +155,16 @@ class MissionFrames:
         return move
 
     def _global_disagrees(self, name: str, frame: VehicleFrame, state: VehicleState) -> str:
-        g, pos = state.global_position, state.position
-        site = self.site.origin
-        if g is None or pos is None or site is None:
+        g, pos, tangent = state.global_position, state.position, self._tangent
+        if g is None or pos is None or tangent is None:
             return ""
         if abs(g.time_boot_ms - pos.time_boot_ms) > SAME_INSTANT_MS:
             return ""
         try:
-            on_map = geodetic_to_ned(
-                Geodetic(g.latitude_deg, g.longitude_deg, g.altitude_amsl_m), site
-            )
+            on_map = tangent.ned(Geodetic(g.latitude_deg, g.longitude_deg, g.altitude_amsl_m))
         except ValueError:
             return ""
-        d = float(np.linalg.norm(on_map - frame.to_mission(pos.position)))
+        d = math.hypot(*(on_map - frame.to_mission(pos.position)).tolist())
         if d <= 2.0 * self.site.origin_tolerance_m:
             self._disagree[name] = 0
             return ""
