@@ -212,3 +212,42 @@ def test_mock_samples_carry_the_scripted_velocity() -> None:
     latest = src.latest("alpha")
     assert latest is not None
     np.testing.assert_allclose(latest.velocity_ned_m_s, [2.0, -0.5, 0.0], atol=1e-9)
+
+
+COMPONENT = st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from([0.0, -0.0, math.nan])
+
+
+@given(
+    st.tuples(COMPONENT, COMPONENT, COMPONENT),
+    st.tuples(COMPONENT, COMPONENT, COMPONENT),
+    st.none() | st.tuples(COMPONENT, COMPONENT, COMPONENT, COMPONENT),
+    st.none() | st.tuples(COMPONENT, COMPONENT, COMPONENT, COMPONENT),
+)
+def test_same_pose_is_array_equality_of_position_and_attitude(
+    p: tuple[float, ...],
+    r: tuple[float, ...],
+    q: tuple[float, ...] | None,
+    s: tuple[float, ...] | None,
+) -> None:
+    """``same_pose`` (run on every published pose) means ``np.array_equal`` of both parts: 0.0
+    equals -0.0, a NaN equals nothing, no attitude equals only no attitude."""
+    a = PoseSample(np.array(p), None if q is None else np.array(q), 0.0, 0.0, 0,
+                   velocity_ned_m_s=np.zeros(3))  # fmt: skip
+    b = PoseSample(np.array(r), None if s is None else np.array(s), 0.0, 0.0, 0,
+                   velocity_ned_m_s=np.ones(3))  # fmt: skip
+    for x, y in ((a, b), (a, a), (b, b)):
+        att = (
+            x.quaternion_wxyz is None and y.quaternion_wxyz is None
+            if x.quaternion_wxyz is None or y.quaternion_wxyz is None
+            else np.array_equal(x.quaternion_wxyz, y.quaternion_wxyz)
+        )
+        assert x.same_pose(y) == (np.array_equal(x.position_ned, y.position_ned) and att)
+
+
+def test_a_sample_keeps_float64_arrays_and_converts_anything_else() -> None:
+    pos, vel = np.array([1.0, 2.0, 3.0]), np.array([0.5, 0.0, -0.5])
+    s = PoseSample(pos, None, 0.0, 0.0, 0, velocity_ned_m_s=vel)
+    assert s.position_ned is pos and s.velocity_ned_m_s is vel
+    t = PoseSample([1, 2, 3], None, 0.0, 0.0, 0, velocity_ned_m_s=np.array([1, 2, 3], np.int32))
+    assert t.position_ned.dtype == np.float64 and t.velocity_ned_m_s.dtype == np.float64
+    assert t.position_ned.tolist() == [1.0, 2.0, 3.0]

@@ -62,14 +62,19 @@ class PoseSample:
     velocity_ned_m_s: FloatArray = field(kw_only=True)
 
     def __post_init__(self) -> None:
-        pos = np.asarray(self.position_ned, dtype=np.float64)
+        # a telemetry source's arrays are float64 (3,) already: then nothing is converted or set
+        pos = self.position_ned
+        if type(pos) is not np.ndarray or pos.dtype != np.float64:
+            pos = np.asarray(pos, dtype=np.float64)
+            object.__setattr__(self, "position_ned", pos)
         if pos.shape != (3,):
             raise ValueError(f"position_ned: expected shape (3,), got {pos.shape}")
-        object.__setattr__(self, "position_ned", pos)
-        vel = np.asarray(self.velocity_ned_m_s, dtype=np.float64)
+        vel = self.velocity_ned_m_s
+        if type(vel) is not np.ndarray or vel.dtype != np.float64:
+            vel = np.asarray(vel, dtype=np.float64)
+            object.__setattr__(self, "velocity_ned_m_s", vel)
         if vel.shape != (3,):
             raise ValueError(f"velocity_ned_m_s: expected shape (3,), got {vel.shape}")
-        object.__setattr__(self, "velocity_ned_m_s", vel)
         if self.quaternion_wxyz is not None:
             q = np.asarray(self.quaternion_wxyz, dtype=np.float64)
             if q.shape != (4,):
@@ -87,11 +92,13 @@ class PoseSample:
         The velocity is not compared: it is the autopilot's own estimate or derived from the
         positions, and a frozen body is one whose measurement stopped changing.
         """
-        if not np.array_equal(self.position_ned, other.position_ned):
+        # compared as Python floats: what np.array_equal does for these fixed shapes (0.0 equals
+        # -0.0, NaN equals nothing) at a seventh of its cost on every pose
+        if self.position_ned.tolist() != other.position_ned.tolist():
             return False
         if self.quaternion_wxyz is None or other.quaternion_wxyz is None:
             return self.quaternion_wxyz is None and other.quaternion_wxyz is None
-        return bool(np.array_equal(self.quaternion_wxyz, other.quaternion_wxyz))
+        return bool(self.quaternion_wxyz.tolist() == other.quaternion_wxyz.tolist())
 
 
 UNKNOWN_VELOCITY = np.full(3, np.nan)
