@@ -142,37 +142,38 @@ class TlogWriter(DurableWriter):
         stamped ``t_wall``: what ``write`` does for each in turn, under one lock and in one
         append. A frame that is not one whole frame, or is SETUP_SIGNING, is refused alone (and
         counted); returns how many were written."""
-        ids: list[int | None] = []
+        t = time.time() if t_wall is None else t_wall
+        stamp = _STAMP.pack(max(0, round(t * 1e6)))
+        kept: list[bytes] = []
+        ids: list[int] = []
+        malformed = signing = 0
         for f in frames:
             # an unsigned MAVLink 2 frame (what links tap) read inline; others as ``write`` does
             if len(f) >= _MIN_V2 and f[0] == MARKER_V2 and not f[2] and len(f) == f[1] + _MIN_V2:
-                ids.append(f[7] | (f[8] << 8) | (f[9] << 16))
+                msgid: int | None = f[7] | (f[8] << 8) | (f[9] << 16)
             else:
-                ids.append(single_frame_msgid(f))
-        t = time.time() if t_wall is None else t_wall
-        stamp = _STAMP.pack(max(0, round(t * 1e6)))
-        parts: list[bytes] = []
+                msgid = single_frame_msgid(f)
+            if msgid is None:
+                malformed += 1
+            elif msgid == _SETUP_SIGNING:
+                signing += 1
+            else:
+                kept.append(f)
+                ids.append(msgid)
+        n = len(kept)
         with self._lock:
-            for f, msgid in zip(frames, ids, strict=True):
-                if msgid is None:
-                    self.refused_malformed += 1
-                elif msgid == _SETUP_SIGNING:
-                    self.refused_signing += 1
-                else:
-                    parts.append(stamp)
-                    parts.append(f)
-            n = len(parts) // 2
+            self.refused_malformed += malformed
+            self.refused_signing += signing
             if not n:
                 return 0
             if self._out.failing and not self._out.closed:
                 self.dropped += n
                 return 0
-            self._out.append(b"".join(parts))
+            # stamp, frame, stamp, frame...: the records back to back
+            self._out.append(stamp + stamp.join(kept))
             self.records += n
         if self._listeners and not self._listeners.keys().isdisjoint(ids):
-            for f, msgid in zip(frames, ids, strict=True):
-                if msgid is None or msgid == _SETUP_SIGNING:
-                    continue
+            for f, msgid in zip(kept, ids, strict=True):
                 listener = self._listeners.get(msgid)
                 header = parse_header(f) if listener is not None else None
                 if listener is not None and header is not None:
