@@ -26,7 +26,7 @@ from gcs.link.connection import Link
 from gcs.link.frame_routing import MAX_FRAMES, crc_ok, whole_v2_frames
 from gcs.link.vehicle_state import HANDLERS, SANE, VehicleState
 from gcs.record.mavframe import single_frame_msgid, split_frames
-from gcs.record.tlog import TlogWriter
+from gcs.record.tlog import TlogWriter, read_tlog_raw
 from sitl.fuzz import HostileFrames
 from sitl.testing import free_udp_ports
 from spacetime.clock import ManualClock
@@ -291,3 +291,47 @@ def test_random_px4_batches_routed_as_decoded(seed: int) -> None:
     feed = [(d, ALPHA_AT) for d in datagrams(frames[start:], rng)]
     routed, decoded = _pair(feed)
     assert routed == decoded
+
+
+def test_a_datagrams_frames_are_logged_in_order_before_any_answer_and_never_a_key() -> None:
+    """One datagram: its frames reach the tlog (one call) and a per-frame tap in wire order,
+    SETUP_SIGNING (it carries a key) reaches neither, and what a subscriber sends in answer is
+    logged after the whole datagram it answers."""
+
+    async def main(tmp: Path) -> None:
+        (port,) = free_udp_ports(1)
+        link = Link(f"udpin:127.0.0.1:{port}", clock=ManualClock(), heartbeat_hz=0)
+        tlog = TlogWriter(tmp / "t.tlog")
+        await link.open()
+        try:
+            link.attach(1, "alpha")
+            link.receive(packed(M.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3)), ALPHA_AT)
+            order: list[tuple[str, bytes]] = []
+            link.add_tap(lambda d, raw, t: order.append((d, bytes(raw))))
+            link.add_tap(tlog.tap)
+            link.subscribe(
+                "LOCAL_POSITION_NED",
+                lambda s, m: link.send(link.mav.command_long_encode(1, 1, 400, 0, *[0.0] * 7), s),
+            )
+            key = bytes(range(100, 132))
+            frames = [
+                packed(M.MAVLink_local_position_ned_message(1, 1.0, 2.0, -3.0, 0, 0, 0), seq=1),
+                packed(M.MAVLink_setup_signing_message(255, 190, list(key), 7), seq=2),
+                packed(M.MAVLink_highres_imu_message(1, *([0.5] * 13), 0xFFFF, 0), seq=3),
+                packed(M.MAVLink_attitude_message(2, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0), seq=4),
+            ]
+            assert whole_v2_frames(b"".join(frames)) is not None  # the routed path
+            link.receive(b"".join(frames), ALPHA_AT)
+            expected_in = [frames[0], frames[2], frames[3]]
+            assert [raw for d, raw in order if d == "in"] == expected_in
+            assert [d for d, _ in order] == ["in", "in", "in", "out"]
+            assert link.vehicle(1).stats.received == 5  # the key's frame counts, unlogged
+        finally:
+            await link.close()
+            tlog.close()
+        logged = [r.raw for r in read_tlog_raw(tmp / "t.tlog")]
+        assert logged[:3] == expected_in and len(logged) == 4
+        assert key not in (tmp / "t.tlog").read_bytes()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        asyncio.run(main(Path(tmp)))
