@@ -117,20 +117,31 @@ class VehicleFrame:
         r_site = _ned_to_ecef_rotation(site)
         return cls(origin, site, r_site.T @ r_local, geodetic_to_ned(origin, site))
 
+    # The identity frame (``origin is None``) converts by copying: a pose a tick indoors would
+    # otherwise pay two matrix products to be multiplied by one.
+
     def to_mission(self, local: FloatArray) -> FloatArray:
         """A local NED position (m) in the mission frame; works on ``(3,)`` and ``(N, 3)``."""
+        if self.origin is None:
+            return np.array(local, dtype=np.float64)
         p = np.asarray(local, dtype=np.float64)
         return p @ self.rotation.T + self.offset
 
     def to_local(self, mission: FloatArray) -> FloatArray:
         """A mission-frame position (m) in this vehicle's local NED frame."""
+        if self.origin is None:
+            return np.array(mission, dtype=np.float64)
         p = np.asarray(mission, dtype=np.float64)
         return (p - self.offset) @ self.rotation
 
     def velocity_to_mission(self, local: FloatArray) -> FloatArray:
+        if self.origin is None:
+            return np.array(local, dtype=np.float64)
         return np.asarray(local, dtype=np.float64) @ self.rotation.T
 
     def velocity_to_local(self, mission: FloatArray) -> FloatArray:
+        if self.origin is None:
+            return np.array(mission, dtype=np.float64)
         return np.asarray(mission, dtype=np.float64) @ self.rotation
 
     def origin_distance(self, other: Geodetic) -> float:

@@ -376,3 +376,17 @@ def test_a_tangent_frame_places_points_as_geodetic_to_ned(
     got = TangentFrame.at(site).ned(point)
     assert np.allclose(got, geodetic_to_ned(point, site), rtol=0.0, atol=1e-6)
     assert np.allclose(got, (dn, de, dd), rtol=0.0, atol=1e-3)
+
+
+@given(st.lists(st.tuples(metres, metres, metres), min_size=1, max_size=5))
+def test_the_identity_frame_converts_to_the_same_values(points: list[tuple[float, ...]]) -> None:
+    """Indoors every conversion is the identity: equal values (a copy, never the caller's
+    array), for one point and for several."""
+    frame = VehicleFrame.identity()
+    arr = np.array(points)
+    for p in (arr[0], arr):
+        for convert in (frame.to_mission, frame.to_local, frame.velocity_to_mission,
+                        frame.velocity_to_local):  # fmt: skip
+            got = convert(p)
+            assert got.dtype == np.float64 and got.shape == p.shape and got is not p
+            assert np.array_equal(got, p @ np.eye(3))
