@@ -6,14 +6,17 @@ import asyncio
 import math
 
 import numpy as np
-from hypothesis import example, given
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from pymavlink import mavutil
 
 from gcs.link import LinkManager
+from gcs.link.connection import Link
 from gcs.link.frame_encoding import pack_v2
 from gcs.link.setpoints import MSG_ID, VelocitySetpoint
-from spacetime.clock import ScaledClock
+from gcs.link.timesync import answer_requests
+from sitl.testing import free_udp_ports
+from spacetime.clock import ManualClock, ScaledClock
 from tests.test_link_peer import PeerVehicle, free_udp_port, running_peer
 
 _mav = mavutil.mavlink
@@ -98,5 +101,44 @@ def test_stream_keeps_the_sequence_counters_and_tap_of_the_link() -> None:
             parser = _mav.MAVLink(None)
             vx = [m.vx for m in map(parser.parse_char, outs) if m.get_type().startswith("SET_")]
             assert all(math.isclose(a, 0.1 * i, abs_tol=1e-6) for i, a in enumerate(vx))
+
+    asyncio.run(main())
+
+
+@settings(max_examples=20, deadline=None)
+@given(ts1=st.lists(st.integers(-(2**63), 2**63 - 1), min_size=1, max_size=6), seq=u8)
+@example(ts1=[0], seq=255)  # an all-zero answer's payload: trailing zeros cut as pymavlink cuts
+def test_timesync_answers_are_the_frames_pymavlink_would_send(ts1: list[int], seq: int) -> None:
+    """A vehicle's TIMESYNC requests are answered through ``send_packed``: the frame pymavlink
+    would have packed for ``timesync_encode(tc1, ts1)``, with the link's sequence number."""
+
+    async def main() -> None:
+        clock = ManualClock(wall_origin=0.0)  # tc1 = 0 ns on the first answer
+        (port,) = free_udp_ports(1)
+        link = Link(f"udpin:127.0.0.1:{port}", clock=clock, heartbeat_hz=0)
+        await link.open()
+        try:
+            link.attach(1, "alpha")
+            vehicle = _mav.MAVLink(None, srcSystem=1, srcComponent=1)
+            at = ("127.0.0.1", 41001)
+            link.receive(
+                _pymavlink_frame(0, 1, 1, _mav.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3)), at
+            )
+            out: list[bytes] = []
+            link.add_tap(lambda d, raw, t: out.append(raw) if d == "out" else None)
+            answer_requests(link, clock)
+            link.mav.seq = seq
+            want = []
+            for k, t in enumerate(ts1):
+                clock.advance(0.25 * k)
+                link.receive(bytes(_mav.MAVLink_timesync_message(0, t).pack(vehicle)), at)
+                tc1 = int(clock.wall() * 1e9)
+                enc = _mav.MAVLink(None, srcSystem=255, srcComponent=190)
+                enc.seq = (seq + k) % 256
+                want.append(bytes(_mav.MAVLink_timesync_message(tc1, t).pack(enc)))
+            assert out == want
+            assert link.vehicle(1).stats.sent == len(ts1)
+        finally:
+            await link.close()
 
     asyncio.run(main())

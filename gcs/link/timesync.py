@@ -22,12 +22,20 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from pymavlink import mavutil
+
 from gcs.link.connection import Link
 from gcs.link.vehicle_state import VehicleState
 from spacetime.clock import Clock
 
 if TYPE_CHECKING:
     from gcs.link.vehicle_clock import VehicleClocks
+
+_TIMESYNC = mavutil.mavlink.MAVLink_timesync_message
+_PACKED = list(_TIMESYNC.fieldnames) == ["tc1", "ts1"]
+"""A dialect whose TIMESYNC has just these fields (pymavlink's packs them in this order) gets
+its answers packed by ``Link.send_packed``; another one (with the target extensions) through
+pymavlink's encoder."""
 
 
 @dataclass(frozen=True)
@@ -151,6 +159,16 @@ def answer_requests(
             tc1 = int(clock.wall() * 1e9)
         else:
             tc1 = clocks.get(link.url, state.sysid).stamp_ns(clock.now(), clock)
-        link.send(link.mav.timesync_encode(tc1, msg.ts1), state)
+        ts1 = msg.ts1
+        if not _PACKED:
+            link.send(link.mav.timesync_encode(tc1, ts1), state)
+            return
+        # PX4 asks about ten times a second, every vehicle: packed as setpoints are
+        link.send_packed(
+            _TIMESYNC.id,
+            _TIMESYNC.unpacker.pack(tc1, ts1),
+            state,
+            lambda: link.mav.timesync_encode(tc1, ts1),
+        )
 
     return link.subscribe("TIMESYNC", on_request)
