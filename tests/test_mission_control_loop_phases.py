@@ -9,8 +9,10 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
 
-from gcs.mission.control_loop import ANSWER_SPLIT
+from gcs.mission.control_loop import ANSWER_SPLIT, BURST_SPLIT, FAST_BOUND, MIN_GAP_SPLIT
 from gcs.pose.mock import Script, ScriptPose
 from tests.test_mission_control_loop import EPS, Rig, gaps_within_bounds
 
@@ -302,3 +304,81 @@ def test_a_thread_with_no_cpu_to_spare_answers_about_once_a_period(
         assert per_period.mean() <= 1.5, per_period
     else:
         assert per_period.mean() >= 2.5, per_period  # three vehicles, an answer each
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    pose_ms=st.sampled_from([5, 10, 20, 25, 40]),
+    phases=st.lists(st.integers(0, 39), min_size=3, max_size=3),
+    jitter_seed=st.integers(0, 2**16),
+    jitter_ms=st.integers(0, 3),
+    pause=st.tuples(st.integers(1200, 2200), st.integers(0, 250)),
+)
+@example(pose_ms=20, phases=[0, 0, 0], jitter_seed=0, jitter_ms=1, pause=(1500, 0))
+@example(pose_ms=5, phases=[0, 1, 2], jitter_seed=1, jitter_ms=3, pause=(1500, 250))
+def test_the_stream_keeps_its_bounds_whatever_the_poses_do(
+    pose_ms: int,
+    phases: list[int],
+    jitter_seed: int,
+    jitter_ms: int,
+    pause: tuple[int, int],
+) -> None:
+    """Poses at any rate from a fifth of the stream rate to four times it, each vehicle in its
+    own phase, with jitter, and one vehicle pausing for up to 0.25 s (short of the stale-pose hold): every streamed vehicle's
+    setpoints stay within the bounds (never two within a third of a period, never a gap over
+    1.1 periods, at most 1.5x the rate on average), and a pose that finds the vehicle's last
+    setpoint at least a third of a period old is answered within ``period / ANSWER_SPLIT``
+    plus its burst's wait, one sooner than that within that third, and with poses faster than
+    the rate bound within ``period / FAST_BOUND`` and a pose interval (cheap ticks: a
+    lock-step clock)."""
+    probe = Rig()
+    names = probe.names
+    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
+    rng = np.random.default_rng(jitter_seed)
+    horizon_ms = 3000
+    pause_at, pause_len = pause
+    arrivals: dict[str, set[int]] = {}
+    for i, n in enumerate(names):
+        base = np.arange(phases[i] % pose_ms, horizon_ms, pose_ms)
+        times = base + rng.integers(0, jitter_ms + 1, size=base.size)
+        if i == 0:  # the first vehicle pauses
+            times = times[(times < pause_at) | (times >= pause_at + pause_len)]
+        arrivals[n] = {int(t) for t in times}
+
+    def script(t: float) -> Mapping[str, ScriptPose]:
+        ms = round(t * 1000.0)
+        return {n: (starts[n], None) for n in names if ms in arrivals[n]}
+
+    rig = Rig(pose_hz=1000.0, poses=script)
+    # a pause longer than the stale-pose hold would rightly hold and land the vehicle
+    assert pause_len / 1000.0 < rig.mission.safety.stale_pose_hold_s
+    pose_times: dict[str, list[float]] = {n: [] for n in names}
+    rig.poses.on_pose(lambda name, s: pose_times[name].append(s.t_received))
+
+    async def run(r: Rig) -> None:
+        await r.clock.run_until(0.5)
+        r.loop.hover(r.names)
+        await r.clock.run_until(horizon_ms / 1000.0 - 0.05)
+
+    rig.fly(run)
+    period = rig.period
+    for name, veh in rig.vehicles.items():
+        sent = veh.times()
+        gaps_within_bounds(sent, period)
+        for p in pose_times[name]:
+            if not 0.6 <= p <= horizon_ms / 1000.0 - 0.2:
+                continue
+            after = sent[sent >= p - EPS]
+            assert after.size, (name, p)
+            wait = after[0] - p
+            before = sent[sent < p - EPS]
+            if pose_ms / 1000.0 < period / FAST_BOUND:
+                # poses faster than answers may come: the first pose the rate bound lets
+                # through covers this one
+                bound = period / FAST_BOUND + (pose_ms + jitter_ms) / 1000.0
+                assert wait <= bound + period / BURST_SPLIT + EPS, (name, p, wait)
+            elif before.size and p - before[-1] < period / MIN_GAP_SPLIT:
+                # just after a setpoint: held back by the gap between two, never longer
+                assert wait <= period / MIN_GAP_SPLIT + period / BURST_SPLIT + EPS, (name, p)
+            else:
+                assert wait <= period / ANSWER_SPLIT + period / BURST_SPLIT + EPS, (name, p, wait)
