@@ -4,7 +4,7 @@ the controller steps at most ``ANSWER_SPLIT`` times a period (lock-step clock, n
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -29,6 +29,60 @@ def _phased(rig_names: list[str], pose_hz: float, starts: Mapping[str, np.ndarra
     return script
 
 
+def _phased_rig() -> Rig:
+    """A rig with the controller whose vehicles report out of phase (``_phased``)."""
+    probe = Rig()
+    rate = probe.mission.flight.rate_hz
+    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in probe.names}
+    return Rig(pose_hz=rate * SLOTS, poses=_phased(probe.names, rate, starts), with_controller=True)
+
+
+def _hover_recording_poses(rig: Rig, until: float, drive: bool = False) -> dict[str, list[float]]:
+    """Fly ``rig`` until ``until``: the stream from 0.5 s (every vehicle heard before it
+    starts), with the controller if ``drive``; each vehicle's pose arrival times."""
+    pose_times: dict[str, list[float]] = {n: [] for n in rig.names}
+    rig.poses.on_pose(lambda name, s: pose_times[name].append(s.t_received))
+
+    async def run(r: Rig) -> None:
+        await r.clock.run_until(0.5)
+        r.loop.hover(r.names)
+        if drive:
+            r.loop.start()
+        await r.clock.run_until(until)
+
+    rig.fly(run)
+    return pose_times
+
+
+def _steps_per_period(
+    rig: Rig, charge: Callable[[], None], until: float, window: tuple[float, float]
+) -> np.ndarray:
+    """Fly ``rig`` (the stream from 0.5 s, with the controller) until ``until``, ``charge()``
+    running in every controller step (what a step costs the loop's clocks); check the stream's
+    bounds and return the controller's steps per period over ``window`` (clock s)."""
+    assert rig.loop.controller is not None
+    step = rig.loop.controller.step
+    steps: list[float] = []
+
+    def costed(t: float, *a: Any, **kw: Any) -> Any:
+        charge()
+        steps.append(t)
+        return step(t, *a, **kw)
+
+    rig.loop.controller.step = costed  # type: ignore[method-assign]
+
+    async def run(r: Rig) -> None:
+        await r.clock.run_until(0.5)
+        r.loop.hover(r.names)
+        r.loop.start()
+        await r.clock.run_until(until)
+
+    rig.fly(run)
+    for veh in rig.vehicles.values():
+        gaps_within_bounds(veh.times(), rig.period)  # the stream keeps its rate bounds
+    return np.histogram(steps, bins=np.arange(window[0], window[1], rig.period))[0]
+
+
 @pytest.mark.parametrize("with_controller", [False, True])
 def test_out_of_phase_poses_are_answered_within_the_split(with_controller: bool) -> None:
     probe = Rig()
@@ -49,17 +103,7 @@ def test_out_of_phase_poses_are_answered_within_the_split(with_controller: bool)
             return step(t, *a, **kw)
 
         rig.loop.controller.step = counted  # type: ignore[method-assign]
-    pose_times: dict[str, list[float]] = {n: [] for n in names}
-    rig.poses.on_pose(lambda name, s: pose_times[name].append(s.t_received))
-
-    async def run(r: Rig) -> None:
-        await r.clock.run_until(0.5)  # every vehicle heard before the stream starts
-        r.loop.hover(r.names)
-        if with_controller:
-            r.loop.start()
-        await r.clock.run_until(4.0)
-
-    rig.fly(run)
+    pose_times = _hover_recording_poses(rig, 4.0, drive=with_controller)
     period = rig.period
     for name, veh in rig.vehicles.items():
         sent = veh.times()
@@ -95,34 +139,13 @@ def test_a_slow_tick_spaces_the_answers_out_to_about_one_a_period(
         "time",
         types.SimpleNamespace(perf_counter=lambda: wall[0], thread_time=lambda: wall[0]),
     )
-    probe = Rig()
-    names = probe.names
-    rate = probe.mission.flight.rate_hz
-    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
-    rig = Rig(pose_hz=rate * SLOTS, poses=_phased(names, rate, starts), with_controller=True)
-    assert rig.loop.controller is not None
-    step = rig.loop.controller.step
-    steps: list[float] = []
+    rig = _phased_rig()
     slow_s = 0.3 * rig.period  # each tick takes this long on the wall: a starved GCS
 
-    def slow(t: float, *a: Any, **kw: Any) -> Any:
+    def slow() -> None:
         wall[0] += slow_s
-        steps.append(t)
-        return step(t, *a, **kw)
 
-    rig.loop.controller.step = slow  # type: ignore[method-assign]
-
-    async def run(r: Rig) -> None:
-        await r.clock.run_until(0.5)
-        r.loop.hover(r.names)
-        r.loop.start()
-        await r.clock.run_until(2.0)
-
-    rig.fly(run)
-    period = rig.period
-    for veh in rig.vehicles.values():
-        gaps_within_bounds(veh.times(), period)  # the stream keeps its rate bounds
-    per_period = np.histogram(steps, bins=np.arange(1.0, 1.9, period))[0]
+    per_period = _steps_per_period(rig, slow, 2.0, (1.0, 1.9))
     # three vehicles out of phase would get up to ANSWER_SPLIT steps a period at full speed
     assert per_period.mean() <= 1.5, per_period
 
@@ -141,11 +164,7 @@ def test_the_wait_figure_is_the_oldest_answered_pose(
     from tests.test_mission_control_loop import LockStepClock
 
     monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
-    probe = Rig()
-    names = probe.names
-    rate = probe.mission.flight.rate_hz
-    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
-    rig = Rig(pose_hz=rate * SLOTS, poses=_phased(names, rate, starts), with_controller=True)
+    rig = _phased_rig()
     # the loop's wall clock: the lock-step clock plus what the steps cost (nothing, or a
     # third of a period each: a starved GCS)
     spent = [0.0]
@@ -218,15 +237,7 @@ def test_a_pose_a_little_late_for_its_setpoint_is_answered_not_kept_waiting(seed
         return {n: (starts[n], None) for n in names if ms in arrivals[n]}
 
     rig = Rig(pose_hz=grid_hz, poses=script)
-    pose_times: dict[str, list[float]] = {n: [] for n in names}
-    rig.poses.on_pose(lambda name, s: pose_times[name].append(s.t_received))
-
-    async def run(r: Rig) -> None:
-        await r.clock.run_until(0.5)
-        r.loop.hover(r.names)
-        await r.clock.run_until(3.5)
-
-    rig.fly(run)
+    pose_times = _hover_recording_poses(rig, 3.5)
     period = rig.period
     for name, veh in rig.vehicles.items():
         sent = veh.times()
@@ -250,11 +261,7 @@ def test_a_thread_with_no_cpu_to_spare_answers_about_once_a_period(
     from tests.test_mission_control_loop import LockStepClock
 
     monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
-    probe = Rig()
-    names = probe.names
-    rate = probe.mission.flight.rate_hz
-    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
-    rig = Rig(pose_hz=rate * SLOTS, poses=_phased(names, rate, starts), with_controller=True)
+    rig = _phased_rig()
     spent = [0.0]  # the CPU the steps cost: a twentieth of a period each (cheap)
 
     def thread_time() -> float:
@@ -278,28 +285,11 @@ def test_a_thread_with_no_cpu_to_spare_answers_about_once_a_period(
         rig.loop.controller,
     )
     rig.loop.attach(rig.poses)
-    assert rig.loop.controller is not None
-    step = rig.loop.controller.step
-    steps: list[float] = []
 
-    def cheap(t: float, *a: Any, **kw: Any) -> Any:
+    def cheap() -> None:
         spent[0] += 0.05 * rig.period
-        steps.append(t)
-        return step(t, *a, **kw)
 
-    rig.loop.controller.step = cheap  # type: ignore[method-assign]
-
-    async def run(r: Rig) -> None:
-        await r.clock.run_until(0.5)
-        r.loop.hover(r.names)
-        r.loop.start()
-        await r.clock.run_until(3.0)
-
-    rig.fly(run)
-    period = rig.period
-    for veh in rig.vehicles.values():
-        gaps_within_bounds(veh.times(), period)
-    per_period = np.histogram(steps, bins=np.arange(2.0, 2.9, period))[0]
+    per_period = _steps_per_period(rig, cheap, 3.0, (2.0, 2.9))
     if busy:
         assert per_period.mean() <= 1.5, per_period
     else:
@@ -352,15 +342,7 @@ def test_the_stream_keeps_its_bounds_whatever_the_poses_do(
     rig = Rig(pose_hz=1000.0, poses=script)
     # a pause longer than the stale-pose hold would rightly hold and land the vehicle
     assert pause_len / 1000.0 < rig.mission.safety.stale_pose_hold_s
-    pose_times: dict[str, list[float]] = {n: [] for n in names}
-    rig.poses.on_pose(lambda name, s: pose_times[name].append(s.t_received))
-
-    async def run(r: Rig) -> None:
-        await r.clock.run_until(0.5)
-        r.loop.hover(r.names)
-        await r.clock.run_until(horizon_ms / 1000.0 - 0.05)
-
-    rig.fly(run)
+    pose_times = _hover_recording_poses(rig, horizon_ms / 1000.0 - 0.05)
     period = rig.period
     for name, veh in rig.vehicles.items():
         sent = veh.times()
