@@ -302,14 +302,12 @@ class ControlLoop:
         either way (a late one is still coming), and those with no rhythm yet."""
         window = self.period_s / BURST_SPLIT
         pending = self._pending
-        last, interval = self._last_pose_at, self._interval
         awaited = []
         for name in self._expected:
             if name in pending:
                 continue
-            gap = interval.get(name)
-            seen = last.get(name)
-            if gap is None or seen is None or abs(seen + gap - first) <= window:
+            expected = self._pose_due(name)
+            if expected is None or abs(expected - first) <= window:
                 awaited.append(name)
         self._awaited = frozenset(awaited)
         self._awaited_in = 0
@@ -322,16 +320,15 @@ class ControlLoop:
         """Clock time of the next tick: an answer to pending poses, or a setpoint falling due."""
         period = self.period_s
         split = period / ANSWER_SPLIT
-        speed = self.clock.speed
-        if math.isfinite(speed) and speed > 0:  # a lock-step clock's ticks take no time
-            split = min(period, max(split, self._tick_cpu_s * speed / TICK_SHARE))
-        self._split = split
         earliest = last + period / ANSWER_SPLIT
         rich = False  # the budget pays for this answer and the next one at once
-        if math.isfinite(speed) and speed > 0:
+        speed = self._speed()
+        if speed is not None:  # a lock-step clock's ticks take no time
             cost = self._tick_cpu_s * speed
+            split = min(period, max(split, cost / TICK_SHARE))
             earliest = max(earliest, self._budget_at(cost))
             rich = self._budget >= BURST_TICKS * cost - 1e-12
+        self._split = split
         # the checks run at least every period
         due = (min(last, self._checked_at) if self._checking else last) + period
         for name in self._streaming:
@@ -364,12 +361,16 @@ class ControlLoop:
         self._refill(now, cost)
         if self._budget >= cost:
             return -math.inf
-        share = min(TICK_SHARE, cost / self.period_s) if self._busy else TICK_SHARE
+        share = self._share(cost)
         return now + (cost - self._budget) / share if share > 0 else now
 
+    def _share(self, cost: float) -> float:
+        """The CPU share the answers earn: ``TICK_SHARE``, or one answer of ``cost`` a period
+        (no more) for a thread with no CPU to spare (its receive path)."""
+        return min(TICK_SHARE, cost / self.period_s) if self._busy else TICK_SHARE
+
     def _refill(self, now: float, cost: float) -> None:
-        # a thread with no CPU to spare (its receive path) earns one answer a period, no more
-        share = min(TICK_SHARE, cost / self.period_s) if self._busy else TICK_SHARE
+        share = self._share(cost)
         earned = share * (now - self._budget_t) if math.isfinite(self._budget_t) else math.inf
         self._budget = min(BURST_TICKS * cost, self._budget + earned)
         self._budget_t = now
@@ -384,16 +385,26 @@ class ControlLoop:
         """When ``name``'s setpoint falls due without a new pose: a period after its last one,
         or up to ``period / BURST_SPLIT`` later when its next pose is due about then (its
         answer, a moment later, then replaces a repeat that would have kept that pose waiting
-        ``period / FAST_BOUND`` for its answer)."""
+        ``period / MIN_GAP_SPLIT`` for its answer)."""
         period = self.period_s
         due = self._sent_at[name] + period
-        gap = self._interval.get(name)
-        seen = self._last_pose_at.get(name)
-        if gap is not None and seen is not None and name not in self._pending:
-            window = period / BURST_SPLIT
-            if abs(seen + gap - due) <= window:
-                return due + window
+        window = period / BURST_SPLIT
+        expected = self._pose_due(name)
+        if expected is not None and name not in self._pending and abs(expected - due) <= window:
+            return due + window
         return due
+
+    def _pose_due(self, name: str) -> float | None:
+        """When ``name``'s next pose is due (clock s): its last arrival plus its recent
+        interval; None while its poses have no rhythm (``_learn_rhythm``)."""
+        gap = self._interval.get(name)
+        return None if gap is None else self._last_pose_at[name] + gap
+
+    def _speed(self) -> float | None:
+        """The clock's speed against wall time; None for a lock-step clock (whose ticks take
+        no time, so CPU and wall time say nothing of the loop's pace)."""
+        speed = self.clock.speed
+        return speed if math.isfinite(speed) and speed > 0 else None
 
     @property
     def _starved(self) -> bool:
@@ -455,8 +466,8 @@ class ControlLoop:
             if answered:
                 used = time.thread_time() - cpu0
                 self._tick_cpu_s += 0.2 * (used - self._tick_cpu_s)
-                speed = self.clock.speed
-                if math.isfinite(speed) and speed > 0:
+                speed = self._speed()
+                if speed is not None:
                     self._refill(now, self._tick_cpu_s * speed)
                     self._budget -= used * speed
             done = time.perf_counter()
@@ -472,8 +483,7 @@ class ControlLoop:
         span = wall - self._busy_wall
         if span < BUSY_WINDOW_S:
             return
-        speed = self.clock.speed
-        if not (math.isfinite(speed) and speed > 0):
+        if self._speed() is None:
             return  # a lock-step clock: the thread's own pace says nothing of the loop's
         cpu = time.thread_time()
         used = (cpu - self._busy_cpu) / span
