@@ -17,20 +17,11 @@ incompatibility flags, so never signed); anything else keeps to pymavlink's deco
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 from pymavlink import mavutil
 
 from gcs.link.frame_routing import frame_crc
-
-_mcrf4xx: Callable[[bytes, int], int] | None
-try:
-    from fastcrc import crc16 as _crc16
-
-    _mcrf4xx = _crc16.mcrf4xx
-except ImportError:  # pragma: no cover - pymavlink depends on fastcrc; frame_crc falls back
-    _mcrf4xx = None
 
 _mav = mavutil.mavlink
 _Header = _mav.MAVLink_header
@@ -43,14 +34,14 @@ def _is_plain(cls: Any) -> bool:
 
 
 def _plan(cls: Any) -> tuple[Any, ...]:
-    """What decoding ``cls`` needs: its class, checksum extra (as a byte), unpack, size, field
-    order and names, and the attributes its ``__init__`` sets besides the fields."""
+    """What decoding ``cls`` needs: its class, checksum extra, unpack, size, field order and
+    names, and the attributes its ``__init__`` sets besides the fields."""
     proto = cls(*([0] * len(cls.fieldnames)))
     fixed = {k: v for k, v in vars(proto).items() if k.startswith("_") and k != "_header"}
     identity = list(cls.orders) == list(range(len(cls.orders)))
     return (
         cls,
-        bytes((cls.crc_extra,)),
+        cls.crc_extra,
         cls.unpacker.unpack,
         cls.unpacker.size,
         None if identity else tuple(cls.orders),
@@ -71,7 +62,7 @@ def decode_plain(raw: bytes, plan: tuple[Any, ...]) -> Any | None:
     cls, extra, unpack, size, orders, names, fixed = plan
     crc = raw[-2] | (raw[-1] << 8)
     body = raw[1:-2]
-    if (_mcrf4xx(extra, _mcrf4xx(body, 0xFFFF)) if _mcrf4xx else frame_crc(body, extra[0])) != crc:
+    if frame_crc(body, extra) != crc:
         return None
     n = raw[1]
     payload = raw[_HEADER : _HEADER + n]

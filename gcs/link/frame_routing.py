@@ -78,8 +78,5 @@ def crc_ok(data: bytes, frame: Frame) -> bool:
     off, size, msgid = frame
     end = off + size - 2
     want = data[end] | (data[end + 1] << 8)
-    if _mcrf4xx is not None:  # (a copy of a short slice costs less than a memoryview's)
-        return bool(
-            _mcrf4xx(_BYTE[_CRC_EXTRA[msgid]], _mcrf4xx(data[off + 1 : end], 0xFFFF)) == want
-        )
-    return frame_crc(memoryview(data)[off + 1 : end], _CRC_EXTRA[msgid]) == want
+    # (a copy of a short slice costs less than a memoryview's)
+    return frame_crc(data[off + 1 : end], _CRC_EXTRA[msgid]) == want
