@@ -121,21 +121,22 @@ class TlogWriter(DurableWriter):
             listener = self._listeners.get(single)
             header = parse_header(data) if listener is not None else None
             if listener is not None and header is not None:
-                try:
-                    listener(header, data, t)
-                except Exception:  # the packet is logged; a side channel must not break that
-                    self.listener_errors += 1
+                self._notify(listener, header, data, t)
         elif self._listeners and frames is not None:
             off = 0
             for f in frames:
                 listener = self._listeners.get(f.msgid)
                 if listener is not None:
-                    try:
-                        listener(f, data[off : off + f.length], t)
-                    except Exception:  # the packet is logged; a side channel must not break that
-                        self.listener_errors += 1
+                    self._notify(listener, f, data[off : off + f.length], t)
                 off += f.length
         return True
+
+    def _notify(self, listener: FrameListener, header: FrameHeader, frame: bytes, t: float) -> None:
+        """Call ``listener`` with a frame just written."""
+        try:
+            listener(header, frame, t)
+        except Exception:  # the packet is logged; a side channel must not break that
+            self.listener_errors += 1
 
     def write_frames(self, frames: Sequence[bytes], t_wall: float | None = None) -> int:
         """Append each of ``frames`` (one whole MAVLink frame each) as its own record, all
@@ -177,10 +178,7 @@ class TlogWriter(DurableWriter):
                 listener = self._listeners.get(msgid)
                 header = parse_header(f) if listener is not None else None
                 if listener is not None and header is not None:
-                    try:
-                        listener(header, bytes(f), t)
-                    except Exception:  # the packet is logged; a side channel must not break that
-                        self.listener_errors += 1
+                    self._notify(listener, header, bytes(f), t)
         return n
 
 
