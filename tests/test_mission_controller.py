@@ -139,3 +139,45 @@ def test_safety_filter_stops_motion_into_the_fence_and_obstacles() -> None:
     res = safety_filter(p, v, np.ones(2, bool), OBST, ARENA_LO, ARENA_HI, params)
     assert res.velocity[0, 0] == 0.0 and res.velocity[0, 1] == 0.3
     assert res.velocity[1, 0] <= 1e-9 and 1 in res.near_obstacle
+
+
+# Ticks closer together than a quarter period, as the loop's per-pose answers come when vehicles
+# report out of phase. The old controller took every such gap as a quarter period: three ticks in
+# 12 ms at 50 Hz moved the leader 15 ms' worth.
+@given(st.lists(st.floats(0.02, 3.9), min_size=1, max_size=40))
+@example([0.1, 0.1, 0.1])
+def test_the_leader_and_the_limits_follow_the_clock_not_the_tick_count(
+    gaps: list[float],
+) -> None:
+    """However the ticks fall (within four periods of each other), the leader has moved
+    ``speed`` times the time since migration began, as with ticks a period apart; and no
+    command changes faster than ``max_accel`` allows over the time since the last one."""
+    nominal = Controller(MISSION, None).nominal_dt
+    offsets = np.array([[0.5, 0.0, 0.0], [-0.5, 0.4, 0.0], [0.0, -0.4, 0.0]])
+
+    def tick(c: Controller, t: float):  # type: ignore[no-untyped-def]
+        # the vehicles hold their places around the leader: it never waits for them
+        centre = c.leader.position if c.leader is not None else np.array([-3.0, 0.0, -1.2])
+        p = centre + offsets
+        return c.step(t, p, np.zeros_like(p), np.ones(3, bool))
+
+    irregular = Controller(MISSION, None)
+    t = 1.0
+    rec = tick(irregular, t)  # forms up at once (every vehicle within formup_radius)
+    assert irregular.migrating
+    max_dv = irregular.params.limits.max_accel
+    for gap in gaps:
+        prev_sent, t = rec.sent, t + gap * nominal
+        rec = tick(irregular, t)
+        change = np.linalg.norm(rec.commanded - prev_sent, axis=1)
+        assert np.all(change <= max_dv * gap * nominal + 1e-9)
+    regular = Controller(MISSION, None)
+    tick(regular, 1.0)
+    span = t - 1.0
+    m = max(1, int(np.ceil(span / (2 * nominal))))  # every gap within (0.5, 2] periods
+    for k in range(1, m + 1):
+        tick(regular, 1.0 + span * k / m)
+    assert irregular.leader is not None and regular.leader is not None
+    travelled = np.linalg.norm(irregular.leader.position - np.array([-3.0, 0.0, -1.2]))
+    assert np.isclose(travelled, irregular.params.leader.speed * span, atol=1e-9)
+    assert np.allclose(irregular.leader.position, regular.leader.position, atol=1e-9)

@@ -44,6 +44,9 @@ from gcs.swarm import (
 )
 from spacetime.loader import ConfigError
 
+MIN_DT_S = 1e-6
+"""The shortest time step a tick is given (two ticks in one clock instant)."""
+
 
 def load_mission_qtable(mission: MissionConfig, mission_path: str | Path) -> QTable | None:
     """The Q-table a mission names (None: fixed gains); a bad file names the mission's key too."""
@@ -123,8 +126,12 @@ class Controller:
     def _dt(self, t: float) -> float:
         if self.last_t is None:
             return self.nominal_dt
-        # Bounded so that a stalled tick never turns into a jump of the leader or the limits.
-        return float(np.clip(t - self.last_t, 0.25 * self.nominal_dt, 4.0 * self.nominal_dt))
+        # The time since the last tick, whatever it is: the loop answers poses one by one, so
+        # ticks may come far closer together than a period, and the leader and the acceleration
+        # limit must follow the clock, not the tick count. Bounded above so that a stalled tick
+        # never turns into a jump of the leader or the limits; above zero for the limits' sake
+        # (two ticks in one clock instant).
+        return float(np.clip(t - self.last_t, MIN_DT_S, 4.0 * self.nominal_dt))
 
     def _decide(self, t: float, flying: np.ndarray) -> None:
         assert self.leader is not None
