@@ -30,7 +30,6 @@ the same rate). One line per case:
 from __future__ import annotations
 
 import argparse
-import asyncio
 import cProfile
 import io
 import json
@@ -54,6 +53,7 @@ from gcs.mission.dry_run_fleet import mission_fleet
 from gcs.mission.loop_stats import LoopStats
 from gcs.mission.runner import MissionRunner, RunOptions
 from sitl.testing import free_udp_ports
+from spacetime import event_loop
 from spacetime.clock import ScaledClock
 
 ROOT = Path(__file__).resolve().parents[1] / "mission_configs"
@@ -233,7 +233,7 @@ def run_case(n: int, rate: float, seconds: float, profile: bool) -> tuple[Case, 
             return await runner.run()
 
         try:
-            report = asyncio.run(fly())
+            report = event_loop.run(fly())
         finally:
             stop.set()
             lag = sim_out.get(timeout=60)

@@ -25,7 +25,6 @@ GCS latency under 2x the bare loop's), and where a GCS tick's time goes.
 from __future__ import annotations
 
 import argparse
-import asyncio
 import contextlib
 import cProfile
 import io
@@ -54,6 +53,7 @@ from gcs.mission.dry_run_fleet import mission_fleet
 from gcs.mission.loop_stats import LoopFigures, LoopStats
 from gcs.mission.runner import TELEMETRY_RATES_HZ, MissionRunner, RunOptions
 from sitl.testing import free_udp_ports
+from spacetime import event_loop
 from spacetime.clock import ScaledClock
 
 M = mavutil.mavlink
@@ -240,7 +240,7 @@ def gcs_run(
         return await runner.run()
 
     with fleet_for(path, in_process, clock):
-        report = asyncio.run(fly())
+        report = event_loop.run(fly())
     stats = holder["stats"]
     n = len(mission.vehicles)
     lat = np.array(stats.lat) * 1e3

@@ -35,7 +35,6 @@ the GCS client before it starts (its ``dump()``, if any, after the flight).
 from __future__ import annotations
 
 import argparse
-import asyncio
 import cProfile
 import gc
 import io
@@ -65,6 +64,7 @@ from gcs.config.mission import load_mission
 from gcs.mission.controller import Controller, load_mission_qtable
 from gcs.mission.runner import TELEMETRY_RATES_HZ, MissionRunner, RunOptions
 from sitl.testing import free_udp_ports
+from spacetime import event_loop
 from spacetime.clock import ScaledClock
 
 M = mavutil.mavlink
@@ -189,7 +189,7 @@ def gcs_client(path: str, seconds: float, profile: bool, out: Any) -> None:
         cpu0 = time.process_time()
         if prof is not None:
             prof.enable()
-        report = asyncio.run(runner.run())
+        report = event_loop.run(runner.run())
         if prof is not None:
             prof.disable()
         cpu = time.process_time() - cpu0

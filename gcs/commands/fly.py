@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import asyncio
 import sys
 from pathlib import Path
 
@@ -16,6 +15,7 @@ from gcs.mission.runner import MissionRunner, RunOptions
 from gcs.mission.summary import print_summary
 from gcs.record.errors import RecordingError
 from gcs.web.cli import add_web_argument, open_live_web
+from spacetime import event_loop
 from spacetime.clock import RealClock
 from spacetime.loader import ConfigError
 
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     web = open_live_web(args.web, mission, opts)  # a taken address stops here, before linking
     report = None
     try:
-        report = asyncio.run(MissionRunner(mission, args.mission, RealClock(), opts).run())
+        report = event_loop.run(MissionRunner(mission, args.mission, RealClock(), opts).run())
     except (ConfigError, RecordingError) as exc:
         print(f"gcs fly: {exc}", file=sys.stderr)
         return 2

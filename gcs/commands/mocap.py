@@ -12,7 +12,6 @@ configuration or connection error.
 from __future__ import annotations
 
 import argparse
-import asyncio
 import math
 import sys
 from pathlib import Path
@@ -30,6 +29,7 @@ from gcs.mocap.backends import MocapConnectError
 from gcs.mocap.forward import PoseForwarder, check_forwarding_links
 from gcs.mocap.source import make_pose_source
 from gcs.pose.source import BufferedPoseSource
+from spacetime import event_loop
 from spacetime.clock import Clock, RealClock
 from spacetime.frames import quat_to_euler_rpy
 from spacetime.loader import ConfigError, read_yaml
@@ -245,7 +245,7 @@ def run(args: argparse.Namespace) -> int:
     console = Console()
     try:
         config, mission = load(args.config)
-        return asyncio.run(
+        return event_loop.run(
             monitor(
                 config,
                 mission,

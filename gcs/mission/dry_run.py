@@ -7,7 +7,6 @@ only the far ends of its sockets are simulated. Both share one sped-up clock.
 
 from __future__ import annotations
 
-import asyncio
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +18,7 @@ from gcs.mission.dry_run_mocap import serve_mission_mocap
 from gcs.mission.runner import FlightReport, MissionRunner, RunOptions
 from gcs.mocap.mission_source import mocap_pose_source
 from sitl.fleet import Event, Fleet
+from spacetime import event_loop
 from spacetime.clock import ScaledClock
 
 
@@ -63,7 +63,7 @@ def dry_run(
     with fleet:
         if callable(fleet_hook):
             fleet_hook(fleet)
-        report = asyncio.run(_fly(mission, Path(mission_path), clock, options, fleet))
+        report = event_loop.run(_fly(mission, Path(mission_path), clock, options, fleet))
         events = fleet.events
     return DryRunResult(report=report, sim_events=list(events))
 
