@@ -364,3 +364,53 @@ def test_the_stream_keeps_its_bounds_whatever_the_poses_do(
                 assert wait <= period / MIN_GAP_SPLIT + period / BURST_SPLIT + EPS, (name, p)
             else:
                 assert wait <= period / ANSWER_SPLIT + period / BURST_SPLIT + EPS, (name, p, wait)
+
+
+@pytest.mark.parametrize("step_cost_periods", [0.01, 0.02])
+def test_a_loop_with_cpu_to_spare_answers_poses_a_millisecond_apart_at_once(
+    monkeypatch: pytest.MonkeyPatch, step_cost_periods: float
+) -> None:
+    """Vehicles reporting a millisecond apart (in phase, but not in one instant), cheap steps:
+    while the budget pays for answering them one by one, each pose is answered when it comes,
+    neither waiting for the rest of its burst nor spaced ``period / ANSWER_SPLIT`` behind the
+    answer before it."""
+    import types
+
+    import gcs.mission.control_loop as control_loop
+    from tests.test_mission_control_loop import LockStepClock
+
+    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    probe = Rig()
+    names = probe.names
+    rate = probe.mission.flight.rate_hz
+    grid_hz = 1000.0
+    per_period = round(grid_hz / rate)
+    starts = {n: np.array([*probe.mission.start_ne(n), -1.2]) for n in names}
+
+    def script(t: float) -> Mapping[str, ScriptPose]:
+        slot = round(t * grid_hz) % per_period  # vehicle i reports in ms slot i
+        return {n: (starts[n], None) for i, n in enumerate(names) if i == slot}
+
+    rig = Rig(pose_hz=grid_hz, poses=script, with_controller=True)
+    spent = [0.0]
+    monkeypatch.setattr(
+        control_loop,
+        "time",
+        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=lambda: spent[0]),
+    )
+    assert rig.loop.controller is not None
+    step = rig.loop.controller.step
+
+    def costed(t: float, *a: Any, **kw: Any) -> Any:
+        spent[0] += step_cost_periods * rig.period
+        return step(t, *a, **kw)
+
+    rig.loop.controller.step = costed  # type: ignore[method-assign]
+    pose_times = _hover_recording_poses(rig, 3.0, drive=True)
+    period = rig.period
+    for name, veh in rig.vehicles.items():
+        sent = veh.times()
+        gaps_within_bounds(sent, period)
+        waits = [sent[sent >= p - EPS][0] - p for p in pose_times[name] if 1.5 <= p <= 2.9]
+        assert len(waits) > 50, name
+        assert max(waits) <= 1e-3 / 4, (name, max(waits))

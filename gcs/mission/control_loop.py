@@ -21,12 +21,14 @@ up to ``period / BURST_SPLIT`` for the poses due within that long of it (vehicle
 phase, a simulator's fleet, get one tick for the whole burst), and not at all when none is due
 so soon (vehicles that report out of phase, as independent autopilots do, are answered one by
 one, and never held for the slowest); a vehicle whose poses have no rhythm yet is always
-waited for. A burst is not waited for at all while the CPU budget below pays for answering
-its poses one by one. Pose-driven ticks come at most every ``period / ANSWER_SPLIT``, and the answering
-ticks take at most ``TICK_SHARE`` of the time in CPU (a leaky bucket: a small fleet's poses are
-answered at once; a GCS whose ticks are costly, or whose thread has no CPU to spare
+waited for. While the CPU budget below pays for answering poses one by one, the first pose
+waits only for the poses due within one answer's CPU time of it (answered first, it would keep
+them a whole answer behind). The answering ticks take at most ``TICK_SHARE`` of the time in
+CPU (a leaky bucket: a small fleet's poses are answered at once, each as it comes; a GCS whose
+ticks are costly, or whose thread has no CPU to spare
 (``BUSY_SHARE``), answers about once a period, and also pulls vehicles out of phase into
-shared ticks, ``_pull_in``). A tick sends to each vehicle
+shared ticks, ``_pull_in``); on a lock-step clock, whose ticks cost nothing, pose-driven
+ticks come at most every ``period / ANSWER_SPLIT`` instead. A tick sends to each vehicle
 whose new pose it answers, and to each vehicle whose last setpoint is about a period old (the
 stream goes on without poses, and those sends fall into shared ticks). The poses a vehicle's
 answers cover arrived at least ``period / FAST_BOUND`` apart, and no two of its setpoints come
@@ -35,8 +37,9 @@ answered at once, not held back to keep the late answer's spacing. A setpoint th
 when the vehicle's next pose is due too waits up to ``period / BURST_SPLIT`` for that pose and
 answers it. So a vehicle's setpoints average at most ``FAST_BOUND rate_hz``, never come less
 than ``period / MIN_GAP_SPLIT`` or more than ``period (1 + 1 / BURST_SPLIT)`` apart whatever the
-poses do (with poses at the stream rate, its rate is theirs), and the controller steps at most
-``ANSWER_SPLIT`` times a period. Every wait is on the injected clock.
+poses do (with poses at the stream rate, its rate is theirs). Every wait is on the injected
+clock (on a real one, a wait shorter than a millisecond needs ``spacetime.event_loop``'s
+selector to be kept).
 
 One tick reads one snapshot of the pose source: positions and velocities in the mission frame
 (``PoseSample``); setpoints are mission-frame velocities, turned into each vehicle's local NED
@@ -72,9 +75,9 @@ its answers cover arrived at least ``period / FAST_BOUND`` apart."""
 MIN_GAP_SPLIT = 3.0
 """No two setpoints to one vehicle come less than ``period / MIN_GAP_SPLIT`` apart."""
 ANSWER_SPLIT = 10.0
-"""Pose-driven ticks come at most every ``period / ANSWER_SPLIT`` (the controller steps at most
-this many times a period), so a fresh pose waits at most that long, plus its burst's wait. What
-holds a fleet's ticks to its CPU is ``TICK_SHARE``; this bounds a cheap tick's rate."""
+"""On a lock-step clock (whose ticks cost no time, so no CPU budget is kept) pose-driven ticks
+come at most every ``period / ANSWER_SPLIT``: a fresh pose waits at most that long, plus its
+burst's wait. On a running clock the CPU budget (``TICK_SHARE``) spaces them."""
 STARVED_SPLIT = 3.0
 """A loop whose ticks' CPU time spaces its answers more than ``period / STARVED_SPLIT`` apart is
 short of CPU: it sends vehicles along in shared ticks and pulls them into phase (``_pull_in``)."""
@@ -89,8 +92,12 @@ until it uses less than ``IDLE_SHARE``. (Answering sooner would take the CPU its
 path needs: the poses would queue in the socket instead.)"""
 IDLE_SHARE = 0.7
 BUSY_WINDOW_S = 0.5
-BURST_TICKS = 2.0
+BURST_TICKS = 3.0
 """How many answers' worth of CPU the answering ticks may save up (``_budget_at``)."""
+RICH_TICKS = 2.0
+"""A budget holding this many answers' worth pays for answering poses one by one (no burst
+waited for, no split's spacing). Below ``BURST_TICKS``, so that a full budget stays rich while
+the cost of an answer (a moving average) drifts."""
 BURST_SPLIT = 10.0
 """The first pose of a burst waits up to ``period / BURST_SPLIT`` for the rest of it: the poses
 due within that long of it (vehicles in phase, a simulator's fleet, arrive within a few
@@ -298,9 +305,9 @@ class ControlLoop:
 
     def _await_burst(self, first: float) -> None:
         """The vehicles the first pending pose (arrived at ``first``) waits for: those of
-        ``_expected`` not in yet whose next pose is due within ``period / BURST_SPLIT`` of it
-        either way (a late one is still coming), and those with no rhythm yet."""
-        window = self.period_s / BURST_SPLIT
+        ``_expected`` not in yet whose next pose is due within the burst's window of it either
+        way (a late one is still coming), and those with no rhythm yet (``_burst_window``)."""
+        window = self._burst_window()
         pending = self._pending
         awaited = []
         for name in self._expected:
@@ -321,13 +328,13 @@ class ControlLoop:
         period = self.period_s
         split = period / ANSWER_SPLIT
         earliest = last + period / ANSWER_SPLIT
-        rich = False  # the budget pays for this answer and the next one at once
         speed = self._speed()
         if speed is not None:  # a lock-step clock's ticks take no time
             cost = self._tick_cpu_s * speed
             split = min(period, max(split, cost / TICK_SHARE))
-            earliest = max(earliest, self._budget_at(cost))
-            rich = self._budget >= BURST_TICKS * cost - 1e-12
+            # What spaces the answers is their CPU budget, not the split: a pose that comes
+            # just after another vehicle's answer is answered as soon as the budget pays.
+            earliest = self._budget_at(cost)
         self._split = split
         # the checks run at least every period
         due = (min(last, self._checked_at) if self._checking else last) + period
@@ -340,15 +347,26 @@ class ControlLoop:
         pending = self._pending
         if not pending:
             return due
-        # a burst not complete yet: its first poses wait a moment (from their arrival) for the
-        # rest, unless the budget pays for answering them one by one (a small fleet)
-        burst_in = rich or self._awaited_in >= len(self._awaited)
-        wait = 0.0 if burst_in else period / BURST_SPLIT
+        # a burst not complete yet: its first poses wait a moment (from their arrival) for the rest
+        wait = 0.0 if self._awaited_in >= len(self._awaited) else self._burst_window()
         answer = math.inf
         for name, t in pending.items():
             bound = self._answer_bound(name) if name in self._streaming else t
             answer = min(answer, max(t + wait, bound))
         return min(due, max(answer, earliest))
+
+    def _burst_window(self) -> float:
+        """How long the first pose of a burst may wait for the rest of it: ``period /
+        BURST_SPLIT``; while the budget pays for answering poses one by one (``RICH_TICKS``
+        answers' worth), one answer's CPU time (answered first, the pose would keep those due
+        that soon a whole answer behind; the others are not waited for)."""
+        window = self.period_s / BURST_SPLIT
+        speed = self._speed()
+        if speed is None:
+            return window  # a lock-step clock's ticks take no time: the budget is not kept
+        cost = self._tick_cpu_s * speed
+        self._refill(self.clock.now(), cost)
+        return min(window, cost) if self._budget >= RICH_TICKS * cost - 1e-12 else window
 
     def _budget_at(self, cost: float) -> float:
         """The earliest clock time for an answer costing ``cost`` (CPU, in clock s).
