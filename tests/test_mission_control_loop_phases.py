@@ -414,3 +414,45 @@ def test_a_loop_with_cpu_to_spare_answers_poses_a_millisecond_apart_at_once(
         waits = [sent[sent >= p - EPS][0] - p for p in pose_times[name] if 1.5 <= p <= 2.9]
         assert len(waits) > 50, name
         assert max(waits) <= 1e-3 / 4, (name, max(waits))
+
+
+def test_one_outlier_tick_does_not_keep_the_answers_waiting_to_pay_it_back(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Cheap ticks, vehicles out of phase, and one tick that costs twenty periods of CPU (a
+    collection, a first call): once the thread has CPU to spare again the poses are answered
+    at once, as before it, not after the budget has earned those twenty periods back."""
+    import types
+
+    import gcs.mission.control_loop as control_loop
+    from tests.test_mission_control_loop import LockStepClock
+
+    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    rig = _phased_rig()
+    spent = [0.0]
+    monkeypatch.setattr(
+        control_loop,
+        "time",
+        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=lambda: spent[0]),
+    )
+    assert rig.loop.controller is not None
+    step = rig.loop.controller.step
+    outlier = [True]
+
+    def costed(t: float, *a: Any, **kw: Any) -> Any:
+        spent[0] += 0.05 * rig.period
+        if t >= 2.0 and outlier[0]:
+            outlier[0] = False
+            spent[0] += 20 * rig.period
+        return step(t, *a, **kw)
+
+    rig.loop.controller.step = costed  # type: ignore[method-assign]
+    pose_times = _hover_recording_poses(rig, 4.0, drive=True)
+    assert not outlier[0]
+    period = rig.period
+    for name, veh in rig.vehicles.items():
+        sent = veh.times()
+        gaps_within_bounds(sent, period)
+        waits = [sent[sent >= p - EPS][0] - p for p in pose_times[name] if 3.0 <= p <= 3.9]
+        assert len(waits) > 20, name
+        assert max(waits) <= period / ANSWER_SPLIT + EPS, (name, max(waits))

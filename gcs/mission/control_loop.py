@@ -374,7 +374,8 @@ class ControlLoop:
         A leaky bucket: the answers earn ``TICK_SHARE`` of the clock's time in CPU, and keep up
         to ``BURST_TICKS`` answers' worth. A small fleet's poses are answered at once; a
         costly tick's answers come evenly spaced, ``cost / TICK_SHARE`` apart (never bunched
-        at the start of a period with the rest of it waiting)."""
+        at the start of a period with the rest of it waiting). A tick leaves at most one
+        answer's worth of debt (``run``)."""
         now = self.clock.now()
         self._refill(now, cost)
         if self._budget >= cost:
@@ -486,8 +487,12 @@ class ControlLoop:
                 self._tick_cpu_s += 0.2 * (used - self._tick_cpu_s)
                 speed = self._speed()
                 if speed is not None:
-                    self._refill(now, self._tick_cpu_s * speed)
-                    self._budget -= used * speed
+                    cost = self._tick_cpu_s * speed
+                    self._refill(now, cost)
+                    # An outlier tick (a collection, a first call, the process kept off the
+                    # cores) leaves at most one answer's worth of debt: paid back in full, a
+                    # 35 ms tick would keep every answer waiting 140 ms.
+                    self._budget = max(self._budget - used * speed, -cost)
             done = time.perf_counter()
             self._watch_busy(done)
             latency = done - pose_wall if pose_wall is not None and answered else None
