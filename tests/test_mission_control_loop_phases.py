@@ -456,3 +456,74 @@ def test_one_outlier_tick_does_not_keep_the_answers_waiting_to_pay_it_back(
         waits = [sent[sent >= p - EPS][0] - p for p in pose_times[name] if 3.0 <= p <= 3.9]
         assert len(waits) > 20, name
         assert max(waits) <= period / ANSWER_SPLIT + EPS, (name, max(waits))
+
+
+def test_a_thread_with_cpu_to_spare_gives_costly_answers_more_than_the_tick_share(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Steps costing 0.15 of a period each, vehicles out of phase, and a thread that does
+    nothing else: ``TICK_SHARE`` alone would space the answers 0.6 of a period apart (fewer
+    than two a period, in shared ticks); the CPU the thread has to spare (``SPARE_SHARE``)
+    pays for one answer per pose."""
+    import types
+
+    import gcs.mission.control_loop as control_loop
+    from tests.test_mission_control_loop import LockStepClock
+
+    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    rig = _phased_rig()
+    spent = [0.0]
+    monkeypatch.setattr(
+        control_loop,
+        "time",
+        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=lambda: spent[0]),
+    )
+    rig.loop = control_loop.ControlLoop(
+        rig.names,
+        rig.mission.flight.rate_hz,
+        rig.mission.safety.stale_pose_hold_s,
+        rig.clock,
+        rig.vehicles.__getitem__,
+        rig.loop.frames,
+        rig.monitor,
+        rig.loop.watch,
+        rig.loop.controller,
+    )
+    rig.loop.attach(rig.poses)
+    assert 0.15 / control_loop.TICK_SHARE > 0.5  # what the tick share alone would allow
+
+    def costly() -> None:
+        spent[0] += 0.15 * rig.period
+
+    per_period = _steps_per_period(rig, costly, 3.0, (2.0, 2.9))
+    assert per_period.mean() >= 2.5, per_period  # three vehicles, an answer each
+
+
+@pytest.mark.parametrize("cost_periods", [0.1, 0.12, 0.15, 0.2])
+def test_a_starved_loop_sending_vehicles_along_keeps_the_rate_bound(
+    monkeypatch: pytest.MonkeyPatch, cost_periods: float
+) -> None:
+    """Costly steps and no CPU to spare beyond ``TICK_SHARE``, vehicles out of phase: the
+    loop sends vehicles along in shared ticks. A setpoint sent along counts for the rate
+    bound, so a vehicle answered at each of its poses and sent along between them still
+    averages at most ``FAST_BOUND`` times the rate (it got two setpoints a period)."""
+    import types
+
+    import gcs.mission.control_loop as control_loop
+    from tests.test_mission_control_loop import LockStepClock
+
+    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    monkeypatch.setattr(control_loop, "SPARE_SHARE", control_loop.TICK_SHARE)
+    rig = _phased_rig()
+    spent = [0.0]
+    monkeypatch.setattr(
+        control_loop,
+        "time",
+        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=lambda: spent[0]),
+    )
+
+    def costly() -> None:
+        spent[0] += cost_periods * rig.period
+
+    per_period = _steps_per_period(rig, costly, 3.0, (1.0, 2.9))  # checks the stream's bounds
+    assert per_period.min() >= 1  # and the controller still steps every period

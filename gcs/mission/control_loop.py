@@ -23,8 +23,9 @@ so soon (vehicles that report out of phase, as independent autopilots do, are an
 one, and never held for the slowest); a vehicle whose poses have no rhythm yet is always
 waited for. While the CPU budget below pays for answering poses one by one, the first pose
 waits only for the poses due within one answer's CPU time of it (answered first, it would keep
-them a whole answer behind). The answering ticks take at most ``TICK_SHARE`` of the time in
-CPU (a leaky bucket: a small fleet's poses are answered at once, each as it comes; a GCS whose
+them a whole answer behind). The answering ticks take ``TICK_SHARE`` of the time in CPU, or
+what the thread's other work leaves of ``SPARE_SHARE`` when that is more (a leaky bucket: a
+small fleet's poses are answered at once, each as it comes; a GCS whose
 ticks are costly, or whose thread has no CPU to spare
 (``BUSY_SHARE``), answers about once a period, and also pulls vehicles out of phase into
 shared ticks, ``_pull_in``); on a lock-step clock, whose ticks cost nothing, pose-driven
@@ -33,7 +34,8 @@ whose new pose it answers, and to each vehicle whose last setpoint is about a pe
 stream goes on without poses, and those sends fall into shared ticks). The poses a vehicle's
 answers cover arrived at least ``period / FAST_BOUND`` apart, and no two of its setpoints come
 less than ``period / MIN_GAP_SPLIT`` apart: a pose that comes on time after a late answer is
-answered at once, not held back to keep the late answer's spacing. A setpoint that falls due
+answered at once, not held back to keep the late answer's spacing; a setpoint sent along in
+a shared tick counts as covering a pose arriving then. A setpoint that falls due
 when the vehicle's next pose is due too waits up to ``period / BURST_SPLIT`` for that pose and
 answers it. So a vehicle's setpoints average at most ``FAST_BOUND rate_hz``, never come less
 than ``period / MIN_GAP_SPLIT`` or more than ``period (1 + 1 / BURST_SPLIT)`` apart whatever the
@@ -92,6 +94,11 @@ until it uses less than ``IDLE_SHARE``. (Answering sooner would take the CPU its
 path needs: the poses would queue in the socket instead.)"""
 IDLE_SHARE = 0.7
 BUSY_WINDOW_S = 0.5
+SPARE_SHARE = 0.6
+"""While the thread has CPU to spare, the answering ticks may take more than ``TICK_SHARE``:
+what its other work (reading datagrams) leaves of this share of a core, measured over
+``BUSY_WINDOW_S`` (``_watch_busy``). Below ``IDLE_SHARE``, so that answering more never makes
+the thread busy."""
 BURST_TICKS = 3.0
 """How many answers' worth of CPU the answering ticks may save up (``_budget_at``)."""
 RICH_TICKS = 2.0
@@ -205,6 +212,8 @@ class ControlLoop:
         self._busy = False
         self._busy_wall = time.perf_counter()
         self._busy_cpu = time.thread_time()
+        self._answer_cpu = 0.0  # the answering ticks' CPU time in the busy window
+        self._tick_share = TICK_SHARE  # the share the answers earn while not busy
         self._split = self.period_s / ANSWER_SPLIT  # the spacing of answers _next_tick last used
         self._pull: frozenset[str] = frozenset()  # vehicles to send early (``_pull_in``)
 
@@ -331,7 +340,7 @@ class ControlLoop:
         speed = self._speed()
         if speed is not None:  # a lock-step clock's ticks take no time
             cost = self._tick_cpu_s * speed
-            split = min(period, max(split, cost / TICK_SHARE))
+            split = min(period, max(split, cost / self._share(cost)))
             # What spaces the answers is their CPU budget, not the split: a pose that comes
             # just after another vehicle's answer is answered as soon as the budget pays.
             earliest = self._budget_at(cost)
@@ -384,9 +393,10 @@ class ControlLoop:
         return now + (cost - self._budget) / share if share > 0 else now
 
     def _share(self, cost: float) -> float:
-        """The CPU share the answers earn: ``TICK_SHARE``, or one answer of ``cost`` a period
-        (no more) for a thread with no CPU to spare (its receive path)."""
-        return min(TICK_SHARE, cost / self.period_s) if self._busy else TICK_SHARE
+        """The CPU share the answers earn: ``TICK_SHARE``, or more, what the thread's other
+        work leaves of ``SPARE_SHARE`` (``_watch_busy``); one answer of ``cost`` a period (no
+        more) for a thread with no CPU to spare (its receive path)."""
+        return min(TICK_SHARE, cost / self.period_s) if self._busy else self._tick_share
 
     def _refill(self, now: float, cost: float) -> None:
         share = self._share(cost)
@@ -484,6 +494,7 @@ class ControlLoop:
             # (measured in wall time, a busy machine made every loop look starved).
             if answered:
                 used = time.thread_time() - cpu0
+                self._answer_cpu += used
                 self._tick_cpu_s += 0.2 * (used - self._tick_cpu_s)
                 speed = self._speed()
                 if speed is not None:
@@ -510,8 +521,11 @@ class ControlLoop:
             return  # a lock-step clock: the thread's own pace says nothing of the loop's
         cpu = time.thread_time()
         used = (cpu - self._busy_cpu) / span
-        self._busy_wall, self._busy_cpu = wall, cpu
+        answers = self._answer_cpu / span
+        self._busy_wall, self._busy_cpu, self._answer_cpu = wall, cpu, 0.0
         self._busy = used > BUSY_SHARE or (self._busy and used > IDLE_SHARE)
+        # what the thread's other work leaves of SPARE_SHARE, and never less than TICK_SHARE
+        self._tick_share = min(SPARE_SHARE, max(TICK_SHARE, SPARE_SHARE - (used - answers)))
 
     def tick(self, now: float) -> bool:
         """One tick at clock time ``now``: read the poses, check, step, send; True if it
@@ -565,6 +579,11 @@ class ControlLoop:
             if pending.pop(name, None) is not None:
                 # it covers every pose in hand, the newest too
                 self._covered_at[name] = self._last_pose_at.get(name, now)
+            elif along and name not in overdue:
+                # sent early with no pose to answer (a shared tick): it counts for the rate
+                # bound as if it covered a pose arriving now, or a vehicle answered at each pose
+                # and sent along between them would get two setpoints a period
+                self._covered_at[name] = now
             arrived = pending_wall.pop(name, math.inf)
             if fresh:
                 answered = True
