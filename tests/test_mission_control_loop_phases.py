@@ -527,3 +527,30 @@ def test_a_starved_loop_sending_vehicles_along_keeps_the_rate_bound(
 
     per_period = _steps_per_period(rig, costly, 3.0, (1.0, 2.9))  # checks the stream's bounds
     assert per_period.min() >= 1  # and the controller still steps every period
+
+
+def test_a_busy_thread_whose_answers_cost_nothing_measurable_still_streams(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A thread busy all the time (its receive path) before any answer has cost measurable
+    CPU (the first ticks of a large fleet, a coarse CPU clock): the loop's share of the CPU is
+    zero then, and its spacing must not divide by it; the stream keeps its bounds."""
+    import types
+
+    import gcs.mission.control_loop as control_loop
+    from tests.test_mission_control_loop import LockStepClock
+
+    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    rigs: list[Rig] = []
+
+    def busy() -> float:  # the thread runs all the time: its CPU time is the clock's
+        return rigs[0].clock.now() if rigs else 0.0
+
+    monkeypatch.setattr(
+        control_loop, "time", types.SimpleNamespace(perf_counter=busy, thread_time=busy)
+    )
+    rigs.append(_phased_rig())
+    rig = rigs[0]
+    per_period = _steps_per_period(rig, lambda: None, 2.0, (1.0, 1.9))
+    assert rig.loop._busy
+    assert per_period.min() >= 1

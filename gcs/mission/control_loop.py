@@ -340,7 +340,8 @@ class ControlLoop:
         speed = self._speed()
         if speed is not None:  # a lock-step clock's ticks take no time
             cost = self._tick_cpu_s * speed
-            split = min(period, max(split, cost / self._share(cost)))
+            share = self._share(cost)  # 0 for a busy thread before any answer was measured
+            split = min(period, max(split, cost / share)) if share > 0 else period
             # What spaces the answers is their CPU budget, not the split: a pose that comes
             # just after another vehicle's answer is answered as soon as the budget pays.
             earliest = self._budget_at(cost)
