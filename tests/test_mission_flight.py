@@ -160,6 +160,35 @@ def test_packet_loss_everywhere_completes_or_ends_safely(tmp_path: Path) -> None
     assert all(v["link_loss_pct"] > 5.0 for v in r.vehicles.values())
 
 
+def test_a_crash_in_the_control_loop_still_lands_every_vehicle(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An error nobody expected in the control loop (a bug) is an abort: every vehicle is sent
+    LAND, lands and disarms, and the report names the error. (Raised into the flight's task
+    group, it cancelled the flight and shut the group, so no LAND could be sent.)"""
+    from gcs.mission.control_loop import ControlLoop
+
+    tick = ControlLoop.tick
+    driven = [0]
+
+    def failing(self: ControlLoop, now: float) -> bool:
+        if self._driving:
+            driven[0] += 1
+            if driven[0] > 20:
+                raise ZeroDivisionError("float division by zero")
+        return tick(self, now)
+
+    monkeypatch.setattr(ControlLoop, "tick", failing)
+    result = dry_run(mission_variant(tmp_path), SPEED, quiet(tmp_path))
+    r = result.report
+    assert driven[0] > 20, "the formation flight never started"
+    assert r.outcome == "failed (landed)", r.outcome
+    assert "internal error in the control loop: ZeroDivisionError" in r.error
+    assert any("internal error in the control loop" in e for e in r.events)
+    assert_all_down(result)
+    assert any("landing" in e for e in r.events)
+
+
 def test_a_missing_vehicle_fails_before_anything_is_armed(tmp_path: Path) -> None:
     def ghost(d: dict[str, Any]) -> None:
         d["flight"]["connect_timeout_s"] = 2.0

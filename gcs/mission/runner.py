@@ -376,14 +376,20 @@ class MissionRunner:
             return
         async with asyncio.TaskGroup() as tg:
             self._tg = tg
-            loop = tg.create_task(self.loop.run(), name="control-loop")
+            loop = tg.create_task(
+                self._guarded("control loop", self.loop.run()), name="control-loop"
+            )
             watch = (
-                tg.create_task(self._poll_origins(), name="origin-watch")
+                tg.create_task(
+                    self._guarded("origin watch", self._poll_origins()), name="origin-watch"
+                )
                 if self.frames.outdoor
                 else None
             )
             view = (
-                tg.create_task(self._status_task(), name="status-view")
+                tg.create_task(
+                    self._guarded("status view", self._status_task()), name="status-view"
+                )
                 if self.opts.status
                 else None
             )
@@ -661,6 +667,19 @@ class MissionRunner:
             self.note(f"not landed within {f.land_timeout_s} s: {', '.join(still)}", failsafe=True)
         else:
             self.note("all landed")
+
+    async def _guarded(self, what: str, task: Awaitable[None]) -> None:
+        """One of the flight's background tasks. An error it did not expect lands every
+        vehicle (an abort, with the error reported): raised into the flight's task group, it
+        would cancel the flight and shut the group, and no LAND could be sent any more."""
+        try:
+            await task
+        except Exception as exc:  # CancelledError is no Exception: a cancel still ends it
+            text = f"internal error in the {what}: {type(exc).__name__}: {exc}"
+            self.report.error = self.report.error or text
+            self.note(f"{text}; landing every vehicle", failsafe=True)
+            if not self.abort.level:
+                self.abort.request(text)
 
     def _start_landing(self, name: str, why: str) -> None:
         self.loop.drop(name)
