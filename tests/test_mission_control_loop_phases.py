@@ -83,6 +83,68 @@ def _steps_per_period(
     return np.histogram(steps, bins=np.arange(window[0], window[1], rig.period))[0]
 
 
+def _answered_within(
+    rig: Rig,
+    pose_times: Mapping[str, list[float]],
+    window: tuple[float, float],
+    bound: float,
+    at_least: int,
+) -> None:
+    """Every vehicle's stream keeps its bounds, and each of its poses that arrived within
+    ``window`` (clock s), more than ``at_least`` of them, was answered within ``bound`` s."""
+    for name, veh in rig.vehicles.items():
+        sent = veh.times()
+        gaps_within_bounds(sent, rig.period)
+        lo, hi = window
+        waits = [sent[sent >= p - EPS][0] - p for p in pose_times[name] if lo <= p <= hi]
+        assert len(waits) > at_least, name
+        assert max(waits) <= bound + EPS, (name, max(waits))
+
+
+def _timed_rig(
+    monkeypatch: pytest.MonkeyPatch,
+    busy: bool = False,
+    make: Callable[[], Rig] | None = None,
+) -> tuple[Rig, list[float]]:
+    """A rig (``make()``, else ``_phased_rig()``) whose loop does its arithmetic as on a clock
+    running at wall speed (still lock-step for the test) and measures itself with the test's
+    clocks: wall time is the lock-step clock's, and the thread's CPU time is what the test
+    charges to ``spent[0]`` (what its steps cost), plus the clock's time when ``busy`` (a
+    thread that runs all the time, its receive path)."""
+    import types
+
+    import gcs.mission.control_loop as control_loop
+    from tests.test_mission_control_loop import LockStepClock
+
+    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
+    rigs: list[Rig] = []
+    spent = [0.0]
+
+    def wall() -> float:
+        return rigs[0].clock.now() if rigs else 0.0
+
+    def thread_time() -> float:
+        return (wall() if busy else 0.0) + spent[0]
+
+    monkeypatch.setattr(
+        control_loop, "time", types.SimpleNamespace(perf_counter=wall, thread_time=thread_time)
+    )
+    rigs.append(make() if make is not None else _phased_rig())  # its loop sees the clocks above
+    return rigs[0], spent
+
+
+def _charge_steps(rig: Rig, cost: Callable[[float], float], spent: list[float]) -> None:
+    """Each controller step at clock time ``t`` costs ``cost(t)`` of the loop thread's CPU."""
+    assert rig.loop.controller is not None
+    step = rig.loop.controller.step
+
+    def costed(t: float, *a: Any, **kw: Any) -> Any:
+        spent[0] += cost(t)
+        return step(t, *a, **kw)
+
+    rig.loop.controller.step = costed  # type: ignore[method-assign]
+
+
 @pytest.mark.parametrize("with_controller", [False, True])
 def test_out_of_phase_poses_are_answered_within_the_split(with_controller: bool) -> None:
     probe = Rig()
@@ -238,13 +300,7 @@ def test_a_pose_a_little_late_for_its_setpoint_is_answered_not_kept_waiting(seed
 
     rig = Rig(pose_hz=grid_hz, poses=script)
     pose_times = _hover_recording_poses(rig, 3.5)
-    period = rig.period
-    for name, veh in rig.vehicles.items():
-        sent = veh.times()
-        gaps_within_bounds(sent, period)
-        waits = [sent[sent >= p - EPS][0] - p for p in pose_times[name] if 1.0 <= p <= 3.4]
-        assert len(waits) > 100, name
-        assert max(waits) <= period / ANSWER_SPLIT + EPS, (name, max(waits))
+    _answered_within(rig, pose_times, (1.0, 3.4), rig.period / ANSWER_SPLIT, 100)
 
 
 @pytest.mark.parametrize("busy", [False, True])
@@ -255,38 +311,9 @@ def test_a_thread_with_no_cpu_to_spare_answers_about_once_a_period(
     gets its own answer (several ticks a period); when the thread is busy all the time (its
     receive path), the answers fall back to about one tick a period, and the stream keeps
     its bounds either way."""
-    import types
+    rig, spent = _timed_rig(monkeypatch, busy=busy)
 
-    import gcs.mission.control_loop as control_loop
-    from tests.test_mission_control_loop import LockStepClock
-
-    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
-    rig = _phased_rig()
-    spent = [0.0]  # the CPU the steps cost: a twentieth of a period each (cheap)
-
-    def thread_time() -> float:
-        # busy: the thread runs all the time (the clock's time); else only for the steps
-        return (rig.clock.now() if busy else 0.0) + spent[0]
-
-    monkeypatch.setattr(
-        control_loop,
-        "time",
-        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=thread_time),
-    )
-    rig.loop = control_loop.ControlLoop(
-        rig.names,
-        rig.mission.flight.rate_hz,
-        rig.mission.safety.stale_pose_hold_s,
-        rig.clock,
-        rig.vehicles.__getitem__,
-        rig.loop.frames,
-        rig.monitor,
-        rig.loop.watch,
-        rig.loop.controller,
-    )
-    rig.loop.attach(rig.poses)
-
-    def cheap() -> None:
+    def cheap() -> None:  # a twentieth of a period each
         spent[0] += 0.05 * rig.period
 
     per_period = _steps_per_period(rig, cheap, 3.0, (2.0, 2.9))
@@ -374,12 +401,6 @@ def test_a_loop_with_cpu_to_spare_answers_poses_a_millisecond_apart_at_once(
     while the budget pays for answering them one by one, each pose is answered when it comes,
     neither waiting for the rest of its burst nor spaced ``period / ANSWER_SPLIT`` behind the
     answer before it."""
-    import types
-
-    import gcs.mission.control_loop as control_loop
-    from tests.test_mission_control_loop import LockStepClock
-
-    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
     probe = Rig()
     names = probe.names
     rate = probe.mission.flight.rate_hz
@@ -391,21 +412,10 @@ def test_a_loop_with_cpu_to_spare_answers_poses_a_millisecond_apart_at_once(
         slot = round(t * grid_hz) % per_period  # vehicle i reports in ms slot i
         return {n: (starts[n], None) for i, n in enumerate(names) if i == slot}
 
-    rig = Rig(pose_hz=grid_hz, poses=script, with_controller=True)
-    spent = [0.0]
-    monkeypatch.setattr(
-        control_loop,
-        "time",
-        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=lambda: spent[0]),
+    rig, spent = _timed_rig(
+        monkeypatch, make=lambda: Rig(pose_hz=grid_hz, poses=script, with_controller=True)
     )
-    assert rig.loop.controller is not None
-    step = rig.loop.controller.step
-
-    def costed(t: float, *a: Any, **kw: Any) -> Any:
-        spent[0] += step_cost_periods * rig.period
-        return step(t, *a, **kw)
-
-    rig.loop.controller.step = costed  # type: ignore[method-assign]
+    _charge_steps(rig, lambda t: step_cost_periods * rig.period, spent)
     pose_times = _hover_recording_poses(rig, 3.0, drive=True)
     period = rig.period
     for name, veh in rig.vehicles.items():
@@ -422,40 +432,19 @@ def test_one_outlier_tick_does_not_keep_the_answers_waiting_to_pay_it_back(
     """Cheap ticks, vehicles out of phase, and one tick that costs twenty periods of CPU (a
     collection, a first call): once the thread has CPU to spare again the poses are answered
     at once, as before it, not after the budget has earned those twenty periods back."""
-    import types
-
-    import gcs.mission.control_loop as control_loop
-    from tests.test_mission_control_loop import LockStepClock
-
-    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
-    rig = _phased_rig()
-    spent = [0.0]
-    monkeypatch.setattr(
-        control_loop,
-        "time",
-        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=lambda: spent[0]),
-    )
-    assert rig.loop.controller is not None
-    step = rig.loop.controller.step
+    rig, spent = _timed_rig(monkeypatch)
     outlier = [True]
 
-    def costed(t: float, *a: Any, **kw: Any) -> Any:
-        spent[0] += 0.05 * rig.period
+    def cost(t: float) -> float:
+        extra = 0.0
         if t >= 2.0 and outlier[0]:
-            outlier[0] = False
-            spent[0] += 20 * rig.period
-        return step(t, *a, **kw)
+            outlier[0], extra = False, 20 * rig.period
+        return 0.05 * rig.period + extra
 
-    rig.loop.controller.step = costed  # type: ignore[method-assign]
+    _charge_steps(rig, cost, spent)
     pose_times = _hover_recording_poses(rig, 4.0, drive=True)
     assert not outlier[0]
-    period = rig.period
-    for name, veh in rig.vehicles.items():
-        sent = veh.times()
-        gaps_within_bounds(sent, period)
-        waits = [sent[sent >= p - EPS][0] - p for p in pose_times[name] if 3.0 <= p <= 3.9]
-        assert len(waits) > 20, name
-        assert max(waits) <= period / ANSWER_SPLIT + EPS, (name, max(waits))
+    _answered_within(rig, pose_times, (3.0, 3.9), rig.period / ANSWER_SPLIT, 20)
 
 
 def test_a_thread_with_cpu_to_spare_gives_costly_answers_more_than_the_tick_share(
@@ -464,39 +453,16 @@ def test_a_thread_with_cpu_to_spare_gives_costly_answers_more_than_the_tick_shar
     """Steps costing 0.15 of a period each, vehicles out of phase, and a thread that does
     nothing else: ``TICK_SHARE`` alone would space the answers 0.6 of a period apart (fewer
     than two a period, in shared ticks); the CPU the thread has to spare (``SPARE_SHARE``)
-    pays for one answer per pose."""
-    import types
+    pays for answering each pose when it comes."""
+    from gcs.mission.control_loop import TICK_SHARE
 
-    import gcs.mission.control_loop as control_loop
-    from tests.test_mission_control_loop import LockStepClock
+    rig, spent = _timed_rig(monkeypatch)
+    assert 0.15 / TICK_SHARE > 0.5  # what the tick share alone would allow
 
-    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
-    rig = _phased_rig()
-    spent = [0.0]
-    monkeypatch.setattr(
-        control_loop,
-        "time",
-        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=lambda: spent[0]),
-    )
-    rig.loop = control_loop.ControlLoop(
-        rig.names,
-        rig.mission.flight.rate_hz,
-        rig.mission.safety.stale_pose_hold_s,
-        rig.clock,
-        rig.vehicles.__getitem__,
-        rig.loop.frames,
-        rig.monitor,
-        rig.loop.watch,
-        rig.loop.controller,
-    )
-    rig.loop.attach(rig.poses)
-    assert 0.15 / control_loop.TICK_SHARE > 0.5  # what the tick share alone would allow
-
-    def costly() -> None:
-        spent[0] += 0.15 * rig.period
-
-    per_period = _steps_per_period(rig, costly, 3.0, (2.0, 2.9))
-    assert per_period.mean() >= 2.5, per_period  # three vehicles, an answer each
+    _charge_steps(rig, lambda t: 0.15 * rig.period, spent)
+    pose_times = _hover_recording_poses(rig, 3.0, drive=True)
+    # each pose answered when it comes, not up to 0.6 of a period later
+    _answered_within(rig, pose_times, (2.0, 2.9), rig.period / ANSWER_SPLIT, 20)
 
 
 @pytest.mark.parametrize("cost_periods", [0.1, 0.12, 0.15, 0.2])
@@ -507,20 +473,10 @@ def test_a_starved_loop_sending_vehicles_along_keeps_the_rate_bound(
     loop sends vehicles along in shared ticks. A setpoint sent along counts for the rate
     bound, so a vehicle answered at each of its poses and sent along between them still
     averages at most ``FAST_BOUND`` times the rate (it got two setpoints a period)."""
-    import types
-
     import gcs.mission.control_loop as control_loop
-    from tests.test_mission_control_loop import LockStepClock
 
-    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
     monkeypatch.setattr(control_loop, "SPARE_SHARE", control_loop.TICK_SHARE)
-    rig = _phased_rig()
-    spent = [0.0]
-    monkeypatch.setattr(
-        control_loop,
-        "time",
-        types.SimpleNamespace(perf_counter=lambda: rig.clock.now(), thread_time=lambda: spent[0]),
-    )
+    rig, spent = _timed_rig(monkeypatch)
 
     def costly() -> None:
         spent[0] += cost_periods * rig.period
@@ -535,22 +491,7 @@ def test_a_busy_thread_whose_answers_cost_nothing_measurable_still_streams(
     """A thread busy all the time (its receive path) before any answer has cost measurable
     CPU (the first ticks of a large fleet, a coarse CPU clock): the loop's share of the CPU is
     zero then, and its spacing must not divide by it; the stream keeps its bounds."""
-    import types
-
-    import gcs.mission.control_loop as control_loop
-    from tests.test_mission_control_loop import LockStepClock
-
-    monkeypatch.setattr(LockStepClock, "speed", property(lambda self: 1.0))
-    rigs: list[Rig] = []
-
-    def busy() -> float:  # the thread runs all the time: its CPU time is the clock's
-        return rigs[0].clock.now() if rigs else 0.0
-
-    monkeypatch.setattr(
-        control_loop, "time", types.SimpleNamespace(perf_counter=busy, thread_time=busy)
-    )
-    rigs.append(_phased_rig())
-    rig = rigs[0]
+    rig, _ = _timed_rig(monkeypatch, busy=True)
     per_period = _steps_per_period(rig, lambda: None, 2.0, (1.0, 1.9))
     assert rig.loop._busy
     assert per_period.min() >= 1
