@@ -28,12 +28,17 @@ EPOLL_RESOLUTION_S = 1e-3
 class PreciseEpollSelector(selectors.EpollSelector):
     """An epoll selector whose sub-millisecond timeouts are kept (see the module docstring)."""
 
+    _precise = True  # False once select() refused the epoll descriptor (over FD_SETSIZE)
+
     def select(self, timeout: float | None = None) -> list[tuple[selectors.SelectorKey, int]]:
-        if timeout is not None and 0.0 < timeout < EPOLL_RESOLUTION_S:
+        if self._precise and timeout is not None and 0.0 < timeout < EPOLL_RESOLUTION_S:
             # readable when any registered descriptor has an event: then a zero-timeout epoll
             # collects the events (the same list the plain selector would return)
-            select.select([self.fileno()], [], [], timeout)
-            timeout = 0.0
+            try:
+                select.select([self.fileno()], [], [], timeout)
+                timeout = 0.0
+            except ValueError:  # a descriptor select() cannot take: epoll's milliseconds then
+                self._precise = False
         return super().select(timeout)
 
 

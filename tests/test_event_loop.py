@@ -66,3 +66,30 @@ def test_run_runs_the_coroutine_on_the_precise_selector() -> None:
         return type(loop._selector).__name__  # type: ignore[attr-defined]
 
     assert event_loop.run(main()) == "PreciseEpollSelector"
+
+
+def test_a_descriptor_select_cannot_take_falls_back_to_epolls_milliseconds(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``select()`` refuses a descriptor over ``FD_SETSIZE`` (a process with over a thousand
+    files open when its loop was made): the selector then waits as plain epoll does, and still
+    returns the ready events, instead of raising out of the event loop."""
+    rx, tx = _pair()
+    sel = PreciseEpollSelector()
+    calls: list[float] = []
+
+    def refuse(r: Any, w: Any, x: Any, t: float) -> Any:
+        calls.append(t)
+        raise ValueError("filedescriptor out of range in select()")
+
+    monkeypatch.setattr(event_loop.select, "select", refuse)
+    try:
+        sel.register(rx, 1, "rx")
+        tx.sendto(b"pose", rx.getsockname())
+        assert [key.data for key, _ in sel.select(0.0003)] == ["rx"]
+        assert [key.data for key, _ in sel.select(0.0003)] == ["rx"]
+        assert calls == [0.0003]  # refused once, then not asked again
+    finally:
+        sel.close()
+        rx.close()
+        tx.close()
