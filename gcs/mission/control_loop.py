@@ -102,9 +102,10 @@ the thread busy."""
 BURST_TICKS = 3.0
 """How many answers' worth of CPU the answering ticks may save up (``_budget_at``)."""
 RICH_TICKS = 2.0
-"""A budget holding this many answers' worth pays for answering poses one by one (no burst
-waited for, no split's spacing). Below ``BURST_TICKS``, so that a full budget stays rich while
-the cost of an answer (a moving average) drifts."""
+"""A budget holding this many answers' worth pays for answering poses one by one: a burst's
+first pose waits only one answer's CPU time for the rest (``_burst_window``). Below
+``BURST_TICKS``, so that a full budget stays rich while the cost of an answer (a moving
+average) drifts."""
 BURST_SPLIT = 10.0
 """The first pose of a burst waits up to ``period / BURST_SPLIT`` for the rest of it: the poses
 due within that long of it (vehicles in phase, a simulator's fleet, arrive within a few
