@@ -36,7 +36,6 @@ from gcs.record.mavframe import (
 
 _STAMP = struct.Struct(">Q")
 _SETUP_SIGNING: int = mavutil.mavlink.MAVLINK_MSG_ID_SETUP_SIGNING
-_MIN_V2 = mavutil.mavlink.HEADER_LEN_V2 + 2  # header and checksum: an empty payload's frame
 
 
 FrameListener = Callable[[FrameHeader, bytes, float], None]
@@ -149,11 +148,7 @@ class TlogWriter(DurableWriter):
         ids: list[int] = []
         malformed = signing = 0
         for f in frames:
-            # an unsigned MAVLink 2 frame (what links tap) read inline; others as ``write`` does
-            if len(f) >= _MIN_V2 and f[0] == MARKER_V2 and not f[2] and len(f) == f[1] + _MIN_V2:
-                msgid: int | None = f[7] | (f[8] << 8) | (f[9] << 16)
-            else:
-                msgid = single_frame_msgid(f)
+            msgid = single_frame_msgid(f)
             if msgid is None:
                 malformed += 1
             elif msgid == _SETUP_SIGNING:
