@@ -749,30 +749,27 @@ class Link:
                 if msg is None:  # its checksum (or length) is wrong
                     self.bad_packets += 1
                     continue
-                if msgid == _HEARTBEAT_ID:  # the pinning decides on its content
-                    admitted = -1  # it may pin or re-pin: ask again after it
-                    state = self._accept(msg, "HEARTBEAT", addr)
-                    if state is None:
-                        continue
-                    tapped.append(raw)
-                    state.stats.on_packet(raw[6], raw[4], now)
-                    decoded.append((state, msg))
-                    continue
             elif not crc_ok(data, fr):
                 self.bad_packets += 1
                 continue
-            # (routed frames are unsigned MAVLink 2 of known ids: nothing else to check or count)
-            sysid = raw[5]
-            state = vehicles.get(sysid)
-            if state is None:
-                self._unattached(sysid, addr)
-                continue
-            if pinned is not None and sysid != admitted:
-                # not a HEARTBEAT, so ``_admit`` needs no message
-                assert addr is not None
-                if pinned.get(sysid) != addr and not self._admit(None, "", sysid, addr):
+            if msgid == _HEARTBEAT_ID:  # always read: the pinning decides on its content
+                admitted = -1  # it may pin or re-pin: ask again after it
+                state = self._accept(msg, "HEARTBEAT", addr)
+                if state is None:
                     continue
-                admitted = sysid
+            else:
+                # (routed frames are unsigned MAVLink 2 of known ids: nothing else to check or count)
+                sysid = raw[5]
+                state = vehicles.get(sysid)
+                if state is None:
+                    self._unattached(sysid, addr)
+                    continue
+                if pinned is not None and sysid != admitted:
+                    # not a HEARTBEAT, so ``_admit`` needs no message
+                    assert addr is not None
+                    if pinned.get(sysid) != addr and not self._admit(None, "", sysid, addr):
+                        continue
+                    admitted = sysid
             if msgid not in _NEVER_TAPPED_IDS:
                 tapped.append(raw)
             state.stats.on_packet(raw[6], raw[4], now)
