@@ -80,6 +80,9 @@ ANSWER_SPLIT = 10.0
 """On a lock-step clock (whose ticks cost no time, so no CPU budget is kept) pose-driven ticks
 come at most every ``period / ANSWER_SPLIT``: a fresh pose waits at most that long, plus its
 burst's wait. On a running clock the CPU budget (``TICK_SHARE``) spaces them."""
+CHECK_SPLIT = 3.0
+"""The takeover and failsafe checks run at most every ``period / CHECK_SPLIT`` (and at least
+every period)."""
 STARVED_SPLIT = 3.0
 """A loop whose ticks' CPU time spaces its answers more than ``period / STARVED_SPLIT`` apart is
 short of CPU: it sends vehicles along in shared ticks and pulls them into phase (``_pull_in``)."""
@@ -337,7 +340,7 @@ class ControlLoop:
         """Clock time of the next tick: an answer to pending poses, or a setpoint falling due."""
         period = self.period_s
         split = period / ANSWER_SPLIT
-        earliest = last + period / ANSWER_SPLIT
+        earliest = last + split
         speed = self._speed()
         if speed is not None:  # a lock-step clock's ticks take no time
             cost = self._tick_cpu_s * speed
@@ -382,9 +385,9 @@ class ControlLoop:
     def _budget_at(self, cost: float) -> float:
         """The earliest clock time for an answer costing ``cost`` (CPU, in clock s).
 
-        A leaky bucket: the answers earn ``TICK_SHARE`` of the clock's time in CPU, and keep up
-        to ``BURST_TICKS`` answers' worth. A small fleet's poses are answered at once; a
-        costly tick's answers come evenly spaced, ``cost / TICK_SHARE`` apart (never bunched
+        A leaky bucket: the answers earn their share of the clock's time in CPU (``_share``),
+        and keep up to ``BURST_TICKS`` answers' worth. A small fleet's poses are answered at
+        once; a costly tick's answers come evenly spaced, ``cost / share`` apart (never bunched
         at the start of a period with the rest of it waiting). A tick leaves at most one
         answer's worth of debt (``run``)."""
         now = self.clock.now()
@@ -544,7 +547,7 @@ class ControlLoop:
                 velocities[i] = sample.velocity_ned_m_s
         # an unknown velocity (NaN) is taken as still, as a missing one always was
         np.nan_to_num(velocities, copy=False, nan=0.0)
-        if self._checking and now >= self._checked_at + self.period_s / STARVED_SPLIT - 1e-9:
+        if self._checking and now >= self._checked_at + self.period_s / CHECK_SPLIT - 1e-9:
             # a few times a period is all a failsafe needs (their times are tenths of seconds):
             # a fleet's answers, many ticks a period, do not pay for them every time
             self._checked_at = now
