@@ -40,6 +40,7 @@ from pymavlink import mavutil
 import gcs
 from gcs.config.mission import load_mission
 from gcs.link import LinkManager
+from gcs.link.frame_routing import whole_v2_frames
 from gcs.pose.mavlink_source import MavlinkPoseSource
 from gcs.pose.mission_frames import MissionFrames
 from gcs.record.tlog import TlogWriter
@@ -60,12 +61,9 @@ SITES = {"outdoor": MISSIONS / "field-px4.yaml", "indoor": MISSIONS / "indoor-px
 def first_frame(dgrams: list[bytes], msgid: int) -> bytes:
     """The first frame of id ``msgid`` in the (MAVLink 2) datagrams."""
     for d in dgrams:
-        i = 0
-        while i < len(d):
-            size = d[i + 1] + 12
-            if d[i + 7] | d[i + 8] << 8 | d[i + 9] << 16 == msgid:
-                return d[i : i + size]
-            i += size
+        for off, size, mid in whole_v2_frames(d) or ():
+            if mid == msgid:
+                return d[off : off + size]
     raise LookupError(f"{RECORDING}: no frame of message id {msgid}")
 
 
